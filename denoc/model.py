@@ -1,0 +1,275 @@
+"""Robot data: a serial chain of joints and links, the one description every engine is built from.
+
+Internal convention (URDF-like, so that DH tables and URDF files map onto it exactly):
+
+* Link ``i`` (1-based in the docs, 0-based in arrays) is moved by joint ``i``.
+* The frame of link ``i`` is ``T_i = T_{i-1} @ joint.origin @ motion(joint.axis, q_i)``, with
+  ``T_0`` the base frame.  ``motion`` is a rotation about ``axis`` by ``q_i`` (revolute, rad) or a
+  translation along ``axis`` by ``q_i`` (prismatic, m).  ``axis`` is a unit vector in the joint
+  frame, so the joint axis passes through the origin of the link frame.
+* ``link.com`` (m) and ``link.inertia`` (kg m^2, about the mass centre) are in the link frame.
+* ``ee`` (4x4) is the end-effector frame in the last link frame.
+
+A DH table in the paper's convention (frame ``i+1`` = frame ``i`` RotZ(theta_i) TransZ(b_i)
+TransX(a_i) RotX(alpha_i)) is converted by :func:`from_dh`; the DH rows are kept for reference.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import RobotFileError
+
+REVOLUTE = "revolute"
+PRISMATIC = "prismatic"
+JOINT_TYPES = (REVOLUTE, PRISMATIC)
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One actuated joint.
+
+    origin: (4, 4) transform from the parent link frame to the joint frame at q = 0.
+    axis: (3,) unit joint axis in the joint frame.
+    armature: rotor inertia reflected to the joint (kg m^2 or kg), added to the GIM diagonal.
+    damping: viscous joint damping (N m s/rad or N s/m); torque -damping * qd.
+    """
+
+    name: str
+    type: str
+    origin: np.ndarray
+    axis: np.ndarray
+    armature: float = 0.0
+    damping: float = 0.0
+
+
+@dataclass(frozen=True)
+class Link:
+    """Rigid link: mass (kg), com (3,) m in link frame, inertia (3, 3) kg m^2 about com."""
+
+    name: str
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+
+@dataclass(frozen=True)
+class DHRow:
+    """One row of the paper's DH table (b m, theta rad, a m, alpha rad) for joint ``type``."""
+
+    type: str
+    b: float
+    theta: float
+    a: float
+    alpha: float
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    """A validated serial robot.  Joint order is chain order from base to end-effector."""
+
+    name: str
+    joints: tuple[Joint, ...]
+    links: tuple[Link, ...]
+    gravity: np.ndarray
+    ee: np.ndarray
+    source: str = "<memory>"
+    dh: tuple[DHRow, ...] | None = None
+    base_link: str = "base"
+    ee_link: str = "ee"
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def dof(self) -> int:
+        return len(self.joints)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+def rot_x(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_z(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rot_axis(axis: np.ndarray, a: float) -> np.ndarray:
+    """Rotation by angle ``a`` (rad) about unit ``axis`` (Rodrigues)."""
+    k = np.asarray(axis, dtype=float)
+    kx = skew(k)
+    return np.eye(3) + np.sin(a) * kx + (1.0 - np.cos(a)) * (kx @ kx)
+
+
+def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
+    """URDF/ROS roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def homogeneous(R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = p
+    return T
+
+
+def dh_transform(b: float, theta: float, a: float, alpha: float) -> np.ndarray:
+    """RotZ(theta) TransZ(b) TransX(a) RotX(alpha), the paper's (classic) DH step."""
+    T = homogeneous(rot_z(theta), np.zeros(3))
+    T = T @ homogeneous(np.eye(3), np.array([0.0, 0.0, b]))
+    T = T @ homogeneous(np.eye(3), np.array([a, 0.0, 0.0]))
+    return T @ homogeneous(rot_x(alpha), np.zeros(3))
+
+
+def joint_motion(joint: Joint, q: float) -> np.ndarray:
+    if joint.type == REVOLUTE:
+        return homogeneous(rot_axis(joint.axis, q), np.zeros(3))
+    return homogeneous(np.eye(3), joint.axis * q)
+
+
+def link_frames(model: RobotModel, q: np.ndarray) -> list[np.ndarray]:
+    """Plain (slow, obviously correct) forward kinematics: the n link frames in the base frame."""
+    T = np.eye(4)
+    out = []
+    for j, qi in zip(model.joints, q, strict=True):
+        T = T @ j.origin @ joint_motion(j, float(qi))
+        out.append(T)
+    return out
+
+
+def from_dh(
+    name: str,
+    dh: list[DHRow],
+    masses: list[float],
+    coms: list[np.ndarray],
+    inertias: list[np.ndarray],
+    gravity: np.ndarray,
+    ee_point: np.ndarray,
+    *,
+    joint_names: list[str] | None = None,
+    link_names: list[str] | None = None,
+    armature: list[float] | None = None,
+    damping: list[float] | None = None,
+    source: str = "<memory>",
+    notes: tuple[str, ...] = (),
+) -> RobotModel:
+    """Build a model from the paper's DH table.
+
+    ``coms`` and ``inertias`` are in the DH link frame of link i, i.e. DH frame i+1 (the frame
+    at the far end of link i).  ``ee_point`` (3,) is in the last DH frame (frame n+1).
+    """
+    n = len(dh)
+    joints, links = [], []
+    prev_post = np.eye(4)  # DH frame i in the previous link's frame
+    for i, row in enumerate(dh):
+        # Joint i moves about/along z of DH frame i.  That motion commutes with RotZ(theta)
+        # TransZ(b), so the fixed rest of the DH step (with theta or b as offsets) follows it.
+        post = dh_transform(row.b, row.theta, row.a, row.alpha)
+        jn = joint_names[i] if joint_names else f"joint{i + 1}"
+        ln = link_names[i] if link_names else f"link{i + 1}"
+        joints.append(
+            Joint(
+                name=jn,
+                type=row.type,
+                origin=prev_post,
+                axis=np.array([0.0, 0.0, 1.0]),
+                armature=float(armature[i]) if armature else 0.0,
+                damping=float(damping[i]) if damping else 0.0,
+            )
+        )
+        R = post[:3, :3]
+        com = post[:3, :3] @ np.asarray(coms[i], float) + post[:3, 3]
+        inertia = R @ np.asarray(inertias[i], float) @ R.T
+        links.append(Link(name=ln, mass=float(masses[i]), com=com, inertia=inertia))
+        prev_post = post
+    ee = prev_post @ homogeneous(np.eye(3), np.asarray(ee_point, float))
+    if n == 0:
+        raise RobotFileError(source, "joints", "a robot needs at least one joint")
+    return RobotModel(
+        name=name,
+        joints=tuple(joints),
+        links=tuple(links),
+        gravity=np.asarray(gravity, float),
+        ee=ee,
+        source=source,
+        dh=tuple(dh),
+        notes=notes,
+    )
+
+
+def check_inertia(source: str, where: str, inertia: np.ndarray) -> None:
+    """Symmetric, positive semi-definite, principal moments obeying the triangle inequality."""
+    inertia = np.asarray(inertia, float)
+    if inertia.shape != (3, 3):
+        raise RobotFileError(source, where, f"inertia must be 3x3, got shape {inertia.shape}")
+    if not np.all(np.isfinite(inertia)):
+        raise RobotFileError(source, where, "inertia has a non-finite entry")
+    scale = max(float(np.max(np.abs(inertia))), 1e-300)
+    # 1e-9 relative: a TOML/URDF value printed with ~9 significant digits is still symmetric
+    if np.max(np.abs(inertia - inertia.T)) > 1e-9 * scale:
+        raise RobotFileError(source, where, "inertia is not symmetric")
+    ev = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    tol = 1e-9 * scale
+    if ev[0] < -tol:
+        raise RobotFileError(source, where, f"inertia is not positive (principal moments {ev})")
+    a, b, c = ev
+    if a + b < c - tol:
+        raise RobotFileError(
+            source, where, f"principal moments {ev} break the triangle inequality"
+        )
+
+
+def validate(model: RobotModel) -> None:
+    src = model.source
+    if len(model.joints) == 0:
+        raise RobotFileError(src, "joints", "a robot needs at least one joint")
+    if len(model.joints) != len(model.links):
+        raise RobotFileError(src, "links", "one link per joint is required")
+    g = np.asarray(model.gravity)
+    if g.shape != (3,) or not np.all(np.isfinite(g)):
+        raise RobotFileError(src, "gravity", f"must be 3 finite numbers, got {g!r}")
+    ee = np.asarray(model.ee)
+    if ee.shape != (4, 4) or not np.all(np.isfinite(ee)):
+        raise RobotFileError(src, "end_effector", "must be a finite 4x4 transform")
+    for j in model.joints:
+        where = f"joint '{j.name}'"
+        if j.type not in JOINT_TYPES:
+            raise RobotFileError(
+                src, where, f"unknown joint type '{j.type}' (expected one of {JOINT_TYPES})"
+            )
+        if np.asarray(j.origin).shape != (4, 4) or not np.all(np.isfinite(j.origin)):
+            raise RobotFileError(src, where, "origin must be a finite 4x4 transform")
+        ax = np.asarray(j.axis)
+        if ax.shape != (3,) or not np.all(np.isfinite(ax)):
+            raise RobotFileError(src, where, "axis must be 3 finite numbers")
+        if abs(np.linalg.norm(ax) - 1.0) > 1e-9:
+            raise RobotFileError(src, where, f"axis {ax} is not a unit vector")
+        for k in ("armature", "damping"):
+            v = getattr(j, k)
+            if not np.isfinite(v) or v < 0:
+                raise RobotFileError(src, f"{where}.{k}", f"must be finite and >= 0, got {v}")
+    for link in model.links:
+        where = f"link '{link.name}'"
+        if not np.isfinite(link.mass) or link.mass <= 0:
+            raise RobotFileError(src, f"{where}.mass", f"must be positive, got {link.mass}")
+        com = np.asarray(link.com)
+        if com.shape != (3,) or not np.all(np.isfinite(com)):
+            raise RobotFileError(src, f"{where}.com", "must be 3 finite numbers")
+        check_inertia(src, f"{where}.inertia", link.inertia)
