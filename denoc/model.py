@@ -231,9 +231,7 @@ def check_inertia(source: str, where: str, inertia: np.ndarray) -> None:
         raise RobotFileError(source, where, f"inertia is not positive (principal moments {ev})")
     a, b, c = ev
     if a + b < c - tol:
-        raise RobotFileError(
-            source, where, f"principal moments {ev} break the triangle inequality"
-        )
+        raise RobotFileError(source, where, f"principal moments {ev} break the triangle inequality")
 
 
 def validate(model: RobotModel) -> None:

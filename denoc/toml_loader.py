@@ -16,8 +16,19 @@ import numpy as np
 from .errors import RobotFileError
 from .model import JOINT_TYPES, REVOLUTE, DHRow, RobotModel, dh_transform, from_dh
 
-_JOINT_KEYS = {"name", "type", "b", "theta", "a", "alpha", "theta_deg", "alpha_deg",
-               "armature", "damping", "link"}
+_JOINT_KEYS = {
+    "name",
+    "type",
+    "b",
+    "theta",
+    "a",
+    "alpha",
+    "theta_deg",
+    "alpha_deg",
+    "armature",
+    "damping",
+    "link",
+}
 _LINK_KEYS = {"name", "mass", "com", "inertia"}
 _TOP_KEYS = {"name", "description", "gravity", "inertia_frame", "end_effector", "joints", "notes"}
 

@@ -18,7 +18,9 @@ def jacobian(P, W, pex, pey, pez, out):
         ey = W[i, W_E + 1]
         ez = W[i, W_E + 2]
         if P[i, P_TYPE] == 0.0:
-            vx, vy, vz = cross(ex, ey, ez, pex - W[i, W_O], pey - W[i, W_O + 1], pez - W[i, W_O + 2])
+            vx, vy, vz = cross(
+                ex, ey, ez, pex - W[i, W_O], pey - W[i, W_O + 1], pez - W[i, W_O + 2]
+            )
             out[0, i] = ex
             out[1, i] = ey
             out[2, i] = ez

@@ -52,9 +52,9 @@ def udu_solve(P, W, phi, out):
                 + W[i, W_M + 6 * r + col + 1] * ey
                 + W[i, W_M + 6 * r + col + 2] * ez
             )
-        mh = (
-            W[i, W_PSI + col] * ex + W[i, W_PSI + col + 1] * ey + W[i, W_PSI + col + 2] * ez
-        ) + P[i, P_ARM]
+        mh = (W[i, W_PSI + col] * ex + W[i, W_PSI + col + 1] * ey + W[i, W_PSI + col + 2] * ez) + P[
+            i, P_ARM
+        ]
         if not mh > 0.0:
             return 2
         W[i, W_MH] = mh

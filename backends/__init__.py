@@ -1,0 +1,23 @@
+"""One plant interface over several dynamics engines.
+
+from backends import make_plant, available_backends
+plant = make_plant("mujoco", robot_model)
+"""
+
+from .base import Plant
+from .registry import (
+    BACKENDS,
+    BackendUnavailable,
+    available_backends,
+    backend_status,
+    make_plant,
+)
+
+__all__ = [
+    "BACKENDS",
+    "BackendUnavailable",
+    "Plant",
+    "available_backends",
+    "backend_status",
+    "make_plant",
+]

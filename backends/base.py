@@ -1,0 +1,58 @@
+"""The plant interface: what a closed loop needs from a dynamics engine.
+
+Conventions are those of the ``denoc`` API: float64 arrays, SI units, joint order from base to
+end-effector, ``M qdd + h + g + damping qd = tau``, Jacobian (6, n) with angular rows first at the
+end-effector point in base-frame axes, ``ee_pose`` a (4, 4) transform in the base frame.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from denoc.model import RobotModel
+
+
+class Plant(ABC):
+    """A robot model inside one engine."""
+
+    #: registry name of the backend ("denoc", "pinocchio", ...)
+    name: str = ""
+    #: engine name and version, for reports
+    engine: str = ""
+    engine_version: str = ""
+    #: whether the engine models joint armature / viscous damping from the robot file
+    supports_armature: bool = True
+    supports_damping: bool = True
+
+    def __init__(self, model: RobotModel) -> None:
+        self.model = model
+        self.dof = model.dof
+
+    @abstractmethod
+    def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """qdd (n,)."""
+
+    @abstractmethod
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """(n, n), armature included."""
+
+    @abstractmethod
+    def bias_forces(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """h (n,): Coriolis and centrifugal, no gravity, no damping."""
+
+    @abstractmethod
+    def gravity_torques(self, q: np.ndarray) -> np.ndarray:
+        """g (n,)."""
+
+    @abstractmethod
+    def ee_pose(self, q: np.ndarray) -> np.ndarray:
+        """(4, 4)."""
+
+    @abstractmethod
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """(6, n), angular rows first."""
+
+    def describe(self) -> str:
+        return f"{self.name} ({self.engine} {self.engine_version})"

@@ -1,0 +1,79 @@
+"""The ``denoc-bench`` command line.
+
+Exit codes: 0 success, 1 a failed check or gate, 2 bad input or usage.  A user mistake (a bad
+robot or scenario file, an unknown name) prints one clear line, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from rich.console import Console
+
+from .commands import COMMANDS
+
+EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+
+err_console = Console(stderr=True, highlight=False)
+
+
+class UserError(Exception):
+    """Bad input from the user: printed as one line, exit code 2."""
+
+
+def _load(name: str):
+    try:
+        return importlib.import_module(f"reports.commands.{name}_cmd")
+    except ModuleNotFoundError as exc:
+        if exc.name == f"reports.commands.{name}_cmd":
+            return None
+        raise
+
+
+def build_parser() -> tuple[argparse.ArgumentParser, dict]:
+    parser = argparse.ArgumentParser(
+        prog="denoc-bench",
+        description="Force-control simulation bench for serial robots: DeNOC dynamics "
+        "cross-validated against Pinocchio, MuJoCo and PyBullet (Udai & Saha 2018).",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    mods = {}
+    for name in COMMANDS:
+        mod = _load(name)
+        if mod is None:
+            continue
+        p = sub.add_parser(name, help=mod.HELP, description=mod.HELP)
+        mod.add_arguments(p)
+        mods[name] = mod
+    return parser, mods
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser, mods = build_parser()
+    args = parser.parse_args(argv)
+    if not args.command:
+        parser.print_help()
+        return EXIT_USAGE
+    from denoc.errors import RobotFileError
+
+    user_errors: tuple[type[BaseException], ...] = (UserError, RobotFileError)
+    try:
+        from scenarios.errors import ScenarioError
+
+        user_errors += (ScenarioError,)
+    except ImportError:
+        pass
+    try:
+        return int(mods[args.command].run(args))
+    except user_errors as exc:
+        err_console.print(f"denoc-bench {args.command}: error: {exc}", markup=False)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        err_console.print("interrupted", markup=False)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,7 @@
+"""One module per ``denoc-bench`` sub-command.
+
+Each module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``
+(0 success, 1 failed check or gate, 2 bad input).  :data:`COMMANDS` lists them in help order.
+"""
+
+COMMANDS = ["list", "run", "matrix", "report", "gate", "check", "export", "bench"]
