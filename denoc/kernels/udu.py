@@ -1,7 +1,8 @@
 """O(n) forward dynamics through the UDU^T decomposition of the GIM (Saha 1997, 1999, 2003).
 
 I = U D U^T is never formed.  The backward pass computes, for i = n..1,
-    M^_i = M_i + B_{i+1,i}^T Mbar_{i+1} B_{i+1,i},  psi^_i = M^_i p_i,  m^_i = p_i^T psi^_i (+ armature),
+    M^_i = M_i + B_{i+1,i}^T Mbar_{i+1} B_{i+1,i},
+    psi^_i = M^_i p_i,  m^_i = p_i^T psi^_i (+ armature),
     Mbar_i = M^_i - psi^_i psi^_i^T / m^_i,
     phi^_i = phi_i - p_i^T eta_i,  eta_{i-1} = B_{i,i-1}^T (eta_i + psi^_i phi^_i / m^_i),
 which is U^-1 phi and D (reverse Gaussian elimination); the forward pass applies U^-T:
