@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import RobotFileError
-from .kernels import crba, gravity, jacobian, kinematics, rnea, udu
-from .kernels.layout import G_GRAV, pack, workspace
+from .kernels import entry
+from .kernels.layout import W_O, W_R, pack
 from .model import RobotModel
 
 _BUILTIN_DIR = Path(__file__).parent / "robots"
@@ -25,122 +25,114 @@ def builtin_robots() -> list[str]:
 
 
 class Robot:
-    """DeNOC dynamics of a serial robot built from a :class:`~denoc.model.RobotModel`."""
+    """DeNOC dynamics of a serial robot built from a :class:`~denoc.model.RobotModel`.
+
+    Not thread-safe: each Robot owns one scratch array reused by every call.
+    """
 
     def __init__(self, model: RobotModel) -> None:
         self.model = model
         self.name = model.name
         self.dof = model.dof
-        self._P, self._G = pack(model)
-        self._W = workspace(self.dof)
-        self._g = np.ascontiguousarray(self._G[G_GRAV : G_GRAV + 3])
+        self._S = pack(model)
         self._zero = np.zeros(self.dof)
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, dof={self.dof}, source={self.model.source!r})"
 
-    # -- input checking: once, here; the kernels trust their input ------------------------------
+    # -- input checking: the kernels check lengths and finiteness; types are coerced here -----
     def _vec(self, x, what: str) -> np.ndarray:
-        if type(x) is not np.ndarray or x.dtype != np.float64 or x.shape != (self.dof,):
-            try:
-                x = np.asarray(x, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(f"{what} must be {self.dof} numbers") from None
-            if x.shape != (self.dof,):
-                raise ValueError(f"{what} must have shape ({self.dof},), got {x.shape}")
-        if not x.flags.c_contiguous:
-            x = np.ascontiguousarray(x)
+        try:
+            x = np.ascontiguousarray(x, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"{what} must be {self.dof} numbers, got {x!r}") from None
+        if x.shape != (self.dof,):
+            raise ValueError(f"{what} must have shape ({self.dof},), got {x.shape}")
         return x
 
-    def _status(self, st: int, *arrays: tuple[str, np.ndarray]) -> None:
-        if st == 0:
-            return
+    def _raise(self, st: int, **arrays) -> None:
+        if st == entry.BAD_LENGTH:
+            bad = [
+                f"{k} has shape {np.shape(a)}"
+                for k, a in arrays.items()
+                if np.shape(a) != (self.dof,)
+            ]
+            raise ValueError(
+                f"robot '{self.name}' has {self.dof} joints: " + ", ".join(bad or ["bad shape"])
+            )
         if st == 1:
-            bad = [name for name, a in arrays if not np.all(np.isfinite(a))]
+            bad = [k for k, a in arrays.items() if not np.all(np.isfinite(a))]
             raise ValueError(f"non-finite value in {', '.join(bad) or 'input'}")
         raise FloatingPointError(
             f"robot '{self.name}': a pivot of the UDU^T decomposition is not positive; the "
             "mass matrix is singular here (check the link masses and inertias)"
         )
 
-    def _fk(self, q: np.ndarray, with_inertia: bool) -> None:
-        st = kinematics.forward_kinematics(self._P, q, self._W, with_inertia)
-        self._status(st, ("q", q))
+    def _call(self, kernel, out, names, args):
+        try:
+            st = kernel(self._S, *args, out)
+        except TypeError:  # not contiguous float64 arrays: coerce once and retry
+            args = [self._vec(a, k) for k, a in zip(names, args, strict=True)]
+            st = kernel(self._S, *args, out)
+        if st:
+            self._raise(st, **dict(zip(names, args, strict=True)))
+        return out
 
     # -- public API ----------------------------------------------------------------------------
-    def mass_matrix(self, q) -> np.ndarray:
-        """Generalized inertia matrix (n, n), eq 9-10, armature included."""
-        q = self._vec(q, "q")
-        self._fk(q, True)
-        out = np.empty((self.dof, self.dof))
-        crba.mass_matrix(self._P, self._W, out)
-        return out
-
-    def bias_forces(self, q, qd) -> np.ndarray:
-        """h (n,): Coriolis and centrifugal terms, no gravity, no damping (eq 8)."""
-        q = self._vec(q, "q")
-        qd = self._vec(qd, "qd")
-        self._fk(q, True)
-        out = np.empty(self.dof)
-        st = rnea.rnea(self._P, self._W, qd, self._zero, 0.0, 0.0, 0.0, False, out)
-        self._status(st, ("qd", qd))
-        return out
-
-    def gravity_torques(self, q) -> np.ndarray:
-        """g (n,) by eq 45, so that M qdd + h + g = tau."""
-        q = self._vec(q, "q")
-        self._fk(q, False)
-        out = np.empty(self.dof)
-        gravity.gravity_torques(self._P, self._G, self._W, out)
-        return out
-
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
         """qdd (n,) from M qdd + h + g + damping qd = tau, by the O(n) UDU^T recursion."""
-        q = self._vec(q, "q")
-        qd = self._vec(qd, "qd")
-        tau = self._vec(tau, "tau")
         out = np.empty(self.dof)
-        st = udu.forward_dynamics(self._P, self._G, self._W, q, qd, tau, out)
-        self._status(st, ("q", q), ("qd", qd), ("tau", tau))
+        try:
+            st = entry.forward_dynamics(self._S, q, qd, tau, out)
+        except TypeError:
+            return self._call(entry.forward_dynamics, out, ("q", "qd", "tau"), (q, qd, tau))
+        if st:
+            self._raise(st, q=q, qd=qd, tau=tau)
         return out
 
     def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
         """tau (n,) = M qdd + h + g + damping qd (recursive Newton-Euler in DeNOC form)."""
-        q = self._vec(q, "q")
-        qd = self._vec(qd, "qd")
-        qdd = self._vec(qdd, "qdd")
-        self._fk(q, True)
         out = np.empty(self.dof)
-        g = self._g
-        st = rnea.rnea(self._P, self._W, qd, qdd, g[0], g[1], g[2], True, out)
-        self._status(st, ("qd", qd), ("qdd", qdd))
-        return out
+        return self._call(entry.inverse_dynamics, out, ("q", "qd", "qdd"), (q, qd, qdd))
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """Generalized inertia matrix (n, n), eq 9-10, armature included."""
+        out = np.empty((self.dof, self.dof))
+        return self._call(entry.mass_matrix, out, ("q",), (q,))
+
+    def bias_forces(self, q, qd) -> np.ndarray:
+        """h (n,): Coriolis and centrifugal terms, no gravity, no damping (eq 8)."""
+        out = np.empty(self.dof)
+        return self._call(
+            lambda S, q, qd, out: entry.bias_forces(S, q, qd, self._zero, out),
+            out,
+            ("q", "qd"),
+            (q, qd),
+        )
+
+    def gravity_torques(self, q) -> np.ndarray:
+        """g (n,) by eq 45, so that M qdd + h + g = tau."""
+        out = np.empty(self.dof)
+        return self._call(entry.gravity_torques, out, ("q",), (q,))
 
     def ee_pose(self, q) -> np.ndarray:
         """End-effector frame (4, 4) in the base frame (m)."""
-        q = self._vec(q, "q")
-        self._fk(q, False)
         out = np.empty((4, 4))
-        kinematics.ee_pose(self._G, self._W, out)
-        return out
+        return self._call(entry.ee_pose, out, ("q",), (q,))
 
     def jacobian(self, q) -> np.ndarray:
         """(6, n): [angular; linear] velocity of the end-effector point, base axes (eq 41-44)."""
-        q = self._vec(q, "q")
-        self._fk(q, False)
         T = np.empty((4, 4))
-        kinematics.ee_pose(self._G, self._W, T)
         out = np.empty((6, self.dof))
-        jacobian.jacobian(self._P, self._W, T[0, 3], T[1, 3], T[2, 3], out)
-        return out
+        return self._call(lambda S, q, out: entry.jacobian_at_ee(S, q, T, out), out, ("q",), (q,))
 
     def link_frames(self, q) -> np.ndarray:
         """(n, 4, 4): every link frame in the base frame."""
-        q = self._vec(q, "q")
-        self._fk(q, False)
-        out = np.zeros((self.dof, 4, 4))
-        out[:, :3, :3] = self._W[:, 0:9].reshape(self.dof, 3, 3)
-        out[:, :3, 3] = self._W[:, 9:12]
+        self.ee_pose(q)  # runs the forward kinematics into the scratch array
+        n = self.dof
+        out = np.zeros((n, 4, 4))
+        out[:, :3, :3] = self._S[:n, W_R : W_R + 9].reshape(n, 3, 3)
+        out[:, :3, 3] = self._S[:n, W_O : W_O + 3]
         out[:, 3, 3] = 1.0
         return out
 

@@ -11,14 +11,16 @@ from .spatial import congruence_add, set_link_inertia
 
 
 @njit(cache=True)
-def mass_matrix(P, W, out):
-    """out (n, n): the GIM incl. armature.  W must hold forward_kinematics(with_inertia)."""
-    n = P.shape[0]
+def mass_matrix(S, out):
+    """out (n, n): the GIM incl. armature.  S must hold forward_kinematics(with_inertia)."""
+    P = S
+    W = S
+    n = S.shape[0] - 1
     for i in range(n):
-        set_link_inertia(P, W, i)
+        set_link_inertia(S, i)
     for i in range(n - 1, 0, -1):
         congruence_add(
-            W,
+            S,
             i,
             i - 1,
             W[i, W_O] - W[i - 1, W_O],

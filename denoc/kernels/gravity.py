@@ -10,9 +10,12 @@ from .layout import G_GRAV, P_MASS, P_TYPE, W_C, W_E, W_O
 
 
 @njit(cache=True)
-def gravity_torques(P, G, W, out):
+def gravity_torques(S, out):
     """out (n,): joint torques that balance gravity, so that M qdd + h + g = tau."""
-    n = P.shape[0]
+    P = S
+    W = S
+    n = S.shape[0] - 1
+    G = S[n]
     gx = G[G_GRAV]
     gy = G[G_GRAV + 1]
     gz = G[G_GRAV + 2]

@@ -10,9 +10,11 @@ from .layout import P_TYPE, W_E, W_O
 
 
 @njit(cache=True)
-def jacobian(P, W, pex, pey, pez, out):
+def jacobian(S, pex, pey, pez, out):
     """out (6, n).  (pex, pey, pez): end-effector point in the base frame (m)."""
-    n = P.shape[0]
+    P = S
+    W = S
+    n = S.shape[0] - 1
     for i in range(n):
         ex = W[i, W_E]
         ey = W[i, W_E + 1]

@@ -30,12 +30,14 @@ def cross(ax, ay, az, bx, by, bz):
 
 
 @njit(cache=True)
-def forward_kinematics(P, q, W, with_inertia):
-    """Fill W with R_i, o_i, e_i, c_i (and I_Ci if with_inertia) for every link.
+def forward_kinematics(S, q, with_inertia):
+    """Fill the W columns of S with R_i, o_i, e_i, c_i (and I_Ci if with_inertia).
 
-    P (n, NP), q (n,), W (n, NW).  Returns 0, or 1 if q holds a non-finite value.
+    S (n + 1, NS), q (n,).  Returns 0, or 1 if q holds a non-finite value.
     """
-    n = P.shape[0]
+    P = S
+    W = S
+    n = S.shape[0] - 1
     R0 = np.empty(9)  # rotation of the previous link
     Rj = np.empty(9)  # joint frame rotation
     Rm = np.empty(9)  # joint motion rotation
@@ -125,9 +127,11 @@ def forward_kinematics(P, q, W, with_inertia):
 
 
 @njit(cache=True)
-def ee_pose(G, W, out):
-    """End-effector pose (4, 4) in the base frame from the last link's R, o in W."""
-    n = W.shape[0] - 1
+def ee_pose(S, out):
+    """End-effector pose (4, 4) in the base frame from the last link's R, o in S."""
+    G = S[S.shape[0] - 1]
+    W = S
+    n = S.shape[0] - 2
     for r in range(3):
         for c in range(3):
             out[r, c] = (

@@ -1,8 +1,9 @@
-"""Array layout shared by the kernels: one row of ``P`` per joint, one row of ``W`` per link.
+"""Array layout shared by the kernels: one contiguous float64 array ``S`` of shape (n + 1, NS).
 
-``P`` (n, NP) holds the model; ``G`` (NG,) the gravity vector and end-effector transform;
-``W`` (n, NW) is scratch space reused across calls (world-frame kinematics and recursions).
-All quantities are SI: m, kg, kg m^2, rad.
+Row i < n holds joint/link i: model parameters in columns ``P_*`` (set once by :func:`pack`) and
+scratch space in columns ``W_*`` (world-frame kinematics and recursions, rewritten every call).
+Row n holds the globals ``G_*``: the gravity vector and the end-effector transform.  One array
+instead of three keeps the per-call dispatch cost of numba low.  All quantities are SI.
 """
 
 from __future__ import annotations
@@ -30,47 +31,43 @@ G_EEPOS = 12  # 3
 NG = 15
 
 # --- W: per-link workspace, world (base-frame) axes -------------------------------------------
-W_R = 0  # 9: link rotation
-W_O = 9  # 3: link origin O_i (on joint axis i)
-W_E = 12  # 3: joint axis e_i
-W_C = 15  # 3: vector O_i -> C_i
-W_I = 18  # 9: inertia about C_i
-W_W = 27  # 3: angular velocity
-W_V = 30  # 3: velocity of O_i
-W_WD = 33  # 3: angular acceleration
-W_VD = 36  # 3: acceleration of O_i
-W_F = 39  # 3: accumulated force
-W_N = 42  # 3: accumulated moment about O_i
-W_PSI = 45  # 6: psi-hat = M-hat p
-W_MH = 51  # 1: m-hat, pivot of UDU^T
-W_U = 52  # 1: phi-hat
-W_ETA = 53  # 6: eta, articulated residual wrench passed to the parent
-W_M = 59  # 36: articulated (or composite) 6x6 inertia about O_i, row-major
-W_Y = 95  # 9: scratch of the congruence B^T X B
-W_S = 104  # 9: scratch, S = -skew(a) of the congruence
+W_R = NP + 0  # 9: link rotation
+W_O = NP + 9  # 3: link origin O_i (on joint axis i)
+W_E = NP + 12  # 3: joint axis e_i
+W_C = NP + 15  # 3: vector O_i -> C_i
+W_I = NP + 18  # 9: inertia about C_i
+W_W = NP + 27  # 3: angular velocity
+W_V = NP + 30  # 3: velocity of O_i
+W_WD = NP + 33  # 3: angular acceleration
+W_VD = NP + 36  # 3: acceleration of O_i
+W_F = NP + 39  # 3: accumulated force
+W_N = NP + 42  # 3: accumulated moment about O_i
+W_PSI = NP + 45  # 6: psi-hat = M-hat p
+W_MH = NP + 51  # 1: m-hat, pivot of UDU^T
+W_U = NP + 52  # 1: phi-hat
+W_ETA = NP + 53  # 6: eta, articulated residual wrench passed to the parent
+W_M = NP + 59  # 36: articulated (or composite) 6x6 inertia about O_i, row-major
+W_Y = NP + 95  # 9: scratch of the congruence B^T X B
+W_S = NP + 104  # 9: scratch, S = -skew(a) of the congruence
 NW = 113
+NS = NP + NW
 
 
-def pack(model: RobotModel) -> tuple[np.ndarray, np.ndarray]:
-    """Pack ``model`` into contiguous float64 arrays ``(P, G)``."""
+def pack(model: RobotModel) -> np.ndarray:
+    """The kernels' array ``S`` (n + 1, NS) for ``model``: parameters set, scratch zeroed."""
     n = model.dof
-    P = np.zeros((n, NP))
+    S = np.zeros((n + 1, NS))
     for i, (j, link) in enumerate(zip(model.joints, model.links, strict=True)):
-        P[i, P_TYPE] = 0.0 if j.type == REVOLUTE else 1.0
-        P[i, P_ROT : P_ROT + 9] = np.asarray(j.origin)[:3, :3].ravel()
-        P[i, P_POS : P_POS + 3] = np.asarray(j.origin)[:3, 3]
-        P[i, P_AXIS : P_AXIS + 3] = j.axis
-        P[i, P_MASS] = link.mass
-        P[i, P_COM : P_COM + 3] = link.com
-        P[i, P_INER : P_INER + 9] = 0.5 * (link.inertia + link.inertia.T).ravel()
-        P[i, P_ARM] = j.armature
-        P[i, P_DAMP] = j.damping
-    G = np.zeros(NG)
-    G[G_GRAV : G_GRAV + 3] = model.gravity
-    G[G_EEROT : G_EEROT + 9] = model.ee[:3, :3].ravel()
-    G[G_EEPOS : G_EEPOS + 3] = model.ee[:3, 3]
-    return np.ascontiguousarray(P), G
-
-
-def workspace(n: int) -> np.ndarray:
-    return np.zeros((n, NW))
+        S[i, P_TYPE] = 0.0 if j.type == REVOLUTE else 1.0
+        S[i, P_ROT : P_ROT + 9] = np.asarray(j.origin)[:3, :3].ravel()
+        S[i, P_POS : P_POS + 3] = np.asarray(j.origin)[:3, 3]
+        S[i, P_AXIS : P_AXIS + 3] = j.axis
+        S[i, P_MASS] = link.mass
+        S[i, P_COM : P_COM + 3] = link.com
+        S[i, P_INER : P_INER + 9] = 0.5 * (link.inertia + link.inertia.T).ravel()
+        S[i, P_ARM] = j.armature
+        S[i, P_DAMP] = j.damping
+    S[n, G_GRAV : G_GRAV + 3] = model.gravity
+    S[n, G_EEROT : G_EEROT + 9] = model.ee[:3, :3].ravel()
+    S[n, G_EEPOS : G_EEPOS + 3] = model.ee[:3, 3]
+    return S

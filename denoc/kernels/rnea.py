@@ -26,13 +26,15 @@ from .layout import (
 
 
 @njit(cache=True)
-def rnea(P, W, qd, qdd, gx, gy, gz, with_joint_terms, out):
-    """tau = M qdd + h(q, qd) + g(q) [+ armature qdd + damping qd] into out (n,).
+def rnea_forward(S, qd, qdd, gx, gy, gz):
+    """Forward pass: twists, their rates and each link's inertia wrench about O_i (W_F, W_N).
 
-    W must hold forward_kinematics(..., with_inertia=True).  (gx, gy, gz) is the gravity
+    S must hold forward_kinematics(..., with_inertia=True).  (gx, gy, gz) is the gravity
     vector (m/s^2, base frame); pass zeros for h alone.  Returns 1 on non-finite qd or qdd.
     """
-    n = P.shape[0]
+    P = S
+    W = S
+    n = S.shape[0] - 1
     wx = wy = wz = 0.0  # angular velocity of the previous link
     vx = vy = vz = 0.0  # velocity of its origin
     ax_ = ay_ = az_ = 0.0  # angular acceleration
@@ -111,7 +113,18 @@ def rnea(P, W, qd, qdd, gx, gy, gz, with_joint_terms, out):
         px = ox
         py = oy
         pz = oz
-    # backward: w_i += B_{i+1,i}^T w_{i+1}; tau_i = p_i^T w_i
+    return 0
+
+
+@njit(cache=True)
+def rnea_backward(S, qd, qdd, with_joint_terms, out):
+    """Backward pass: w_i += B_{i+1,i}^T w_{i+1}, tau_i = p_i^T w_i.
+
+    With joint terms, armature qdd + damping qd are added.
+    """
+    P = S
+    W = S
+    n = S.shape[0] - 1
     Fx = Fy = Fz = Nx = Ny = Nz = 0.0
     qx = qy = qz = 0.0  # origin of the child
     for i in range(n - 1, -1, -1):
@@ -138,4 +151,13 @@ def rnea(P, W, qd, qdd, gx, gy, gz, with_joint_terms, out):
         qx = ox
         qy = oy
         qz = oz
+
+
+@njit(cache=True)
+def rnea(S, qd, qdd, gx, gy, gz, with_joint_terms, out):
+    """tau = M qdd + h(q, qd) + g(q) [+ armature qdd + damping qd] into out (n,)."""
+    st = rnea_forward(S, qd, qdd, gx, gy, gz)
+    if st != 0:
+        return st
+    rnea_backward(S, qd, qdd, with_joint_terms, out)
     return 0

@@ -14,8 +14,10 @@ from .layout import P_MASS, W_C, W_I, W_M, W_S, W_Y
 
 
 @njit(cache=True)
-def set_link_inertia(P, W, i):
-    """W[i, W_M:W_M+36] = M_i, the 6x6 inertia of link i about O_i."""
+def set_link_inertia(S, i):
+    """S[i, W_M:W_M+36] = M_i, the 6x6 inertia of link i about O_i."""
+    P = S
+    W = S
     m = P[i, P_MASS]
     cx = W[i, W_C]
     cy = W[i, W_C + 1]
@@ -49,11 +51,12 @@ def set_link_inertia(P, W, i):
 
 
 @njit(cache=True)
-def congruence_add(W, child, parent, ax, ay, az):
+def congruence_add(S, child, parent, ax, ay, az):
     """W[parent, M] += B^T X B with X = W[child, M], B = [[1,0],[S,1]], S = -skew(a).
 
     a (m) is the vector from the parent origin to the child origin.  Uses W[child] scratch.
     """
+    W = S
     b = W_M
     s = W_S
     y = W_Y

@@ -23,30 +23,70 @@ from .layout import (
     P_TYPE,
     W_E,
     W_ETA,
+    W_F,
     W_M,
     W_MH,
+    W_N,
     W_O,
     W_PSI,
     W_U,
 )
-from .rnea import rnea
+from .rnea import rnea_forward
 from .spatial import congruence_add, set_link_inertia
 
 
 @njit(cache=True)
-def udu_solve(P, W, phi, out):
-    """out (n,) = I^-1 phi.  W must hold forward_kinematics(with_inertia).  Returns 2 if a
-    pivot m^_i is not positive (a degenerate robot), else 0."""
-    n = P.shape[0]
+def forward_dynamics(S, q, qd, tau, out):
+    """out (n,) = qdd solving M qdd + h + g + damping qd = tau.
+
+    One forward pass (kinematics, bias twists with qdd = 0, link inertias), one backward pass
+    (the bias torques of the inverse dynamics fused with the UDU^T elimination), one forward
+    pass (U^-T).  Returns 0 ok, 1 non-finite input, 2 degenerate pivot.
+    """
+    P = S
+    W = S
+    n = S.shape[0] - 1
+    st = forward_kinematics(S, q, True)
+    if st != 0:
+        return st
     for i in range(n):
-        set_link_inertia(P, W, i)
+        out[i] = 0.0
+    st = rnea_forward(S, qd, out, P[n, G_GRAV], P[n, G_GRAV + 1], P[n, G_GRAV + 2])
+    if st != 0:
+        return st
+    for i in range(n):
+        set_link_inertia(S, i)
         for k in range(6):
             W[i, W_ETA + k] = 0.0
+    Fx = Fy = Fz = Nx = Ny = Nz = 0.0  # bias wrench of the subtree, about O_i
     for i in range(n - 1, -1, -1):
         ex = W[i, W_E]
         ey = W[i, W_E + 1]
         ez = W[i, W_E + 2]
-        col = 0 if P[i, P_TYPE] == 0.0 else 3
+        if i < n - 1:
+            ax = W[i + 1, W_O] - W[i, W_O]
+            ay = W[i + 1, W_O + 1] - W[i, W_O + 1]
+            az = W[i + 1, W_O + 2] - W[i, W_O + 2]
+            mx, my, mz = cross(ax, ay, az, Fx, Fy, Fz)
+            Nx += mx
+            Ny += my
+            Nz += mz
+        Nx += W[i, W_N]
+        Ny += W[i, W_N + 1]
+        Nz += W[i, W_N + 2]
+        Fx += W[i, W_F]
+        Fy += W[i, W_F + 1]
+        Fz += W[i, W_F + 2]
+        t = tau[i]
+        if not abs(t) < 1e300:
+            return 1
+        rev = P[i, P_TYPE] == 0.0
+        if rev:
+            phi = t - (ex * Nx + ey * Ny + ez * Nz) - P[i, P_DAMP] * qd[i]
+            col = 0
+        else:
+            phi = t - (ex * Fx + ey * Fy + ez * Fz) - P[i, P_DAMP] * qd[i]
+            col = 3
         for r in range(6):
             W[i, W_PSI + r] = (
                 W[i, W_M + 6 * r + col] * ex
@@ -59,13 +99,11 @@ def udu_solve(P, W, phi, out):
         if not mh > 0.0:
             return 2
         W[i, W_MH] = mh
-        u = phi[i] - (
-            W[i, W_ETA + col] * ex + W[i, W_ETA + col + 1] * ey + W[i, W_ETA + col + 2] * ez
-        )
+        u = phi - (W[i, W_ETA + col] * ex + W[i, W_ETA + col + 1] * ey + W[i, W_ETA + col + 2] * ez)
         W[i, W_U] = u
         if i == 0:
             break
-        # Mbar_i = M^_i - psi psi^T / m^  (in place), then add B^T Mbar B to the parent
+        # Mbar_i = M^_i - psi psi^T / m^ (in place), then add B^T Mbar B to the parent
         inv = 1.0 / mh
         for r in range(6):
             pr = W[i, W_PSI + r] * inv
@@ -74,23 +112,20 @@ def udu_solve(P, W, phi, out):
         ax = W[i, W_O] - W[i - 1, W_O]
         ay = W[i, W_O + 1] - W[i - 1, W_O + 1]
         az = W[i, W_O + 2] - W[i - 1, W_O + 2]
-        congruence_add(W, i, i - 1, ax, ay, az)
+        congruence_add(S, i, i - 1, ax, ay, az)
         # eta passed to the parent: B^T (eta_i + psi u / m^)
         s = u * inv
-        nx = W[i, W_ETA] + W[i, W_PSI] * s
-        ny = W[i, W_ETA + 1] + W[i, W_PSI + 1] * s
-        nz = W[i, W_ETA + 2] + W[i, W_PSI + 2] * s
         fx = W[i, W_ETA + 3] + W[i, W_PSI + 3] * s
         fy = W[i, W_ETA + 4] + W[i, W_PSI + 4] * s
         fz = W[i, W_ETA + 5] + W[i, W_PSI + 5] * s
         mx, my, mz = cross(ax, ay, az, fx, fy, fz)
-        W[i - 1, W_ETA] += nx + mx
-        W[i - 1, W_ETA + 1] += ny + my
-        W[i - 1, W_ETA + 2] += nz + mz
+        W[i - 1, W_ETA] += W[i, W_ETA] + W[i, W_PSI] * s + mx
+        W[i - 1, W_ETA + 1] += W[i, W_ETA + 1] + W[i, W_PSI + 1] * s + my
+        W[i - 1, W_ETA + 2] += W[i, W_ETA + 2] + W[i, W_PSI + 2] * s + mz
         W[i - 1, W_ETA + 3] += fx
         W[i - 1, W_ETA + 4] += fy
         W[i - 1, W_ETA + 5] += fz
-    # forward: mu is the acceleration twist of O_i carried from the inboard joints
+    # U^-T: mu is the acceleration twist of O_i carried from the inboard joints
     awx = awy = awz = 0.0
     alx = aly = alz = 0.0
     for i in range(n):
@@ -112,38 +147,12 @@ def udu_solve(P, W, phi, out):
         )
         qddi = (W[i, W_U] - dot) / W[i, W_MH]
         out[i] = qddi
-        ex = W[i, W_E]
-        ey = W[i, W_E + 1]
-        ez = W[i, W_E + 2]
         if P[i, P_TYPE] == 0.0:
-            awx += ex * qddi
-            awy += ey * qddi
-            awz += ez * qddi
+            awx += W[i, W_E] * qddi
+            awy += W[i, W_E + 1] * qddi
+            awz += W[i, W_E + 2] * qddi
         else:
-            alx += ex * qddi
-            aly += ey * qddi
-            alz += ez * qddi
+            alx += W[i, W_E] * qddi
+            aly += W[i, W_E + 1] * qddi
+            alz += W[i, W_E + 2] * qddi
     return 0
-
-
-@njit(cache=True)
-def forward_dynamics(P, G, W, q, qd, tau, out):
-    """out (n,) = qdd solving M qdd + h + g + damping qd = tau.
-
-    Returns 0 ok, 1 non-finite input, 2 degenerate pivot.
-    """
-    n = P.shape[0]
-    st = forward_kinematics(P, q, W, True)
-    if st != 0:
-        return st
-    for i in range(n):
-        out[i] = 0.0  # qdd = 0 for the residual
-    st = rnea(P, W, qd, out, G[G_GRAV], G[G_GRAV + 1], G[G_GRAV + 2], False, out)
-    if st != 0:
-        return st
-    for i in range(n):
-        t = tau[i]
-        if not abs(t) < 1e300:
-            return 1
-        out[i] = t - out[i] - P[i, P_DAMP] * qd[i]
-    return udu_solve(P, W, out, out)

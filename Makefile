@@ -1,0 +1,33 @@
+# denoc-bench: `make report` runs the main job, `make test` the test suite.
+# Both build a local virtual environment (.venv) from pyproject.toml first.
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+OUT ?= out
+
+.PHONY: setup report test lint bench clean
+
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e '.[dev]'
+	touch $@
+
+setup: $(VENV)/.installed
+
+report: setup
+	$(BIN)/denoc-bench matrix --out $(OUT) --jobs 2
+
+# pytest exits 5 when it collects no test: that is a failure here, as any non-zero exit.
+test: setup
+	$(BIN)/pytest -q
+
+lint: setup
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+bench: setup
+	$(BIN)/denoc-bench bench --json $(OUT)/bench.json
+
+clean:
+	rm -rf $(VENV) $(OUT) .pytest_cache
