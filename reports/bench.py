@@ -1,0 +1,198 @@
+"""Per-call benchmarks of the plant quantities, every backend, robots of growing size.
+
+Each (backend, robot) case runs in a fresh worker process (``python -m reports.bench``), so that
+its peak memory is its own and an engine that runs out of memory or crashes costs only that
+case.  Timings are medians of repeated blocks of calls from Python, with the 10th and 90th
+percentiles; a block lasts about ``block_s`` seconds.  JIT compilation happens before timing
+(numba kernels are cached on disk; a cold cache costs a one-off compile, reported separately).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+QUANTITIES = ("forward_dynamics", "mass_matrix", "bias_forces", "jacobian")
+CHAIN_SIZES = (6, 25, 100, 400, 1000, 10000, 100000)
+
+# Largest chain each engine is asked to build, and why (the engines' own limits, measured here).
+MAX_CHAIN = {
+    "denoc": 100000,
+    "pinocchio": 400,  # Data allocates memory cubic in n: ~4 GB at 400, out of memory at 1000
+    "mujoco": 1000,  # cost grows about as n^3: ~43 ms per forward call at 1000
+    "pybullet": 128,  # above 128 joints its dynamics queries are wrong (the plant refuses)
+}
+# A dense (n, n) mass matrix above this size is not a per-call benchmark any more (80 GB at 1e5).
+MAX_MASS_MATRIX_N = 10000
+
+
+@dataclass
+class Case:
+    backend: str
+    robot: str  # "rp", "kuka_kr5_arc" or "chain"
+    n: int
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/statm") as fh:
+        pages = int(fh.read().split()[1])
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def _time_calls(fn, block_s: float, blocks: int) -> tuple[float, float, float]:
+    """(median, p10, p90) in microseconds per call over ``blocks`` timed blocks."""
+    fn()
+    t0 = time.perf_counter()
+    fn()
+    one = max(time.perf_counter() - t0, 1e-7)
+    per_block = max(1, int(block_s / one))
+    samples = []
+    for _ in range(blocks):
+        t0 = time.perf_counter()
+        for _ in range(per_block):
+            fn()
+        samples.append((time.perf_counter() - t0) / per_block * 1e6)
+    return (
+        float(np.median(samples)),
+        float(np.percentile(samples, 10)),
+        float(np.percentile(samples, 90)),
+    )
+
+
+def run_case(case: Case, block_s: float = 0.02, blocks: int = 15) -> list[dict]:
+    """Time every quantity of one case in this process; returns one record per quantity."""
+    import denoc
+    from backends import make_plant
+    from denoc.generate import chain
+
+    base_mb = _rss_mb()
+    model = chain(case.n) if case.robot == "chain" else denoc.load_robot(case.robot).model
+    n = model.dof
+    t0 = time.perf_counter()
+    plant = make_plant(case.backend, model)
+    build_s = time.perf_counter() - t0
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-1.0, 1.0, n)
+    qd = rng.uniform(-1.0, 1.0, n)
+    tau = rng.uniform(-1.0, 1.0, n)
+    calls = {
+        "forward_dynamics": lambda: plant.forward_dynamics(q, qd, tau),
+        "mass_matrix": lambda: plant.mass_matrix(q),
+        "bias_forces": lambda: plant.bias_forces(q, qd),
+        "jacobian": lambda: plant.jacobian(q),
+    }
+    # slow calls: fewer, longer blocks keep a 100000-joint case to seconds
+    records = []
+    for quantity, fn in calls.items():
+        rec = {
+            "backend": case.backend,
+            "robot": case.robot,
+            "n": n,
+            "quantity": quantity,
+            "engine_version": plant.engine_version,
+            "build_s": build_s,
+        }
+        if quantity == "mass_matrix" and n > MAX_MASS_MATRIX_N:
+            rec.update(
+                median_us=None,
+                p10_us=None,
+                p90_us=None,
+                skipped=f"dense (n, n) matrix of {8 * n * n / 1e9:.0f} GB",
+            )
+        else:
+            t1 = time.perf_counter()
+            fn()
+            first = time.perf_counter() - t1
+            nb = blocks if first < 0.05 else max(3, min(blocks, int(2.0 / max(first, 1e-9))))
+            med, p10, p90 = _time_calls(fn, max(block_s, first), nb)
+            rec.update(median_us=med, p10_us=p10, p90_us=p90)
+        records.append(rec)
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    for rec in records:
+        rec["peak_mem_mb"] = max(peak_mb - base_mb, 0.0)
+    return records
+
+
+def run_in_worker(case: Case, timeout_s: float = 300.0) -> list[dict]:
+    """Run one case in a fresh process; a crash, refusal or timeout becomes an error record."""
+    cmd = [sys.executable, "-m", "reports.bench", case.backend, case.robot, str(case.n)]
+    base = {"backend": case.backend, "robot": case.robot, "n": case.n}
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        return [
+            dict(base, quantity=q, error=f"timeout after {timeout_s:.0f} s") for q in QUANTITIES
+        ]
+    if proc.returncode != 0:
+        lines = (proc.stderr or proc.stdout).strip().splitlines()
+        why = lines[-1] if lines else f"exit code {proc.returncode}"
+        return [dict(base, quantity=q, error=why[:300]) for q in QUANTITIES]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def cases(backends: list[str], sizes: tuple[int, ...] = CHAIN_SIZES) -> list[Case]:
+    out = []
+    for b in backends:
+        out += [Case(b, "rp", 2), Case(b, "kuka_kr5_arc", 6)]
+        cap = MAX_CHAIN.get(b, max(sizes))
+        out += [Case(b, "chain", n) for n in sizes if n <= cap]
+    return out
+
+
+def growth_exponents(records: list[dict], n_min: int = 100) -> list[dict]:
+    """Least-squares slope of log(time) against log(n) over chains with n >= n_min."""
+    out = []
+    keys = sorted({(r["backend"], r["quantity"]) for r in records if r.get("robot") == "chain"})
+    for backend, quantity in keys:
+        pts = [
+            (r["n"], r["median_us"])
+            for r in records
+            if r.get("robot") == "chain"
+            and r["backend"] == backend
+            and r["quantity"] == quantity
+            and r.get("median_us")
+            and r["n"] >= n_min
+        ]
+        if len(pts) < 2:
+            continue
+        x = np.log([p[0] for p in pts])
+        y = np.log([p[1] for p in pts])
+        slope = float(np.polyfit(x, y, 1)[0])
+        out.append(
+            {
+                "backend": backend,
+                "quantity": quantity,
+                "exponent": slope,
+                "n_range": [int(min(p[0] for p in pts)), int(max(p[0] for p in pts))],
+            }
+        )
+    return out
+
+
+def ratio(records: list[dict], num: str, den: str, robot: str, n: int, quantity: str) -> float:
+    """median(num) / median(den) for one robot/size/quantity, NaN when either is missing."""
+    vals = {}
+    for r in records:
+        if r["robot"] == robot and r["n"] == n and r["quantity"] == quantity:
+            vals[r["backend"]] = r.get("median_us")
+    a, b = vals.get(num), vals.get(den)
+    return a / b if a and b else math.nan
+
+
+def _main(argv: list[str]) -> int:
+    backend, robot, n = argv[0], argv[1], int(argv[2])
+    records = run_case(Case(backend, robot, n))
+    print(json.dumps(records))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_main(sys.argv[1:]))
