@@ -47,9 +47,7 @@ W_MH = NP + 51  # 1: m-hat, pivot of UDU^T
 W_U = NP + 52  # 1: phi-hat
 W_ETA = NP + 53  # 6: eta, articulated residual wrench passed to the parent
 W_M = NP + 59  # 36: articulated (or composite) 6x6 inertia about O_i, row-major
-W_Y = NP + 95  # 9: scratch of the congruence B^T X B
-W_S = NP + 104  # 9: scratch, S = -skew(a) of the congruence
-NW = 113
+NW = 95
 NS = NP + NW
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from .layout import P_MASS, W_C, W_I, W_M, W_S, W_Y
+from .layout import P_MASS, W_C, W_I, W_M
 
 
 @njit(cache=True)
@@ -50,43 +50,71 @@ def set_link_inertia(S, i):
             W[i, b + 6 * (3 + r) + 3 + c] = m if r == c else 0.0
 
 
+@njit(cache=True, inline="always")
+def _cross_into(ax, ay, az, vx, vy, vz):
+    return ay * vz - az * vy, az * vx - ax * vz, ax * vy - ay * vx
+
+
 @njit(cache=True)
 def congruence_add(S, child, parent, ax, ay, az):
-    """W[parent, M] += B^T X B with X = W[child, M], B = [[1,0],[S,1]], S = -skew(a).
+    """S[parent, M] += B^T X B with X = S[child, M], B = [[1,0],[S,1]], S = -skew(a).
 
-    a (m) is the vector from the parent origin to the child origin.  Uses W[child] scratch.
+    a (m) is the vector from the parent origin to the child origin.  With X = [[X11, X12],
+    [X12^T, X22]] the blocks are Y = X12^T + X22 S, new11 = X11 + X12 S + S^T Y, new21 = Y,
+    new22 = X22, and every product with S is a cross product with a:
+    (X22 S)[r, :] = a x X22[r, :], (X12 S)[r, :] = a x X12[r, :], (S^T Y)[:, c] = a x Y[:, c].
     """
     W = S
     b = W_M
-    s = W_S
-    y = W_Y
-    W[child, s + 0] = 0.0
-    W[child, s + 1] = az
-    W[child, s + 2] = -ay
-    W[child, s + 3] = -az
-    W[child, s + 4] = 0.0
-    W[child, s + 5] = ax
-    W[child, s + 6] = ay
-    W[child, s + 7] = -ax
-    W[child, s + 8] = 0.0
-    # Y = X21 + X22 S
+    # Y rows: X12[:, r] + a x X22[r, :]
+    x0, x1, x2 = _cross_into(ax, ay, az, W[child, b + 21], W[child, b + 22], W[child, b + 23])
+    y00 = W[child, b + 3] + x0
+    y01 = W[child, b + 9] + x1
+    y02 = W[child, b + 15] + x2
+    x0, x1, x2 = _cross_into(ax, ay, az, W[child, b + 27], W[child, b + 28], W[child, b + 29])
+    y10 = W[child, b + 4] + x0
+    y11 = W[child, b + 10] + x1
+    y12 = W[child, b + 16] + x2
+    x0, x1, x2 = _cross_into(ax, ay, az, W[child, b + 33], W[child, b + 34], W[child, b + 35])
+    y20 = W[child, b + 5] + x0
+    y21 = W[child, b + 11] + x1
+    y22 = W[child, b + 17] + x2
+    # A rows: a x X12[r, :]
+    a00, a01, a02 = _cross_into(ax, ay, az, W[child, b + 3], W[child, b + 4], W[child, b + 5])
+    a10, a11, a12 = _cross_into(ax, ay, az, W[child, b + 9], W[child, b + 10], W[child, b + 11])
+    a20, a21, a22 = _cross_into(ax, ay, az, W[child, b + 15], W[child, b + 16], W[child, b + 17])
+    # B columns: a x Y[:, c]
+    b00, b10, b20 = _cross_into(ax, ay, az, y00, y10, y20)
+    b01, b11, b21 = _cross_into(ax, ay, az, y01, y11, y21)
+    b02, b12, b22 = _cross_into(ax, ay, az, y02, y12, y22)
+    W[parent, b + 0] += W[child, b + 0] + a00 + b00
+    W[parent, b + 1] += W[child, b + 1] + a01 + b01
+    W[parent, b + 2] += W[child, b + 2] + a02 + b02
+    W[parent, b + 6] += W[child, b + 6] + a10 + b10
+    W[parent, b + 7] += W[child, b + 7] + a11 + b11
+    W[parent, b + 8] += W[child, b + 8] + a12 + b12
+    W[parent, b + 12] += W[child, b + 12] + a20 + b20
+    W[parent, b + 13] += W[child, b + 13] + a21 + b21
+    W[parent, b + 14] += W[child, b + 14] + a22 + b22
+    # new21 = Y (rows 3..5, cols 0..2), new12 = Y^T
+    W[parent, b + 18] += y00
+    W[parent, b + 19] += y01
+    W[parent, b + 20] += y02
+    W[parent, b + 24] += y10
+    W[parent, b + 25] += y11
+    W[parent, b + 26] += y12
+    W[parent, b + 30] += y20
+    W[parent, b + 31] += y21
+    W[parent, b + 32] += y22
+    W[parent, b + 3] += y00
+    W[parent, b + 9] += y01
+    W[parent, b + 15] += y02
+    W[parent, b + 4] += y10
+    W[parent, b + 10] += y11
+    W[parent, b + 16] += y12
+    W[parent, b + 5] += y20
+    W[parent, b + 11] += y21
+    W[parent, b + 17] += y22
     for r in range(3):
         for c in range(3):
-            acc = W[child, b + 6 * (3 + r) + c]
-            for k in range(3):
-                acc += W[child, b + 6 * (3 + r) + 3 + k] * W[child, s + 3 * k + c]
-            W[child, y + 3 * r + c] = acc
-    # new11 = X11 + X12 S + S^T Y
-    for r in range(3):
-        for c in range(3):
-            acc = W[child, b + 6 * r + c]
-            for k in range(3):
-                acc += W[child, b + 6 * r + 3 + k] * W[child, s + 3 * k + c]
-                acc += W[child, s + 3 * k + r] * W[child, y + 3 * k + c]
-            W[parent, b + 6 * r + c] += acc
-    # new21 = Y, new12 = Y^T, new22 = X22
-    for r in range(3):
-        for c in range(3):
-            W[parent, b + 6 * (3 + r) + c] += W[child, y + 3 * r + c]
-            W[parent, b + 6 * c + 3 + r] += W[child, y + 3 * r + c]
             W[parent, b + 6 * (3 + r) + 3 + c] += W[child, b + 6 * (3 + r) + 3 + c]
