@@ -301,6 +301,8 @@ def load_urdf(
             )
         if j.type not in _MOVABLE:
             raise RobotFileError(src, where, f"joint '{name}' is {j.type}; it takes no value")
+        if value is None or isinstance(value, bool):
+            raise RobotFileError(src, where, f"must be a number (rad or m), got {value!r}")
         locked_joints[name] = _float(src, where, value, 0.0)
     values: dict[str, float] = {}
 
@@ -372,9 +374,14 @@ def load_urdf(
                 else:
                     motion = np.eye(4)
                     how = "locked at its origin"
+                into = (
+                    f"fixed to the base link '{root}'"
+                    if body == root
+                    else (f"merged into link '{body}'")
+                )
                 notes.append(
                     f"joint '{j.name}' ({j.type}) is off the chain to '{ee_link}': {how}, and "
-                    f"link '{j.child}' is merged into link '{body}'"
+                    f"link '{j.child}' is {into}"
                 )
                 stack.append((j.child, T @ origin @ motion))
         parts_of.append(parts)
