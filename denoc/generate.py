@@ -83,18 +83,22 @@ def chain(n: int, link_length: float = 0.1, mass: float = 1.0) -> RobotModel:
     r = 0.01
     Ixx = 0.5 * mass * r * r
     Iyy = mass * (3 * r * r + link_length**2) / 12.0
+    z, y = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
+    first = np.eye(4)
+    rest = homogeneous(np.eye(3), np.array([link_length, 0.0, 0.0]))
+    com = np.array([link_length / 2, 0.0, 0.0])
+    inertia = np.diag([Ixx, Iyy, Iyy])
+    # the arrays are shared between links: models are immutable, nothing writes to them
     for i in range(n):
-        axis = np.array([0.0, 0.0, 1.0]) if i % 2 == 0 else np.array([0.0, 1.0, 0.0])
-        origin = homogeneous(np.eye(3), np.array([link_length if i else 0.0, 0.0, 0.0]))
-        joints.append(Joint(name=f"j{i + 1}", type=REVOLUTE, origin=origin, axis=axis))
-        links.append(
-            Link(
-                name=f"l{i + 1}",
-                mass=mass,
-                com=np.array([link_length / 2, 0.0, 0.0]),
-                inertia=np.diag([Ixx, Iyy, Iyy]),
+        joints.append(
+            Joint(
+                name=f"j{i + 1}",
+                type=REVOLUTE,
+                origin=rest if i else first,
+                axis=z if i % 2 == 0 else y,
             )
         )
+        links.append(Link(name=f"l{i + 1}", mass=mass, com=com, inertia=inertia))
     ee = homogeneous(np.eye(3), np.array([link_length, 0.0, 0.0]))
     return RobotModel(
         name=f"chain{n}",

@@ -234,7 +234,14 @@ def check_inertia(source: str, where: str, inertia: np.ndarray) -> None:
         raise RobotFileError(source, where, f"principal moments {ev} break the triangle inequality")
 
 
+def _first_bad(mask: np.ndarray) -> int | None:
+    return int(np.argmax(mask)) if np.any(mask) else None
+
+
 def validate(model: RobotModel) -> None:
+    """Check shapes, finiteness and physical consistency; raise RobotFileError on the first
+    problem, naming the joint or link.  Numeric checks are batched over all links, so that a
+    100000-joint chain validates in a fraction of a second."""
     src = model.source
     if len(model.joints) == 0:
         raise RobotFileError(src, "joints", "a robot needs at least one joint")
@@ -247,27 +254,53 @@ def validate(model: RobotModel) -> None:
     if ee.shape != (4, 4) or not np.all(np.isfinite(ee)):
         raise RobotFileError(src, "end_effector", "must be a finite 4x4 transform")
     for j in model.joints:
-        where = f"joint '{j.name}'"
         if j.type not in JOINT_TYPES:
             raise RobotFileError(
-                src, where, f"unknown joint type '{j.type}' (expected one of {JOINT_TYPES})"
+                src,
+                f"joint '{j.name}'",
+                f"unknown joint type '{j.type}' (expected one of {JOINT_TYPES})",
             )
-        if np.asarray(j.origin).shape != (4, 4) or not np.all(np.isfinite(j.origin)):
-            raise RobotFileError(src, where, "origin must be a finite 4x4 transform")
-        ax = np.asarray(j.axis)
-        if ax.shape != (3,) or not np.all(np.isfinite(ax)):
-            raise RobotFileError(src, where, "axis must be 3 finite numbers")
-        if abs(np.linalg.norm(ax) - 1.0) > 1e-9:
-            raise RobotFileError(src, where, f"axis {ax} is not a unit vector")
-        for k in ("armature", "damping"):
-            v = getattr(j, k)
-            if not np.isfinite(v) or v < 0:
-                raise RobotFileError(src, f"{where}.{k}", f"must be finite and >= 0, got {v}")
+        if np.shape(j.origin) != (4, 4):
+            raise RobotFileError(src, f"joint '{j.name}'", "origin must be a 4x4 transform")
+        if np.shape(j.axis) != (3,):
+            raise RobotFileError(src, f"joint '{j.name}'", "axis must be 3 numbers")
     for link in model.links:
-        where = f"link '{link.name}'"
-        if not np.isfinite(link.mass) or link.mass <= 0:
-            raise RobotFileError(src, f"{where}.mass", f"must be positive, got {link.mass}")
-        com = np.asarray(link.com)
-        if com.shape != (3,) or not np.all(np.isfinite(com)):
-            raise RobotFileError(src, f"{where}.com", "must be 3 finite numbers")
-        check_inertia(src, f"{where}.inertia", link.inertia)
+        if np.shape(link.com) != (3,):
+            raise RobotFileError(src, f"link '{link.name}'.com", "must be 3 finite numbers")
+        if np.shape(link.inertia) != (3, 3):
+            check_inertia(src, f"link '{link.name}'.inertia", link.inertia)
+
+    def joint_error(k: int, field: str, problem: str) -> None:
+        raise RobotFileError(src, f"joint '{model.joints[k].name}'{field}", problem)
+
+    origins = np.array([j.origin for j in model.joints], dtype=float)
+    axes = np.array([j.axis for j in model.joints], dtype=float)
+    if (k := _first_bad(~np.isfinite(origins).all(axis=(1, 2)))) is not None:
+        joint_error(k, "", "origin must be a finite 4x4 transform")
+    if (k := _first_bad(~np.isfinite(axes).all(axis=1))) is not None:
+        joint_error(k, "", "axis must be 3 finite numbers")
+    if (k := _first_bad(np.abs(np.linalg.norm(axes, axis=1) - 1.0) > 1e-9)) is not None:
+        joint_error(k, "", f"axis {axes[k]} is not a unit vector")
+    for key in ("armature", "damping"):
+        v = np.array([getattr(j, key) for j in model.joints], dtype=float)
+        if (k := _first_bad(~np.isfinite(v) | (v < 0))) is not None:
+            joint_error(k, f".{key}", f"must be finite and >= 0, got {v[k]}")
+
+    masses = np.array([link.mass for link in model.links], dtype=float)
+    if (k := _first_bad(~np.isfinite(masses) | (masses <= 0))) is not None:
+        name = model.links[k].name
+        raise RobotFileError(src, f"link '{name}'.mass", f"must be positive, got {masses[k]}")
+    coms = np.array([link.com for link in model.links], dtype=float)
+    if (k := _first_bad(~np.isfinite(coms).all(axis=1))) is not None:
+        raise RobotFileError(src, f"link '{model.links[k].name}'.com", "must be 3 finite numbers")
+    inertias = np.array([link.inertia for link in model.links], dtype=float)
+    if (k := _first_bad(~np.isfinite(inertias).all(axis=(1, 2)))) is not None:
+        check_inertia(src, f"link '{model.links[k].name}'.inertia", inertias[k])
+    # the same criteria as check_inertia, batched; check_inertia then words the message
+    scale = np.maximum(np.abs(inertias).max(axis=(1, 2)), 1e-300)
+    asym = np.abs(inertias - inertias.transpose(0, 2, 1)).max(axis=(1, 2))
+    ev = np.linalg.eigvalsh(0.5 * (inertias + inertias.transpose(0, 2, 1)))
+    tol = 1e-9 * scale
+    bad = (asym > tol) | (ev[:, 0] < -tol) | (ev[:, 0] + ev[:, 1] < ev[:, 2] - tol)
+    if (k := _first_bad(bad)) is not None:
+        check_inertia(src, f"link '{model.links[k].name}'.inertia", inertias[k])

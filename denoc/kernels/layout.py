@@ -55,16 +55,17 @@ def pack(model: RobotModel) -> np.ndarray:
     """The kernels' array ``S`` (n + 1, NS) for ``model``: parameters set, scratch zeroed."""
     n = model.dof
     S = np.zeros((n + 1, NS))
-    for i, (j, link) in enumerate(zip(model.joints, model.links, strict=True)):
-        S[i, P_TYPE] = 0.0 if j.type == REVOLUTE else 1.0
-        S[i, P_ROT : P_ROT + 9] = np.asarray(j.origin)[:3, :3].ravel()
-        S[i, P_POS : P_POS + 3] = np.asarray(j.origin)[:3, 3]
-        S[i, P_AXIS : P_AXIS + 3] = j.axis
-        S[i, P_MASS] = link.mass
-        S[i, P_COM : P_COM + 3] = link.com
-        S[i, P_INER : P_INER + 9] = 0.5 * (link.inertia + link.inertia.T).ravel()
-        S[i, P_ARM] = j.armature
-        S[i, P_DAMP] = j.damping
+    origins = np.array([j.origin for j in model.joints], dtype=float)
+    inertias = np.array([link.inertia for link in model.links], dtype=float)
+    S[:n, P_TYPE] = [0.0 if j.type == REVOLUTE else 1.0 for j in model.joints]
+    S[:n, P_ROT : P_ROT + 9] = origins[:, :3, :3].reshape(n, 9)
+    S[:n, P_POS : P_POS + 3] = origins[:, :3, 3]
+    S[:n, P_AXIS : P_AXIS + 3] = [j.axis for j in model.joints]
+    S[:n, P_MASS] = [link.mass for link in model.links]
+    S[:n, P_COM : P_COM + 3] = [link.com for link in model.links]
+    S[:n, P_INER : P_INER + 9] = (0.5 * (inertias + inertias.transpose(0, 2, 1))).reshape(n, 9)
+    S[:n, P_ARM] = [j.armature for j in model.joints]
+    S[:n, P_DAMP] = [j.damping for j in model.joints]
     S[n, G_GRAV : G_GRAV + 3] = model.gravity
     S[n, G_EEROT : G_EEROT + 9] = model.ee[:3, :3].ravel()
     S[n, G_EEPOS : G_EEPOS + 3] = model.ee[:3, 3]
