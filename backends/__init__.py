@@ -4,7 +4,7 @@ from backends import make_plant, available_backends
 plant = make_plant("mujoco", robot_model)
 """
 
-from .base import Plant
+from .base import Plant, UnsupportedModel
 from .registry import (
     BACKENDS,
     BackendUnavailable,
@@ -17,6 +17,7 @@ __all__ = [
     "BACKENDS",
     "BackendUnavailable",
     "Plant",
+    "UnsupportedModel",
     "available_backends",
     "backend_status",
     "make_plant",

@@ -14,6 +14,14 @@ import numpy as np
 from denoc.model import RobotModel
 
 
+class UnsupportedModel(ValueError):
+    """The engine cannot represent this robot faithfully (too many joints, armature, memory).
+
+    Raised when a plant is built, never later: a backend refuses rather than returning wrong
+    numbers.  The message names the robot, the backend and the limit.
+    """
+
+
 class Plant(ABC):
     """A robot model inside one engine."""
 

@@ -28,7 +28,7 @@ MAX_CHAIN = {
     "denoc": 100000,
     "pinocchio": 400,  # Data allocates memory cubic in n: ~4 GB at 400, out of memory at 1000
     "mujoco": 1000,  # cost grows about as n^3: ~43 ms per forward call at 1000
-    "pybullet": 128,  # above 128 joints its dynamics queries are wrong (the plant refuses)
+    "pybullet": 121,  # backends.pybullet_backend.MAX_JOINTS: state read-back fails beyond it
 }
 # A dense (n, n) mass matrix above this size is not a per-call benchmark any more (80 GB at 1e5).
 MAX_MASS_MATRIX_N = 10000

@@ -16,7 +16,7 @@ from .commands import COMMANDS
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
 
-err_console = Console(stderr=True, highlight=False)
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 
 
 class UserError(Exception):
@@ -56,9 +56,15 @@ def main(argv: list[str] | None = None) -> int:
     if not args.command:
         parser.print_help()
         return EXIT_USAGE
+    from backends import BackendUnavailable, UnsupportedModel
     from denoc.errors import RobotFileError
 
-    user_errors: tuple[type[BaseException], ...] = (UserError, RobotFileError)
+    user_errors: tuple[type[BaseException], ...] = (
+        UserError,
+        RobotFileError,
+        BackendUnavailable,
+        UnsupportedModel,
+    )
     try:
         from scenarios.errors import ScenarioError
 
