@@ -1,0 +1,22 @@
+"""Force-control scenarios: a moving plane against the end-effector (Udai & Saha 2018, sec. 5-6).
+
+from scenarios import load_scenario, run_scenario
+res = run_scenario(load_scenario("rp-stiffness"), "denoc")
+"""
+
+from .controllers import list_controllers, load_controller
+from .errors import ScenarioError
+from .library import list_scenarios, scenario_path
+from .simulate import RunResult, Scenario, load_scenario, run_scenario
+
+__all__ = [
+    "RunResult",
+    "Scenario",
+    "ScenarioError",
+    "list_controllers",
+    "list_scenarios",
+    "load_controller",
+    "load_scenario",
+    "run_scenario",
+    "scenario_path",
+]

@@ -1,0 +1,126 @@
+"""One summary row per run: what ran, how it ended, its cost, and its deviation from denoc.
+
+The deviations ``dev_*`` compare a run's uniform samples with the denoc backend's run of the
+same scenario (the reference): joint positions q (rad or m, max over joints), end-effector
+position (norm, m) and contact force (norm, N); max and rms over the common samples.  They are
+NaN when there is no reference (or it is the reference itself: then 0).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+SUMMARY_COLUMNS = [
+    "scenario",
+    "robot",
+    "controller",
+    "backend",
+    "engine_version",
+    "status",
+    "reason",
+    "sim_s",
+    "cpu_s",
+    "wall_s",
+    "steps",
+    "rhs_evals",
+    "plant_s",
+    "contact_t",
+    "peak_force",
+    "final_force",
+    "dev_q_max",
+    "dev_q_rms",
+    "dev_ee_max",
+    "dev_ee_rms",
+    "dev_f_max",
+    "dev_f_rms",
+    "paper_contact_t",
+    "paper_peak_force",
+    "paper_final_force",
+    "paper_cpu_denoc_s",
+    "paper_cpu_simmechanics_s",
+    "method",
+    "warnings",
+]
+
+_DEV = ("dev_q_max", "dev_q_rms", "dev_ee_max", "dev_ee_rms", "dev_f_max", "dev_f_rms")
+
+
+def deviations(traj, ref) -> dict[str, float]:
+    """dev_* of trajectory ``traj`` against ``ref`` (DataFrames with the trajectory columns).
+
+    Only the samples both hold are compared (a run that stopped early is compared up to there).
+    """
+    out = dict.fromkeys(_DEV, math.nan)
+    if ref is None or traj is None or len(traj) == 0 or len(ref) == 0:
+        return out
+    k = min(len(traj), len(ref))
+    if not np.allclose(traj["t"].to_numpy()[:k], ref["t"].to_numpy()[:k], rtol=0, atol=1e-9):
+        return out
+    qcols = [c for c in ref.columns if c.startswith("q") and c[1:].isdigit()]
+    dq = np.abs(traj[qcols].to_numpy()[:k] - ref[qcols].to_numpy()[:k]).max(axis=1)
+    dee = np.linalg.norm(
+        traj[["ee_x", "ee_y", "ee_z"]].to_numpy()[:k]
+        - ref[["ee_x", "ee_y", "ee_z"]].to_numpy()[:k],
+        axis=1,
+    )
+    df = np.linalg.norm(
+        traj[["f_x", "f_y", "f_z"]].to_numpy()[:k] - ref[["f_x", "f_y", "f_z"]].to_numpy()[:k],
+        axis=1,
+    )
+    for name, d in (("q", dq), ("ee", dee), ("f", df)):
+        out[f"dev_{name}_max"] = float(np.max(d))
+        out[f"dev_{name}_rms"] = float(np.sqrt(np.mean(d * d)))
+    return out
+
+
+def summary_row(result, reference_trajectory, scenario) -> dict:
+    """The summary row (keys :data:`SUMMARY_COLUMNS`) of a :class:`scenarios.RunResult`.
+
+    ``reference_trajectory``: the denoc run's trajectory of the same scenario, or None.
+    ``scenario``: the :class:`scenarios.Scenario` (for the paper's numbers).
+    """
+    s = result.stats
+    row = {
+        "scenario": result.scenario,
+        "robot": result.robot,
+        "controller": result.controller,
+        "backend": result.backend,
+        "engine_version": result.engine_version,
+        "status": result.status,
+        "reason": result.reason,
+    }
+    for k in (
+        "sim_s",
+        "cpu_s",
+        "wall_s",
+        "steps",
+        "rhs_evals",
+        "plant_s",
+        "contact_t",
+        "peak_force",
+        "final_force",
+    ):
+        row[k] = s.get(k, math.nan)
+    row.update(deviations(result.trajectory, reference_trajectory))
+    paper = getattr(scenario, "paper", {}) or {}
+    for k in (
+        "paper_contact_t",
+        "paper_peak_force",
+        "paper_final_force",
+        "paper_cpu_denoc_s",
+        "paper_cpu_simmechanics_s",
+    ):
+        v = paper.get(k)
+        row[k] = math.nan if v is None else v
+    row["method"] = s.get("method", "")
+    row["warnings"] = "; ".join(result.warnings)
+    return row
+
+
+def summary_csv(rows: list[dict]) -> str:
+    """CSV text of summary rows, columns in :data:`SUMMARY_COLUMNS` order."""
+    import pandas as pd
+
+    return pd.DataFrame(rows, columns=SUMMARY_COLUMNS).to_csv(index=False)
