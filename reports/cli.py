@@ -82,4 +82,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # `python -m reports.cli` runs this file as __main__: use the package's own module, so that
+    # the UserError raised by the commands is the class caught above.
+    from reports.cli import main as _main
+
+    sys.exit(_main())

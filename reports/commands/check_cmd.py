@@ -1,0 +1,157 @@
+"""denoc-bench check: every engine against DeNOC on one robot, at random states."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from rich.console import Console
+from rich.table import Table
+
+HELP = (
+    "compare M, h, g, Jacobian, end-effector pose and forward dynamics of every engine with "
+    "DeNOC at random states"
+)
+
+REFERENCE = "denoc"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("robot", metavar="ROBOT", help="built-in robot name, or a .toml or .urdf file")
+    p.add_argument("--ee-link", metavar="LINK", help="end-effector link of a URDF robot")
+    p.add_argument(
+        "--backend",
+        action="append",
+        metavar="NAME",
+        help="engine to check (repeatable; default: every available one)",
+    )
+    p.add_argument("--states", type=int, default=50, metavar="N", help="random states (default 50)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the states")
+    p.add_argument("--json", metavar="FILE", help="write the records as JSON")
+
+
+def _backends(requested: list[str] | None) -> list[str]:
+    from backends import BACKENDS, available_backends
+
+    from ..cli import UserError
+
+    if not requested:
+        names = [b for b in available_backends() if b != REFERENCE]
+        if not names:
+            raise UserError("no engine is installed: pip install 'denoc-bench[all]'")
+        return names
+    out = []
+    for name in requested:
+        if name == REFERENCE:
+            raise UserError(f"--backend {REFERENCE}: {REFERENCE} is the reference")
+        if name not in BACKENDS:
+            known = ", ".join(b for b in BACKENDS if b != REFERENCE)
+            raise UserError(f"--backend {name}: unknown backend (known: {known})")
+        if name not in out:
+            out.append(name)
+    return out
+
+
+class _Refused(Exception):
+    """The engine cannot take this robot (a feature it cannot model, too large, ...)."""
+
+
+def _plant(name: str, model):
+    from backends import BackendUnavailable, make_plant
+
+    from ..cli import UserError
+
+    try:
+        return make_plant(name, model)
+    except BackendUnavailable as exc:
+        raise UserError(str(exc)) from None
+    except ImportError as exc:
+        raise UserError(f"backend '{name}': its adapter could not be imported: {exc}") from None
+    except (ValueError, MemoryError) as exc:
+        # the engine refused the robot: PyBullet and armature, the Pinocchio memory guard, a
+        # MuJoCo compile error
+        raise _Refused(f"backend '{name}': {exc}") from None
+
+
+def _finite_or_none(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.2e}" if math.isfinite(x) else "inf"
+
+
+def run(args: argparse.Namespace) -> int:
+    import denoc
+    from backends.tolerances import compare, sample_states
+
+    from ..cli import UserError
+    from ..io import write_json_atomic
+
+    if args.states < 1:
+        raise UserError(f"--states: must be at least 1, got {args.states}")
+    names = _backends(args.backend)
+    robot = denoc.load_robot(args.robot, ee_link=args.ee_link)
+    model = robot.model
+    ref = _plant(REFERENCE, model)
+    plants, skipped = [], []
+    for name in names:
+        try:
+            plants.append(_plant(name, model))
+        except _Refused as exc:
+            if args.backend:  # asked for by name: its refusal is the answer
+                raise UserError(str(exc)) from None
+            skipped.append(str(exc))
+    if not plants:
+        raise UserError("no engine can take this robot: " + "; ".join(skipped))
+    states = sample_states(model, args.states, seed=args.seed)
+
+    records: list[dict] = []
+    for plant in plants:
+        records.extend(compare(plant, ref, states))
+
+    con = Console(highlight=False)
+    t = Table(
+        title=f"{model.name} ({model.dof} joints): agreement with {ref.describe()}, "
+        f"{len(states)} random states, seed {args.seed}"
+    )
+    for col in ("backend", "quantity", "max abs", "max rel", "tolerance (rel)", "result"):
+        t.add_column(
+            col, justify="left" if col in ("backend", "quantity") else "right", no_wrap=True
+        )
+    for r in records:
+        t.add_row(
+            r["backend"],
+            r["quantity"],
+            _fmt(r["max_abs"]),
+            _fmt(r["max_rel"]),
+            f"{r['tolerance']:.0e}",
+            "[green]PASS[/]" if r["passed"] else "[bold red]FAIL[/]",
+        )
+    con.print(t)
+    for plant in plants:
+        con.print(f"{plant.name}: {plant.describe()}", markup=False)
+        for note in getattr(plant, "adjustments", ()):
+            con.print(f"  note: {note}", markup=False)
+    for line in skipped:
+        con.print(f"skipped {line}", markup=False)
+    failed = [r for r in records if not r["passed"]]
+    if args.json:
+        write_json_atomic(
+            args.json,
+            [
+                {
+                    **r,
+                    "max_abs": _finite_or_none(r["max_abs"]),
+                    "max_rel": _finite_or_none(r["max_rel"]),
+                }
+                for r in records
+            ],
+        )
+    if failed:
+        con.print(
+            f"FAIL: {len(failed)} of {len(records)} comparisons beyond tolerance", markup=False
+        )
+        return 1
+    con.print(f"PASS: all {len(records)} comparisons within tolerance", markup=False)
+    return 0

@@ -1,0 +1,309 @@
+"""The MuJoCo adapter (backends/mujoco_backend.py, backends/mjcf.py) on its own.
+
+References: the RP closed forms of Udai & Saha 2018 eq 29-35 (NOTES.md), the dense numpy
+DeNOC reference of tests/conftest.py (armature and damping), physical identities (damping only
+in forward dynamics; armature only on the diagonal), the compiled MuJoCo model itself (what
+MuJoCo was given), and denoc for a 1000-body chain.  Agreement over many robots and states is
+tests/test_agreement.py.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+from conftest import DenseReference, random_state
+
+import denoc
+from backends import make_plant
+from backends.mjcf import (
+    MIN_PRINCIPAL_MOMENT,
+    build_spec,
+    compile_spec,
+    inertia_adjustments,
+    to_mjcf_xml,
+)
+from backends.mujoco_backend import MujocoPlant
+from denoc.generate import chain, random_robot
+
+A1, L2 = 0.079, 1.0  # RP robot, Table 1 and section 4
+# 2-joint closed forms against a double-precision engine: only rounding separates them
+RP_RTOL = 1e-13
+# dense reference (explicit 6n matrices, LU solve) against MuJoCo on a 7-joint robot
+DENSE_RTOL = 1e-12
+
+
+def _quat_matrix(q: np.ndarray) -> np.ndarray:
+    R = np.empty(9)
+    mujoco.mju_quat2Mat(R, np.asarray(q, dtype=float))
+    return R.reshape(3, 3)
+
+
+def _rel(got, want) -> float:
+    got, want = np.asarray(got), np.asarray(want)
+    return float(np.max(np.abs(got - want)) / max(np.max(np.abs(want)), 1e-300))
+
+
+# -- what MuJoCo is given ----------------------------------------------------------------------
+def test_settings_neutralised():
+    model = random_robot(6, 3, armature=True, damping=True)
+    m = compile_spec(model)
+    off = mujoco.mjtDisableBit
+    assert m.opt.disableflags & off.mjDSBL_CONTACT
+    assert m.opt.disableflags & off.mjDSBL_CONSTRAINT
+    assert not m.opt.disableflags & off.mjDSBL_GRAVITY
+    assert m.ngeom == 0 and m.neq == 0 and m.nu == 0
+    assert not np.any(m.jnt_limited)
+    np.testing.assert_array_equal(m.opt.gravity, model.gravity)
+    np.testing.assert_array_equal(m.dof_armature, [j.armature for j in model.joints])
+    np.testing.assert_array_equal(m.dof_damping, [j.damping for j in model.joints])
+    assert not np.any(m.jnt_stiffness) and not np.any(m.dof_frictionloss)
+    assert mujoco.__version__ == MujocoPlant.engine_version
+    assert make_plant("mujoco", model).engine_version == mujoco.__version__
+
+
+def test_compiled_inertia_is_the_link_inertia():
+    """MuJoCo's principal moments and axes rebuild each link's tensor; mass and com exact."""
+    for model in (denoc.load_robot("kuka_kr5_arc").model, random_robot(8, 4)):
+        m = compile_spec(model)
+        for i, link in enumerate(model.links, start=1):
+            R = _quat_matrix(m.body_iquat[i])
+            rebuilt = R @ np.diag(m.body_inertia[i]) @ R.T
+            assert _rel(rebuilt, link.inertia) < 1e-14, link.name
+            np.testing.assert_allclose(m.body_ipos[i], link.com, rtol=0, atol=1e-16)
+            assert m.body_mass[i] == link.mass
+
+
+def test_fullinertia_order_agrees_with_principal_axes():
+    """MjSpec's fullinertia is (ixx, iyy, izz, ixy, ixz, iyz): given in that order, the
+    compiler's own diagonalisation rebuilds the same tensor as the adapter's."""
+    I = random_robot(1, 9).links[0].inertia
+    assert abs(I[0, 1]) > 1e-3 * abs(I[0, 0]) and abs(I[1, 2]) > 1e-3 * abs(I[0, 0])
+    spec = mujoco.MjSpec()
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    body = spec.worldbody.add_body(mass=1.0)
+    body.explicitinertial = True
+    # ipos must be set: its default is a NaN sentinel, and with it MuJoCo 4.0.1 keeps the
+    # fullinertia eigenvalues but drops their rotation (body_iquat stays identity)
+    body.ipos = [0.0, 0.0, 0.0]
+    body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
+    body.add_joint()
+    m = spec.compile()
+    R = _quat_matrix(m.body_iquat[1])
+    assert _rel(R @ np.diag(m.body_inertia[1]) @ R.T, I) < 1e-13
+
+
+def test_rp_rods_need_the_inertia_floor():
+    """MuJoCo refuses a zero principal moment; the adapter raises it and says so."""
+    model = denoc.load_robot("rp").model
+    spec = mujoco.MjSpec()
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    body = spec.worldbody.add_body(mass=model.links[0].mass, ipos=model.links[0].com)
+    body.explicitinertial = True
+    body.inertia = np.linalg.eigvalsh(model.links[0].inertia)  # (0, I, I)
+    body.add_joint()
+    with pytest.raises(ValueError, match="mjMINVAL"):
+        spec.compile()
+    notes = inertia_adjustments(model)
+    assert len(notes) == 2 and "link1" in notes[0] and "link2" in notes[1]
+    m = compile_spec(model)
+    assert np.min(m.body_inertia[1:]) == MIN_PRINCIPAL_MOMENT
+    assert make_plant("mujoco", model).adjustments == notes
+    assert inertia_adjustments(denoc.load_robot("kuka_kr5_arc").model) == ()
+
+
+def test_rp_axial_moments_do_not_enter_the_dynamics():
+    """Both rods turn about z1, perpendicular to them, so their axial moments cannot enter
+    M, h or g (the angular velocity never has an axial part): denoc with the axial moments
+    raised to 1.5 times the transverse ones gives bit-identical results."""
+    model = denoc.load_robot("rp").model
+    links = []
+    for link in model.links:
+        w, V = np.linalg.eigh(link.inertia)
+        assert w[0] == 0.0  # the slender rod of eq 32
+        axial = 1.5 * w[2] * np.outer(V[:, 0], V[:, 0])
+        links.append(dataclasses.replace(link, inertia=link.inertia + axial))
+    fat = dataclasses.replace(model, links=tuple(links))
+    a, b = denoc.Robot(model), denoc.Robot(fat)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = np.array([rng.uniform(-np.pi, np.pi), rng.uniform(-0.5, 1.5)])
+        qd = rng.normal(size=2)
+        np.testing.assert_array_equal(a.mass_matrix(q), b.mass_matrix(q))
+        np.testing.assert_array_equal(a.bias_forces(q, qd), b.bias_forces(q, qd))
+        np.testing.assert_array_equal(a.gravity_torques(q), b.gravity_torques(q))
+
+
+def test_rp_closed_forms():
+    """MuJoCo (with the inertia floor) against eq 29-35."""
+    model = denoc.load_robot("rp").model
+    plant = make_plant("mujoco", model)
+    m1, m2 = model.links[0].mass, model.links[1].mass
+    g = -model.gravity[1]
+    rng = np.random.default_rng(29)
+    for _ in range(50):
+        q = np.array([rng.uniform(-np.pi, np.pi), rng.uniform(-0.5, 1.5)])
+        qd = rng.normal(scale=2.0, size=2)
+        c1, s1 = np.cos(q[0]), np.sin(q[0])
+        d2 = q[1] - L2 / 2
+        i11 = m1 * A1**2 / 3 + m2 * L2**2 / 12 + m2 * (A1**2 + d2**2)
+        M = np.array([[i11, m2 * A1], [m2 * A1, m2]])
+        h = np.array([2 * m2 * d2 * qd[1] * qd[0], -m2 * d2 * qd[0] ** 2])
+        tg = np.array([m2 * g * (A1 * c1 - d2 * s1) + m1 * g * A1 * c1 / 2, m2 * g * c1])
+        Jv = np.array([[-A1 * s1 - q[1] * c1, -s1], [A1 * c1 - q[1] * s1, c1]])
+        assert _rel(plant.mass_matrix(q), M) < RP_RTOL
+        assert np.max(np.abs(plant.bias_forces(q, qd) - h)) < RP_RTOL * max(np.max(np.abs(h)), 1)
+        assert _rel(plant.gravity_torques(q), tg) < RP_RTOL
+        J = plant.jacobian(q)
+        assert _rel(J[3:5], Jv) < RP_RTOL
+        np.testing.assert_allclose(J[:3], [[0, 0], [0, 0], [1, 0]], atol=1e-15)
+        assert np.allclose(J[5], 0.0, atol=1e-15)
+        tau = rng.normal(size=2)
+        qdd = np.linalg.solve(M, tau - h - tg)
+        assert _rel(plant.forward_dynamics(q, qd, tau), qdd) < RP_RTOL * 10  # cond(M) ~ 10
+
+
+# -- armature, damping, the (q, qd, tau) conventions -------------------------------------------
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20180101)
+
+
+@pytest.fixture(scope="module")
+def damped():
+    model = random_robot(7, 11, armature=True, damping=True)
+    assert all(j.armature > 0 and j.damping > 0 for j in model.joints)
+    return model, make_plant("mujoco", model), DenseReference(model)
+
+
+def test_against_dense_reference(damped, rng):
+    model, plant, ref = damped
+    for _ in range(10):
+        q, qd = random_state(model, rng)
+        tau = rng.normal(size=model.dof)
+        assert _rel(plant.mass_matrix(q), ref.mass_matrix(q)) < DENSE_RTOL
+        assert _rel(plant.bias_forces(q, qd), ref.bias_forces(q, qd)) < DENSE_RTOL
+        assert _rel(plant.gravity_torques(q), ref.gravity_eq45(q)) < DENSE_RTOL
+        assert _rel(plant.forward_dynamics(q, qd, tau), ref.forward_dynamics(q, qd, tau)) < (
+            DENSE_RTOL
+        )
+
+
+def test_damping_only_in_forward_dynamics(damped, rng):
+    """h excludes damping; M qdd + h + g + D qd = tau holds for the returned qdd."""
+    model, plant, _ = damped
+    undamped = make_plant(
+        "mujoco",
+        dataclasses.replace(
+            model, joints=tuple(dataclasses.replace(j, damping=0.0) for j in model.joints)
+        ),
+    )
+    D = np.array([j.damping for j in model.joints])
+    for _ in range(5):
+        q, qd = random_state(model, rng)
+        tau = rng.normal(size=model.dof)
+        np.testing.assert_array_equal(plant.bias_forces(q, qd), undamped.bias_forces(q, qd))
+        qdd = plant.forward_dynamics(q, qd, tau)
+        residual = (
+            (plant.mass_matrix(q) @ qdd + plant.bias_forces(q, qd) + plant.gravity_torques(q))
+            + D * qd
+            - tau
+        )
+        assert np.max(np.abs(residual)) < 1e-12 * max(np.max(np.abs(tau)), 1.0)
+
+
+def test_armature_only_on_the_diagonal(damped, rng):
+    model, plant, _ = damped
+    bare = make_plant(
+        "mujoco",
+        dataclasses.replace(
+            model, joints=tuple(dataclasses.replace(j, armature=0.0) for j in model.joints)
+        ),
+    )
+    q, _ = random_state(model, rng)
+    diff = plant.mass_matrix(q) - bare.mass_matrix(q)
+    np.testing.assert_allclose(diff, np.diag([j.armature for j in model.joints]), atol=1e-14)
+
+
+def test_mass_matrix_symmetric_and_fresh(damped, rng):
+    model, plant, _ = damped
+    q, _ = random_state(model, rng)
+    M = plant.mass_matrix(q)
+    np.testing.assert_array_equal(M, M.T)
+    M[0, 0] = -1.0  # a returned array is the caller's
+    assert plant.mass_matrix(q)[0, 0] > 0
+
+
+def test_state_calls_do_not_leak(damped, rng):
+    """bias_forces disables gravity for its call only; results do not depend on call order."""
+    model, plant, _ = damped
+    q, qd = random_state(model, rng)
+    g1 = plant.gravity_torques(q)
+    plant.bias_forces(q, qd)
+    np.testing.assert_array_equal(plant.gravity_torques(q), g1)
+    assert not plant.mj_model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        ((np.zeros(3), np.zeros(7), np.zeros(7)), r"q must have shape \(7,\)"),
+        ((np.zeros(7), np.zeros(8), np.zeros(7)), r"qd must have shape"),
+        ((np.zeros(7), np.zeros(7), [np.nan] * 7), "non-finite value in tau"),
+        ((["a"] * 7, np.zeros(7), np.zeros(7)), "q must be 7 numbers"),
+    ],
+)
+def test_bad_input(damped, args, match):
+    _, plant, _ = damped
+    with pytest.raises(ValueError, match=match):
+        plant.forward_dynamics(*args)
+
+
+# -- size and export ---------------------------------------------------------------------------
+def test_1000_body_chain_compiles():
+    """MjSpec has no nesting limit (MJCF text fails beyond about 500 nested bodies)."""
+    model = chain(1000)
+    plant = make_plant("mujoco", model)
+    assert plant.mj_model.nbody == 1001 and plant.mj_model.nv == 1000
+    q = np.random.default_rng(0).uniform(-1, 1, 1000)
+    assert _rel(plant.ee_pose(q), denoc.Robot(model).ee_pose(q)) < 1e-12
+    with pytest.raises(ValueError, match="nesting|depth|DEPTH"):
+        mujoco.MjModel.from_xml_string(to_mjcf_xml(model))
+
+
+@pytest.mark.parametrize(
+    "model",
+    [
+        denoc.load_robot("kuka_kr5_arc").model,
+        denoc.load_robot("rp").model,
+        random_robot(12, 5, armature=True, damping=True),
+    ],
+    ids=lambda m: m.name,
+)
+def test_mjcf_export_is_the_same_model(model):
+    """The exported MJCF loads into exactly the model the plant compiles (full precision)."""
+    a = build_spec(model).compile()
+    b = mujoco.MjModel.from_xml_string(to_mjcf_xml(model))
+    for field in (
+        "body_parentid",
+        "body_pos",
+        "body_quat",
+        "body_ipos",
+        "body_iquat",
+        "body_mass",
+        "body_inertia",
+        "jnt_type",
+        "jnt_axis",
+        "jnt_pos",
+        "jnt_limited",
+        "dof_armature",
+        "dof_damping",
+        "site_pos",
+        "site_quat",
+    ):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
+    np.testing.assert_array_equal(a.opt.gravity, b.opt.gravity)
+    assert a.opt.disableflags == b.opt.disableflags
+    assert a.opt.integrator == b.opt.integrator

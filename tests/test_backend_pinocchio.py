@@ -1,0 +1,294 @@
+"""The Pinocchio adapter (backends/pinocchio_backend.py) on its own.
+
+References: the RP closed forms of Udai & Saha 2018 eq 29-35 (NOTES.md), the dense numpy
+DeNOC reference of tests/conftest.py (armature and damping), physical identities, and
+Pinocchio's own behaviour that the adapter relies on (``aba`` ignores ``model.damping``; Data
+memory grows as n^3).  Agreement over many robots and states is tests/test_agreement.py.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.metadata
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import DenseReference, random_state
+
+import denoc
+from backends import make_plant
+from backends.pinocchio_backend import (
+    PinocchioMemoryError,
+    PinocchioMemoryWarning,
+    PinocchioPlant,
+    _joint_model,
+    build_model,
+    check_memory,
+    estimate_data_bytes,
+)
+from denoc.generate import chain, random_robot
+from denoc.model import PRISMATIC, REVOLUTE
+
+A1, L2 = 0.079, 1.0  # RP robot, Table 1 and section 4
+# 2-joint closed forms against a double-precision engine: only rounding separates them
+RP_RTOL = 1e-13
+# dense reference (explicit 6n matrices, LU solve) against Pinocchio on a 7-joint robot
+DENSE_RTOL = 1e-12
+
+
+def _rel(got, want) -> float:
+    got, want = np.asarray(got), np.asarray(want)
+    return float(np.max(np.abs(got - want)) / max(np.max(np.abs(want)), 1e-300))
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20180101)
+
+
+@pytest.fixture(scope="module")
+def damped():
+    model = random_robot(7, 11, armature=True, damping=True)
+    assert all(j.armature > 0 and j.damping > 0 for j in model.joints)
+    assert {j.type for j in model.joints} == {REVOLUTE, PRISMATIC}
+    return model, make_plant("pinocchio", model), DenseReference(model)
+
+
+def test_engine_version():
+    assert PinocchioPlant.engine_version == pin.__version__ == importlib.metadata.version("pin")
+
+
+def test_rp_closed_forms():
+    model = denoc.load_robot("rp").model
+    plant = make_plant("pinocchio", model)
+    m1, m2 = model.links[0].mass, model.links[1].mass
+    g = -model.gravity[1]
+    rng = np.random.default_rng(29)
+    for _ in range(50):
+        q = np.array([rng.uniform(-np.pi, np.pi), rng.uniform(-0.5, 1.5)])
+        qd = rng.normal(scale=2.0, size=2)
+        c1, s1 = np.cos(q[0]), np.sin(q[0])
+        d2 = q[1] - L2 / 2
+        i11 = m1 * A1**2 / 3 + m2 * L2**2 / 12 + m2 * (A1**2 + d2**2)
+        M = np.array([[i11, m2 * A1], [m2 * A1, m2]])
+        h = np.array([2 * m2 * d2 * qd[1] * qd[0], -m2 * d2 * qd[0] ** 2])
+        tg = np.array([m2 * g * (A1 * c1 - d2 * s1) + m1 * g * A1 * c1 / 2, m2 * g * c1])
+        Jv = np.array([[-A1 * s1 - q[1] * c1, -s1], [A1 * c1 - q[1] * s1, c1]])
+        assert _rel(plant.mass_matrix(q), M) < RP_RTOL
+        assert np.max(np.abs(plant.bias_forces(q, qd) - h)) < RP_RTOL * max(np.max(np.abs(h)), 1)
+        assert _rel(plant.gravity_torques(q), tg) < RP_RTOL
+        J = plant.jacobian(q)
+        assert _rel(J[3:5], Jv) < RP_RTOL
+        np.testing.assert_allclose(J[:3], [[0, 0], [0, 0], [1, 0]], atol=1e-15)
+        np.testing.assert_allclose(J[5], 0.0, atol=1e-15)
+        T = plant.ee_pose(q)  # end-effector p = a1 e_r + b2 e_2 (NOTES.md)
+        p = [A1 * c1 - q[1] * s1, A1 * s1 + q[1] * c1]  # e_2 = z_2 = (-s1, c1)
+        np.testing.assert_allclose(T[:2, 3], p, atol=1e-15)
+        tau = rng.normal(size=2)
+        qdd = np.linalg.solve(M, tau - h - tg)
+        assert _rel(plant.forward_dynamics(q, qd, tau), qdd) < RP_RTOL * 10  # cond(M) ~ 10
+
+
+def test_against_dense_reference(damped, rng):
+    model, plant, ref = damped
+    for _ in range(10):
+        q, qd = random_state(model, rng)
+        tau = rng.normal(size=model.dof)
+        assert _rel(plant.mass_matrix(q), ref.mass_matrix(q)) < DENSE_RTOL
+        assert _rel(plant.bias_forces(q, qd), ref.bias_forces(q, qd)) < DENSE_RTOL
+        assert _rel(plant.gravity_torques(q), ref.gravity_eq45(q)) < DENSE_RTOL
+        assert _rel(plant.forward_dynamics(q, qd, tau), ref.forward_dynamics(q, qd, tau)) < (
+            DENSE_RTOL
+        )
+
+
+def test_aba_ignores_model_damping(damped, rng):
+    """What the adapter relies on: pinocchio's aba does not apply model.damping, so the
+    adapter applies it (if a pinocchio release starts applying it, this fails, and the adapter
+    would count damping twice)."""
+    model, _, _ = damped
+    pm, _ = build_model(model)
+    assert np.all(pm.damping > 0)
+    bare = pm.copy()
+    bare.damping = np.zeros(model.dof)
+    q, qd = random_state(model, rng)
+    tau = rng.normal(size=model.dof)
+    np.testing.assert_array_equal(
+        pin.aba(pm, pm.createData(), q, qd, tau), pin.aba(bare, bare.createData(), q, qd, tau)
+    )
+
+
+def test_damping_only_in_forward_dynamics(damped, rng):
+    model, plant, _ = damped
+    D = np.array([j.damping for j in model.joints])
+    undamped = make_plant(
+        "pinocchio",
+        dataclasses.replace(
+            model, joints=tuple(dataclasses.replace(j, damping=0.0) for j in model.joints)
+        ),
+    )
+    for _ in range(5):
+        q, qd = random_state(model, rng)
+        tau = rng.normal(size=model.dof)
+        np.testing.assert_array_equal(plant.bias_forces(q, qd), undamped.bias_forces(q, qd))
+        qdd = plant.forward_dynamics(q, qd, tau)
+        residual = (
+            plant.mass_matrix(q) @ qdd
+            + plant.bias_forces(q, qd)
+            + plant.gravity_torques(q)
+            + D * qd
+            - tau
+        )
+        assert np.max(np.abs(residual)) < 1e-12 * max(np.max(np.abs(tau)), 1.0)
+
+
+def test_armature_only_on_the_diagonal(damped, rng):
+    model, plant, _ = damped
+    bare = make_plant(
+        "pinocchio",
+        dataclasses.replace(
+            model, joints=tuple(dataclasses.replace(j, armature=0.0) for j in model.joints)
+        ),
+    )
+    q, _ = random_state(model, rng)
+    diff = plant.mass_matrix(q) - bare.mass_matrix(q)
+    np.testing.assert_allclose(diff, np.diag([j.armature for j in model.joints]), atol=1e-14)
+
+
+def test_mass_matrix_is_symmetric(damped, rng):
+    """The plant builds M from crba's upper triangle (Pinocchio's C++ crba fills only that);
+    pin 4.1's Python crba already returns the full matrix, which the plant reproduces."""
+    model, plant, _ = damped
+    q, _ = random_state(model, rng)
+    raw = np.array(pin.crba(plant.pin_model, plant.data, q))
+    M = plant.mass_matrix(q)
+    np.testing.assert_array_equal(M, M.T)
+    np.testing.assert_array_equal(np.triu(M), np.triu(raw))
+
+
+def test_joint_models_aligned_only_when_exact():
+    assert isinstance(_joint_model(REVOLUTE, np.array([0.0, 0.0, 1.0])), pin.JointModelRZ)
+    assert isinstance(_joint_model(PRISMATIC, np.array([1.0, 0.0, 0.0])), pin.JointModelPX)
+    for axis in ([0.0, 0.0, -1.0], [1e-17, 0.0, 1.0], [0.6, 0.8, 0.0]):
+        jm = _joint_model(REVOLUTE, np.array(axis))
+        assert isinstance(jm, pin.JointModelRevoluteUnaligned)
+        np.testing.assert_array_equal(jm.axis, axis)
+    assert isinstance(
+        _joint_model(PRISMATIC, np.array([0.0, -1.0, 0.0])), pin.JointModelPrismaticUnaligned
+    )
+
+
+def test_aligned_and_unaligned_joints_agree(rng):
+    """RZ and RevoluteUnaligned((0, 0, 1)) are the same joint: the KUKA built both ways."""
+    model = denoc.load_robot("kuka_kr5_arc").model
+    plant = make_plant("pinocchio", model)
+    assert [j.shortname() for j in plant.pin_model.joints[1:]] == ["JointModelRZ"] * 6
+    # the same robot by hand with RevoluteUnaligned((0, 0, 1)) joints
+    pm = pin.Model()
+    parent = 0
+    for joint, link in zip(model.joints, model.links, strict=True):
+        T = joint.origin
+        parent = pm.addJoint(
+            parent,
+            pin.JointModelRevoluteUnaligned(np.array([0.0, 0.0, 1.0])),
+            pin.SE3(T[:3, :3], T[:3, 3]),
+            joint.name,
+        )
+        inertia = pin.Inertia(link.mass, link.com, link.inertia)
+        pm.appendBodyToJoint(parent, inertia, pin.SE3.Identity())
+    pm.gravity = plant.pin_model.gravity
+    data = pm.createData()
+    for _ in range(5):
+        q, qd = random_state(model, rng)
+        M = np.array(pin.crba(pm, data, q))
+        assert _rel(np.triu(M), np.triu(plant.mass_matrix(q))) < 1e-14
+        tau = pin.rnea(pm, data, q, qd, np.zeros(6))  # h + g
+        assert _rel(tau, plant.bias_forces(q, qd) + plant.gravity_torques(q)) < 1e-14
+
+
+# -- memory guard ------------------------------------------------------------------------------
+def test_memory_estimate_covers_createdata():
+    """The n^3 estimate is above what createData really takes (RSS growth, Linux)."""
+    statm = Path("/proc/self/statm")
+    if not statm.exists():
+        pytest.skip("needs /proc/self/statm (Linux) to measure resident memory")
+    n = 150
+    pm, _ = build_model(chain(n))
+    page = 4096
+
+    def rss() -> int:
+        return int(statm.read_text().split()[1]) * page
+
+    before = rss()
+    data = pm.createData()
+    grown = rss() - before
+    assert grown > 0.1 * estimate_data_bytes(n)  # the estimate is not absurdly high either
+    assert grown < estimate_data_bytes(n)
+    del data
+
+
+def test_memory_guard_refuses_and_warns():
+    with pytest.raises(PinocchioMemoryError, match=r"robot 'big' has 400 joints.*GB"):
+        check_memory("big", 400, available=10**9)
+    with pytest.warns(PinocchioMemoryWarning, match="400 joints"):
+        check_memory("big", 400, available=int(2 * estimate_data_bytes(400)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_memory("small", 6, available=10**9)
+
+
+def test_plant_refuses_before_allocating(monkeypatch):
+    import backends.pinocchio_backend as pb
+
+    monkeypatch.setattr(pb, "_available_memory", lambda: 10**6)
+
+    def no_data(self):  # pragma: no cover - must not be reached
+        raise AssertionError("createData called")
+
+    monkeypatch.setattr(pin.Model, "createData", no_data)
+    with pytest.raises(PinocchioMemoryError, match=r"'chain300' has 300 joints"):
+        PinocchioPlant(chain(300))
+    # the CLI turns UnsupportedModel into a one-line error with exit code 2
+    from backends import UnsupportedModel
+
+    assert issubclass(PinocchioMemoryError, UnsupportedModel)
+    assert issubclass(PinocchioMemoryError, MemoryError)
+
+
+def test_bias_forces_restore_gravity(damped, rng):
+    model, plant, _ = damped
+    q, qd = random_state(model, rng)
+    g1 = plant.gravity_torques(q)
+    plant.bias_forces(q, qd)
+    np.testing.assert_array_equal(plant.gravity_torques(q), g1)
+    np.testing.assert_array_equal(plant.pin_model.gravity.linear, model.gravity)
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        ((np.zeros(3), np.zeros(7), np.zeros(7)), r"q must have shape \(7,\)"),
+        ((np.zeros(7), np.zeros(8), np.zeros(7)), r"qd must have shape"),
+        ((np.zeros(7), np.zeros(7), [np.inf] * 7), "non-finite value in tau"),
+        ((["a"] * 7, np.zeros(7), np.zeros(7)), "q must be 7 numbers"),
+    ],
+)
+def test_bad_input(damped, args, match):
+    _, plant, _ = damped
+    with pytest.raises(ValueError, match=match):
+        plant.forward_dynamics(*args)
+
+
+def test_model_is_built_directly():
+    """One pinocchio joint per denoc joint at Joint.origin, the ee frame at RobotModel.ee."""
+    model = random_robot(5, 2)
+    pm, fid = build_model(model)
+    assert pm.njoints == model.dof + 1 and pm.nq == pm.nv == model.dof
+    for i, joint in enumerate(model.joints, start=1):
+        np.testing.assert_array_equal(pm.jointPlacements[i].homogeneous, joint.origin)
+    assert pm.frames[fid].name == "ee" and pm.frames[fid].parentJoint == model.dof
+    np.testing.assert_array_equal(pm.frames[fid].placement.homogeneous, model.ee)
+    np.testing.assert_array_equal(pm.gravity.linear, model.gravity)
