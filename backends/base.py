@@ -62,5 +62,22 @@ class Plant(ABC):
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """(6, n), angular rows first."""
 
+    def _vec(self, x, what: str) -> np.ndarray:
+        """``x`` as a float64 array of shape (dof,); ValueError naming ``what`` otherwise.
+
+        Checked once per call at the plant boundary: engines would otherwise read a wrong
+        length out of bounds (or segfault) and propagate a NaN silently.
+        """
+        try:
+            a = np.asarray(x, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.name}: {what} must be {self.dof} numbers") from None
+        if a.shape != (self.dof,):
+            raise ValueError(f"{self.name}: {what} must have shape ({self.dof},), got {a.shape}")
+        # a finite sum implies finite entries; the full check runs only when it is not
+        if not np.isfinite(a.sum()) and not np.all(np.isfinite(a)):
+            raise ValueError(f"{self.name}: non-finite value in {what}")
+        return a
+
     def describe(self) -> str:
         return f"{self.name} ({self.engine} {self.engine_version})"

@@ -46,17 +46,6 @@ class MujocoPlant(Plant):
         self.adjustments: tuple[str, ...] = inertia_adjustments(model)
         self._M = np.zeros((self.dof, self.dof))
 
-    def _vec(self, x, what: str) -> np.ndarray:
-        try:
-            a = np.asarray(x, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"{self.name}: {what} must be {self.dof} numbers") from None
-        if a.shape != (self.dof,):
-            raise ValueError(f"{self.name}: {what} must have shape ({self.dof},), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"{self.name}: non-finite value in {what}")
-        return a
-
     def _state(self, q, qd=None) -> None:
         d = self.mj_data
         d.qpos[:] = self._vec(q, "q")

@@ -165,17 +165,6 @@ class PinocchioPlant(Plant):
         self._gravity = pin.Motion(self.pin_model.gravity)
         self._zero = np.zeros(self.dof)
 
-    def _vec(self, x, what: str) -> np.ndarray:
-        try:
-            a = np.asarray(x, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"{self.name}: {what} must be {self.dof} numbers") from None
-        if a.shape != (self.dof,):
-            raise ValueError(f"{self.name}: {what} must have shape ({self.dof},), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"{self.name}: non-finite value in {what}")
-        return a
-
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
         """qdd (n,) from ``M qdd + h + g + damping qd = tau`` (ABA on ``tau - damping qd``)."""
         q, qd, tau = self._vec(q, "q"), self._vec(qd, "qd"), self._vec(tau, "tau")

@@ -228,15 +228,7 @@ class PybulletPlant(Plant):
         """(n,) finite numbers as a list of Python floats (pybullet crashes on numpy arrays)."""
         if self.closed:
             raise RuntimeError(f"pybullet plant of robot '{self.model.name}' is closed")
-        try:
-            a = np.asarray(x, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"{what} must be {self.dof} numbers") from None
-        if a.shape != (self.dof,):
-            raise ValueError(f"{what} must have shape ({self.dof},), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"non-finite value in {what}")
-        return a.tolist()
+        return self._vec(x, what).tolist()
 
     def _id(self, q: list[float], qd: list[float], gravity: bool) -> np.ndarray:
         c = self.client
