@@ -1,0 +1,97 @@
+"""denoc-bench gate DIR: fail (exit 1) when a backend disagrees with denoc beyond tolerance."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rich.console import Console
+
+HELP = (
+    "check a matrix output directory: exit 1 when any run failed or any backend deviates from "
+    "the reference (denoc) beyond the tolerance profile"
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("dir", metavar="DIR", help="output directory of `denoc-bench matrix`")
+    add_tolerance_argument(p)
+
+
+def add_tolerance_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--tolerances",
+        metavar="FILE",
+        help="TOML file overriding the default tolerance profile (see docs/reports.md)",
+    )
+
+
+def load_profile_or_exit(path: str | None, err: Console):
+    """The profile, or None after printing FILE: FIELD: PROBLEM (the caller exits 2)."""
+    from ..gate import ToleranceError, load_profile
+
+    try:
+        return load_profile(path)
+    except ToleranceError as exc:
+        err.print(f"denoc-bench: error: bad tolerance file: {exc}", markup=False)
+        return None
+
+
+def report_gate(summary, profile, con: Console) -> int:
+    """Print the gate's verdict and every failure; returns 0 (pass) or 1 (fail)."""
+    from ..gate import evaluate, failures
+
+    checks = evaluate(summary, profile)
+    bad = failures(checks)
+    n_runs = len(summary)
+    if not checks:
+        con.print("gate: FAIL: no run to check", markup=False)
+        return 1
+    if not bad:
+        n = sum(1 for c in checks if c.quantity != "status")
+        con.print(f"gate: PASS: {n_runs} runs ok, {n} deviations within tolerance", markup=False)
+        return 0
+    con.print(f"gate: FAIL: {len(bad)} check(s) failed over {n_runs} runs", markup=False)
+    for c in bad:
+        con.print(f"  FAIL {c.scenario} / {c.backend} / {c.quantity}: {c.message}", markup=False)
+    return 1
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..matrix import load_records, read_summary, write_summary
+
+    con = Console(highlight=False, soft_wrap=True)
+    err = Console(stderr=True, highlight=False, soft_wrap=True)
+    out = Path(args.dir)
+    if not out.is_dir():
+        err.print(f"denoc-bench gate: error: {out}: no such directory", markup=False)
+        return 2
+    profile = load_profile_or_exit(args.tolerances, err)
+    if profile is None:
+        return 2
+    try:
+        summary = read_summary(out)
+    except FileNotFoundError:
+        records = load_records(out)
+        if not records:
+            err.print(
+                f"denoc-bench gate: error: {out}: no summary.csv and no run records; "
+                "run `denoc-bench matrix --out DIR` first",
+                markup=False,
+            )
+            return 2
+        summary = write_summary(out, records)
+    except ValueError as exc:
+        err.print(
+            f"denoc-bench gate: error: {out / 'summary.csv'}: unreadable: {exc}", markup=False
+        )
+        return 2
+    missing = [c for c in ("scenario", "backend", "status") if c not in summary.columns]
+    if missing:
+        err.print(
+            f"denoc-bench gate: error: {out / 'summary.csv'}: missing column(s) "
+            f"{', '.join(missing)}",
+            markup=False,
+        )
+        return 2
+    return report_gate(summary, profile, con)

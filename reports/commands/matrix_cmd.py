@@ -1,0 +1,200 @@
+"""denoc-bench matrix: every scenario on every available backend, then the report (and gate)."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    SpinnerColumn,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from .gate_cmd import add_tolerance_argument, load_profile_or_exit, report_gate
+
+HELP = (
+    "run every scenario on every available backend (filters narrow it), write the CSVs, "
+    "summary.csv, figures and report.html; resumes an interrupted matrix"
+)
+
+
+def _positive_int(s: str) -> int:
+    try:
+        v = int(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {s!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
+    return v
+
+
+def _positive_float(s: str) -> float:
+    try:
+        v = float(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of seconds, got {s!r}") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {v}")
+    return v
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--robot",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="only scenarios of this robot (repeatable; 'kuka' matches kuka_kr5_arc)",
+    )
+    p.add_argument(
+        "--controller",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="only scenarios of this controller (repeatable)",
+    )
+    p.add_argument(
+        "--backend",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="only this backend (repeatable; denoc, the reference, is always run)",
+    )
+    p.add_argument(
+        "--scenario",
+        action="append",
+        default=[],
+        metavar="NAME_OR_FILE",
+        help="a library scenario name or a scenario file (repeatable; default: the library)",
+    )
+    p.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="runs in parallel worker processes (default 1)",
+    )
+    p.add_argument("--out", default="out", metavar="DIR", help="output directory (default out)")
+    p.add_argument(
+        "--rerun", action="store_true", help="run again the runs already finished in DIR"
+    )
+    p.add_argument(
+        "--gate",
+        action="store_true",
+        help="then apply the agreement gate to DIR (exit 1 when it fails)",
+    )
+    add_tolerance_argument(p)
+    p.add_argument(
+        "--timeout",
+        type=_positive_float,
+        default=None,
+        metavar="S",
+        help="wall-clock limit of one run in seconds (default: the scenario's own, else 600); "
+        "a worker still busy a minute past it is killed",
+    )
+    p.add_argument(
+        "--dask-scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="send the runs to an existing Dask distributed scheduler (e.g. tcp://host:8786)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..executors import DaskExecutor, LocalExecutor
+    from ..matrix import MatrixError, plan_matrix, run_matrix, select_backends, select_scenarios
+    from .report_cmd import build_all
+
+    con = Console(highlight=False, soft_wrap=True)
+    err = Console(stderr=True, highlight=False, soft_wrap=True)
+    profile = load_profile_or_exit(args.tolerances, err)
+    if profile is None:
+        return 2
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        err.print(f"denoc-bench matrix: error: --out {out}: not a directory", markup=False)
+        return 2
+    try:
+        scenarios = select_scenarios(args.scenario, args.robot, args.controller)
+        backends = select_backends(args.backend)
+        plan = plan_matrix(out, scenarios, backends, rerun=args.rerun, timeout_s=args.timeout)
+    except MatrixError as exc:
+        err.print(f"denoc-bench matrix: error: {exc}", markup=False)
+        return 2
+    if plan.added_reference:
+        con.print("note: denoc, the reference of every deviation, is run too", markup=False)
+    n_total = len(plan.tasks) + len(plan.skipped)
+    runs_backends = sorted({t.backend for t in plan.tasks + plan.skipped})
+    con.print(
+        f"matrix: {len({t.scenario for t in plan.tasks + plan.skipped})} scenarios x "
+        f"{len(runs_backends)} backends ({', '.join(runs_backends)}) = {n_total} runs; "
+        f"{len(plan.skipped)} finished before (skipped; --rerun redoes them), "
+        f"{len(plan.tasks)} to run",
+        markup=False,
+    )
+    if args.dask_scheduler:
+        try:
+            executor = DaskExecutor(args.dask_scheduler)
+        except ConnectionError as exc:
+            err.print(f"denoc-bench matrix: error: --dask-scheduler: {exc}", markup=False)
+            return 2
+    else:
+        executor = LocalExecutor(args.jobs)
+    t0 = time.perf_counter()
+    n_bad = 0
+    if plan.tasks:
+        con.print(f"running on {executor.description}", markup=False)
+        with Progress(
+            SpinnerColumn(),
+            TextColumn("[progress.description]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("runs"),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=con,
+        ) as progress:
+            bar = progress.add_task("matrix", total=len(plan.tasks))
+
+            def on_result(task, rec) -> None:
+                nonlocal n_bad
+                st = rec.get("status")
+                wall = (rec.get("stats") or {}).get("wall_s")
+                wall_txt = f"{float(wall):7.1f} s" if isinstance(wall, int | float) else ""
+                if st == "ok":
+                    progress.console.print(
+                        f"  ok     {task.scenario:<22} {task.backend:<10} {wall_txt}", markup=False
+                    )
+                else:
+                    n_bad += 1
+                    progress.console.print(
+                        f"  {st:<6} {task.scenario:<22} {task.backend:<10} {wall_txt} "
+                        f"{rec.get('reason', '')}",
+                        markup=False,
+                    )
+                progress.advance(bar)
+
+            run_matrix(out, plan, executor, on_result)
+    else:
+        executor.close()
+    elapsed = time.perf_counter() - t0
+    path = build_all(out, profile)
+    if n_bad:
+        con.print(
+            f"{n_bad} run(s) did not finish ok; their reasons are in the report", markup=False
+        )
+    con.print(f"matrix: {len(plan.tasks)} runs in {elapsed:.1f} s wall", markup=False)
+    con.print(f"report: {path.resolve()}", markup=False)
+    if args.gate:
+        from ..matrix import read_summary
+
+        return report_gate(read_summary(out), profile, con)
+    return 0

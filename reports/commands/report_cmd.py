@@ -1,0 +1,53 @@
+"""denoc-bench report DIR: rebuild summary.csv, the figures and report.html from the runs."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rich.console import Console
+
+from .gate_cmd import add_tolerance_argument, load_profile_or_exit
+
+HELP = "rebuild DIR/summary.csv, DIR/figures/*.png and DIR/report.html from the run records"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("dir", metavar="DIR", help="output directory of `denoc-bench matrix`")
+    add_tolerance_argument(p)
+
+
+def build_all(out: Path, profile) -> Path:
+    """summary.csv, figures and report.html of ``out``; returns the report's path."""
+    from ..figures import write_figures
+    from ..html import write_report
+    from ..matrix import load_records, write_summary
+
+    records = load_records(out)
+    summary = write_summary(out, records)
+    write_figures(out, records)
+    return write_report(out, summary, records, profile)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..matrix import load_records
+
+    con = Console(highlight=False, soft_wrap=True)
+    err = Console(stderr=True, highlight=False, soft_wrap=True)
+    out = Path(args.dir)
+    if not out.is_dir():
+        err.print(f"denoc-bench report: error: {out}: no such directory", markup=False)
+        return 2
+    profile = load_profile_or_exit(args.tolerances, err)
+    if profile is None:
+        return 2
+    if not load_records(out):
+        err.print(
+            f"denoc-bench report: error: {out}: no run records (DIR/<scenario>/<backend>.json); "
+            "run `denoc-bench matrix --out DIR` first",
+            markup=False,
+        )
+        return 2
+    path = build_all(out, profile)
+    con.print(f"report: {path}", markup=False)
+    return 0

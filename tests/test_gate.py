@@ -1,0 +1,186 @@
+"""The agreement gate: tolerance profiles (data, overridable), verdicts, exit codes 0/1/2.
+
+Unit tests of the verdict use hand-made summaries whose deviations are chosen here; the CLI tests
+run `denoc-bench gate` on a small real matrix (rp-stiffness on denoc and pinocchio).
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from reports.gate import ToleranceError, evaluate, failures, load_profile, parse_profile
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "reports.cli", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+#: the small matrix shared by the test modules of the reports (built once per session)
+SHARED = ["--scenario", "rp-stiffness", "--scenario", "rp-admittance", "--backend", "denoc",
+          "--backend", "pinocchio"]  # fmt: skip
+
+
+def shared_matrix(tmp_path_factory) -> Path:
+    """rp-stiffness and rp-admittance on denoc and pinocchio, run once per test session through
+    the CLI (test_matrix, test_gate and test_report_html share it; never modify it: copy)."""
+    out = tmp_path_factory.getbasetemp() / "shared-small-matrix"
+    if not (out / "report.html").is_file():
+        res = cli("matrix", *SHARED, "--out", str(out), "--jobs", "2")
+        assert res.returncode == 0, res.stdout + res.stderr
+    return out
+
+
+@pytest.fixture(scope="module")
+def matrix_dir(tmp_path_factory) -> Path:
+    return shared_matrix(tmp_path_factory)
+
+
+def _summary(rows: list[dict]) -> pd.DataFrame:
+    base = {"reason": "", "dev_q_max": 0.0, "dev_ee_max": 0.0, "dev_f_max": 0.0}
+    return pd.DataFrame([{**base, **r} for r in rows])
+
+
+# ---------------------------------------------------------------------------------------------
+# profile
+
+
+def test_default_profile_bounds_the_issue_quantities():
+    p = load_profile()
+    for q in ("dev_q_max", "dev_ee_max", "dev_f_max"):
+        assert q in p.default and p.default[q] > 0
+    # the scenarios issue's expectation at rtol 1e-8: ~1e-6 m on the EE, ~1e-2 N on the force
+    assert p.default["dev_ee_max"] <= 1e-6
+    assert p.default["dev_f_max"] <= 1e-2
+
+
+def test_the_most_specific_level_wins():
+    p = parse_profile(
+        {
+            "default": {"dev_f_max": 1.0},
+            "backend": {"mujoco": {"dev_f_max": 2.0}},
+            "scenario": {"s1": {"dev_f_max": 3.0, "backend": {"mujoco": {"dev_f_max": 4.0}}}},
+        }
+    )
+    assert p.bounds("s0", "pinocchio")["dev_f_max"] == 1.0
+    assert p.bounds("s0", "mujoco")["dev_f_max"] == 2.0
+    assert p.bounds("s1", "pinocchio")["dev_f_max"] == 3.0
+    assert p.bounds("s1", "mujoco")["dev_f_max"] == 4.0
+
+
+def test_a_user_file_overrides_only_what_it_names(tmp_path):
+    f = tmp_path / "tol.toml"
+    f.write_text("[default]\ndev_f_max = 0.5\n")
+    base, p = load_profile(), load_profile(f)
+    assert p.default["dev_f_max"] == 0.5
+    assert p.default["dev_ee_max"] == base.default["dev_ee_max"]
+
+
+@pytest.mark.parametrize(
+    ("text", "field", "problem"),
+    [
+        ("[default]\ndev_nothing = 1.0\n", "default.dev_nothing", "unknown quantity"),
+        ("[default]\ndev_f_max = -1.0\n", "default.dev_f_max", "non-negative"),
+        ("[default]\ndev_f_max = 'big'\n", "default.dev_f_max", "must be a number"),
+        ("[default]\ndev_f_max = true\n", "default.dev_f_max", "must be a number"),
+        ("[default]\ndev_f_max = nan\n", "default.dev_f_max", "non-negative"),
+        ("[defaults]\ndev_f_max = 1.0\n", "defaults", "unknown section"),
+        ("[backend]\nmujoco = 1.0\n", "backend.mujoco", "must be a table"),
+        ("[default\ndev_f_max = 1.0\n", "(syntax)", "not valid TOML"),
+    ],
+)
+def test_bad_tolerance_files_name_file_field_problem(tmp_path, text, field, problem):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    with pytest.raises(ToleranceError) as ei:
+        load_profile(f)
+    msg = str(ei.value)
+    assert msg.startswith(str(f)) and field in msg and problem in msg
+
+
+# ---------------------------------------------------------------------------------------------
+# verdicts
+
+
+def test_verdicts_on_a_hand_made_summary():
+    p = parse_profile({"default": {"dev_ee_max": 1e-6, "dev_f_max": 1e-2}})
+    s = _summary(
+        [
+            {"scenario": "a", "backend": "denoc", "status": "ok"},
+            {"scenario": "a", "backend": "mujoco", "status": "ok", "dev_ee_max": 1e-6},
+            {"scenario": "a", "backend": "pybullet", "status": "ok", "dev_f_max": 0.03},
+            {"scenario": "a", "backend": "pinocchio", "status": "diverged", "reason": "runaway"},
+            {"scenario": "b", "backend": "mujoco", "status": "ok", "dev_ee_max": math.nan},
+        ]
+    )
+    bad = failures(evaluate(s, p))
+    got = {(c.scenario, c.backend, c.quantity) for c in bad}
+    # a bound is inclusive; 0.03 N is 3x 1e-2; a non-ok run fails; a missing deviation fails
+    assert got == {
+        ("a", "pybullet", "dev_f_max"),
+        ("a", "pinocchio", "status"),
+        ("b", "mujoco", "dev_ee_max"),
+    }
+    msg = next(c.message for c in bad if c.backend == "pybullet")
+    assert "0.03" in msg and "0.01" in msg and "3x" in msg
+    assert "runaway" in next(c.message for c in bad if c.quantity == "status")
+
+
+# ---------------------------------------------------------------------------------------------
+# CLI
+
+
+def test_gate_passes_on_a_real_matrix(matrix_dir):
+    res = cli("gate", str(matrix_dir))
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "gate: PASS" in res.stdout
+
+
+def test_a_tightened_file_fails_and_names_scenario_backend_quantity(matrix_dir, tmp_path):
+    s = pd.read_csv(matrix_dir / "summary.csv")
+    observed = float(s.loc[s["backend"] == "pinocchio", "dev_f_max"].min())
+    # two different engines never agree to the last bit over a whole run with contact
+    assert observed > 0
+    tight = tmp_path / "tight.toml"
+    tight.write_text(f"[backend.pinocchio]\ndev_f_max = {observed / 2!r}\n")
+    res = cli("gate", str(matrix_dir), "--tolerances", str(tight))
+    assert res.returncode == 1, res.stdout + res.stderr
+    line = next(ln for ln in res.stdout.splitlines() if "FAIL rp-stiffness" in ln)
+    assert "rp-stiffness / pinocchio / dev_f_max" in line and "exceeds" in line
+    # matrix --gate gives the same verdict (it resumes: nothing is run again)
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(matrix_dir, copy)
+    res = cli("matrix", "--scenario", "rp-stiffness", "--backend", "pinocchio", "--out",
+              str(copy), "--gate", "--tolerances", str(tight))  # fmt: skip
+    assert res.returncode == 1
+    assert "0 to run" in res.stdout
+    assert "rp-stiffness / pinocchio / dev_f_max" in res.stdout
+
+
+def test_a_bad_tolerance_file_exits_2(matrix_dir, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[default]\ndev_f_max = 'tight'\n")
+    for args in (("gate", str(matrix_dir)), ("matrix", "--out", str(matrix_dir), "--gate")):
+        res = cli(*args, "--tolerances", str(bad))
+        assert res.returncode == 2, res.stdout + res.stderr
+        assert "Traceback" not in res.stderr
+        assert str(bad) in res.stderr and "default.dev_f_max" in res.stderr
+
+
+def test_gate_help_exits_0():
+    assert cli("gate", "--help").returncode == 0
