@@ -342,6 +342,7 @@ def build_html(out: Path, summary, records: list[dict], profile: Profile) -> str
     import plotly.offline
 
     from .matrix import load_trajectory
+    from .speed import speed_section
 
     backends = _backend_order(summary)
     colors = {b: PALETTE[i % len(PALETTE)] for i, b in enumerate(backends)}
@@ -427,6 +428,8 @@ values (rad or m), ee end-effector position (m), f contact force (N). Tolerance 
 {agree}
 <h2>CPU time (paper's Table 2)</h2>
 {cpu_table(summary, backends)}
+<h2>Speed</h2>
+{speed_section(out, summary, backends, colors)}
 <h2>Paper versus ours</h2>
 {paper_table(summary, backends, trajectories)}
 <h2>Failures and warnings</h2>
