@@ -124,10 +124,11 @@ def test_report_renders_in_a_browser(report_dir, browser):
         "Array.from(document.querySelectorAll('.js-plotly-plot'))"
         ".filter(d => d.querySelector('svg.main-svg')).length"
     )
-    assert n == 2 and drawn == 2  # one figure per scenario
-    # every backend is overlaid: each figure has traces of both (legend entries)
+    # the speed section's CPU-time figure, then one figure per scenario
+    assert n == 3 and drawn == 3
+    # every backend is overlaid: each scenario figure has traces of both (legend entries)
     legend = page.evaluate(
-        "Array.from(document.querySelectorAll('.js-plotly-plot')[0]"
+        "Array.from(document.querySelectorAll('.js-plotly-plot')[1]"
         ".querySelectorAll('.legendtext')).map(e => e.textContent)"
     )
     assert set(legend) == {"denoc", "pinocchio"}
