@@ -13,15 +13,13 @@ import os
 import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
+from cli_helpers import ROOT, SHARED, cli, shared_matrix
 
 from reports.executors import LocalExecutor, RunTask, base_record, execute_task
-
-ROOT = Path(__file__).resolve().parents[1]
 
 #: summary.csv's leading columns, in this order (issue 5's contract)
 SUMMARY_CONTRACT = [
@@ -31,32 +29,6 @@ SUMMARY_CONTRACT = [
     "dev_q_max", "dev_q_rms", "dev_ee_max", "dev_ee_rms", "dev_f_max", "dev_f_rms",
 ]  # fmt: skip
 PAPER_CONTRACT = ["paper_contact_t", "paper_peak_force", "paper_final_force"]
-
-
-def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    """`denoc-bench ARGS` in a fresh interpreter (as a user runs it)."""
-    return subprocess.run(
-        [sys.executable, "-m", "reports.cli", *args],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
-
-
-#: the small matrix shared by the test modules of the reports (built once per session)
-SHARED = ["--scenario", "rp-stiffness", "--scenario", "rp-admittance", "--backend", "denoc",
-          "--backend", "pinocchio"]  # fmt: skip
-
-
-def shared_matrix(tmp_path_factory) -> Path:
-    """rp-stiffness and rp-admittance on denoc and pinocchio, run once per test session through
-    the CLI (test_matrix, test_gate and test_report_html share it; never modify it: copy)."""
-    out = tmp_path_factory.getbasetemp() / "shared-small-matrix"
-    if not (out / "report.html").is_file():
-        res = cli("matrix", *SHARED, "--out", str(out), "--jobs", "2")
-        assert res.returncode == 0, res.stdout + res.stderr
-    return out
 
 
 @pytest.fixture(scope="module")

@@ -9,13 +9,11 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from cli_helpers import cli, shared_matrix
 
-ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = [
     "--headless",
@@ -27,31 +25,6 @@ CHROMIUM_ARGS = [
     "--no-first-run",
 ]
 EVIL = "<script>window.__pwned = 1</script><img src=x onerror='window.__pwned=2'>"
-
-
-def cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "reports.cli", *args],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-
-
-#: the small matrix shared by the test modules of the reports (built once per session)
-SHARED = ["--scenario", "rp-stiffness", "--scenario", "rp-admittance", "--backend", "denoc",
-          "--backend", "pinocchio"]  # fmt: skip
-
-
-def shared_matrix(tmp_path_factory) -> Path:
-    """rp-stiffness and rp-admittance on denoc and pinocchio, run once per test session through
-    the CLI (test_matrix, test_gate and test_report_html share it; never modify it: copy)."""
-    out = tmp_path_factory.getbasetemp() / "shared-small-matrix"
-    if not (out / "report.html").is_file():
-        res = cli("matrix", *SHARED, "--out", str(out), "--jobs", "2")
-        assert res.returncode == 0, res.stdout + res.stderr
-    return out
 
 
 @pytest.fixture(scope="module")
