@@ -1,64 +1,103 @@
 """Generalized inertia matrix by the composite recursion (eq 9-10):
-M~_i = M_i + B_{i+1,i}^T M~_{i+1} B_{i+1,i},  i_ij = p_i^T M~_i B_ij p_j (i >= j)."""
+M~_i = M_i + B_{i+1,i}^T M~_{i+1} B_{i+1,i},  i_ij = p_i^T M~_i B_ij p_j (i >= j).
+
+The backward recursion keeps M~_{i+1} in registers (21 unique entries) and stores only the
+wrench M~_i p_i; the off-diagonal entries then shift that wrench inboard joint by joint
+(B_ij = B_{i,i-1} ... B_{j+1,j}).
+"""
 
 from __future__ import annotations
 
 from numba import njit
 
-from .kinematics import cross
-from .layout import P_ARM, P_TYPE, W_E, W_M, W_O
-from .spatial import congruence_add, set_link_inertia
+from .kinematics import JIT, cross
+from .layout import P_ARM, P_TYPE, W_A, W_E, W_MP
+from .spatial import add_link_inertia, shift_inertia
 
 
-@njit(cache=True)
+@njit(**JIT)
 def mass_matrix(S, out):
     """out (n, n): the GIM incl. armature.  S must hold forward_kinematics(with_inertia)."""
-    P = S
-    W = S
     n = S.shape[0] - 1
-    for i in range(n):
-        set_link_inertia(S, i)
-    for i in range(n - 1, 0, -1):
-        congruence_add(
-            S,
-            i,
-            i - 1,
-            W[i, W_O] - W[i - 1, W_O],
-            W[i, W_O + 1] - W[i - 1, W_O + 1],
-            W[i, W_O + 2] - W[i - 1, W_O + 2],
-        )
-    for i in range(n):
-        ex = W[i, W_E]
-        ey = W[i, W_E + 1]
-        ez = W[i, W_E + 2]
-        col = 0 if P[i, P_TYPE] == 0.0 else 3
-        # F = M~_i p_i: the wrench, about O_i, that a unit rate of joint i asks of the subtree
-        nx = W[i, W_M + 0 + col] * ex + W[i, W_M + 1 + col] * ey + W[i, W_M + 2 + col] * ez
-        ny = W[i, W_M + 6 + col] * ex + W[i, W_M + 7 + col] * ey + W[i, W_M + 8 + col] * ez
-        nz = W[i, W_M + 12 + col] * ex + W[i, W_M + 13 + col] * ey + W[i, W_M + 14 + col] * ez
-        fx = W[i, W_M + 18 + col] * ex + W[i, W_M + 19 + col] * ey + W[i, W_M + 20 + col] * ez
-        fy = W[i, W_M + 24 + col] * ex + W[i, W_M + 25 + col] * ey + W[i, W_M + 26 + col] * ez
-        fz = W[i, W_M + 30 + col] * ex + W[i, W_M + 31 + col] * ey + W[i, W_M + 32 + col] * ez
-        if col == 0:
-            out[i, i] = nx * ex + ny * ey + nz * ez + P[i, P_ARM]
+    a00 = a01 = a02 = a11 = a12 = a22 = 0.0
+    b00 = b01 = b02 = b10 = b11 = b12 = b20 = b21 = b22 = 0.0
+    c00 = c01 = c02 = c11 = c12 = c22 = 0.0
+    ax = ay = az = 0.0  # a_{i+1} = O_{i+1} - O_i
+    for i in range(n - 1, -1, -1):
+        row = S[i]
+        (
+            a00, a01, a02, a11, a12, a22,
+            b00, b01, b02, b10, b11, b12, b20, b21, b22,
+            c00, c01, c02, c11, c12, c22,
+        ) = shift_inertia(
+            ax, ay, az,
+            a00, a01, a02, a11, a12, a22,
+            b00, b01, b02, b10, b11, b12, b20, b21, b22,
+            c00, c01, c02, c11, c12, c22,
+        )  # fmt: skip
+        (
+            a00, a01, a02, a11, a12, a22,
+            b00, b01, b02, b10, b11, b12, b20, b21, b22,
+            c00, c01, c02, c11, c12, c22,
+        ) = add_link_inertia(
+            row,
+            a00, a01, a02, a11, a12, a22,
+            b00, b01, b02, b10, b11, b12, b20, b21, b22,
+            c00, c01, c02, c11, c12, c22,
+        )  # fmt: skip
+        ex = row[W_E]
+        ey = row[W_E + 1]
+        ez = row[W_E + 2]
+        # M~_i p_i: the wrench, about O_i, that a unit rate of joint i asks of the subtree
+        if row[P_TYPE] == 0.0:
+            nx = a00 * ex + a01 * ey + a02 * ez
+            ny = a01 * ex + a11 * ey + a12 * ez
+            nz = a02 * ex + a12 * ey + a22 * ez
+            fx = b00 * ex + b10 * ey + b20 * ez
+            fy = b01 * ex + b11 * ey + b21 * ez
+            fz = b02 * ex + b12 * ey + b22 * ez
+            out[i, i] = (nx * ex + ny * ey + nz * ez) + row[P_ARM]
         else:
-            out[i, i] = fx * ex + fy * ey + fz * ez + P[i, P_ARM]
+            nx = b00 * ex + b01 * ey + b02 * ez
+            ny = b10 * ex + b11 * ey + b12 * ez
+            nz = b20 * ex + b21 * ey + b22 * ez
+            fx = c00 * ex + c01 * ey + c02 * ez
+            fy = c01 * ex + c11 * ey + c12 * ez
+            fz = c02 * ex + c12 * ey + c22 * ez
+            out[i, i] = (fx * ex + fy * ey + fz * ez) + row[P_ARM]
+        row[W_MP] = nx
+        row[W_MP + 1] = ny
+        row[W_MP + 2] = nz
+        row[W_MP + 3] = fx
+        row[W_MP + 4] = fy
+        row[W_MP + 5] = fz
+        ax = row[W_A]
+        ay = row[W_A + 1]
+        az = row[W_A + 2]
+    for i in range(1, n):
+        row = S[i]
+        nx = row[W_MP]
+        ny = row[W_MP + 1]
+        nz = row[W_MP + 2]
+        fx = row[W_MP + 3]
+        fy = row[W_MP + 4]
+        fz = row[W_MP + 5]
+        ax = row[W_A]
+        ay = row[W_A + 1]
+        az = row[W_A + 2]
         for j in range(i - 1, -1, -1):
+            rj = S[j]
             # B_{j+1,j}^T: shift the moment from O_{j+1} to O_j
-            mx, my, mz = cross(
-                W[j + 1, W_O] - W[j, W_O],
-                W[j + 1, W_O + 1] - W[j, W_O + 1],
-                W[j + 1, W_O + 2] - W[j, W_O + 2],
-                fx,
-                fy,
-                fz,
-            )
+            mx, my, mz = cross(ax, ay, az, fx, fy, fz)
             nx += mx
             ny += my
             nz += mz
-            if P[j, P_TYPE] == 0.0:
-                v = nx * W[j, W_E] + ny * W[j, W_E + 1] + nz * W[j, W_E + 2]
+            if rj[P_TYPE] == 0.0:
+                v = nx * rj[W_E] + ny * rj[W_E + 1] + nz * rj[W_E + 2]
             else:
-                v = fx * W[j, W_E] + fy * W[j, W_E + 1] + fz * W[j, W_E + 2]
+                v = fx * rj[W_E] + fy * rj[W_E + 1] + fz * rj[W_E + 2]
             out[i, j] = v
             out[j, i] = v
+            ax = rj[W_A]
+            ay = rj[W_A + 1]
+            az = rj[W_A + 2]

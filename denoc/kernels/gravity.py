@@ -5,15 +5,16 @@ from __future__ import annotations
 
 from numba import njit
 
-from .kinematics import cross
+from .kinematics import JIT, cross
 from .layout import G_GRAV, P_MASS, P_TYPE, W_C, W_E, W_O
 
 
-@njit(cache=True)
+@njit(**JIT)
 def gravity_torques(S, out):
-    """out (n,): joint torques that balance gravity, so that M qdd + h + g = tau."""
-    P = S
-    W = S
+    """out (n,): joint torques that balance gravity, so that M qdd + h + g = tau.
+
+    S must hold forward_kinematics (either flag).
+    """
     n = S.shape[0] - 1
     G = S[n]
     gx = G[G_GRAV]
@@ -22,18 +23,19 @@ def gravity_torques(S, out):
     sm = 0.0  # sum of masses outboard of joint i
     sx = sy = sz = 0.0  # sum of m_j c_j
     for i in range(n - 1, -1, -1):
-        m = P[i, P_MASS]
-        ox = W[i, W_O]
-        oy = W[i, W_O + 1]
-        oz = W[i, W_O + 2]
+        row = S[i]
+        m = row[P_MASS]
+        ox = row[W_O]
+        oy = row[W_O + 1]
+        oz = row[W_O + 2]
         sm += m
-        sx += m * (ox + W[i, W_C])
-        sy += m * (oy + W[i, W_C + 1])
-        sz += m * (oz + W[i, W_C + 2])
-        ex = W[i, W_E]
-        ey = W[i, W_E + 1]
-        ez = W[i, W_E + 2]
-        if P[i, P_TYPE] == 0.0:
+        sx += m * (ox + row[W_C])
+        sy += m * (oy + row[W_C + 1])
+        sz += m * (oz + row[W_C + 2])
+        ex = row[W_E]
+        ey = row[W_E + 1]
+        ez = row[W_E + 2]
+        if row[P_TYPE] == 0.0:
             tx, ty, tz = cross(sx - sm * ox, sy - sm * oy, sz - sm * oz, gx, gy, gz)
             out[i] = -(tx * ex + ty * ey + tz * ez)
         else:

@@ -5,24 +5,24 @@ from __future__ import annotations
 
 from numba import njit
 
-from .kinematics import cross
+from .kinematics import JIT, cross
 from .layout import P_TYPE, W_E, W_O
 
 
-@njit(cache=True)
+@njit(**JIT)
 def jacobian(S, pex, pey, pez, out):
-    """out (6, n).  (pex, pey, pez): end-effector point in the base frame (m)."""
-    P = S
-    W = S
+    """out (6, n).  (pex, pey, pez): end-effector point in the base frame (m).
+
+    S must hold forward_kinematics (either flag).
+    """
     n = S.shape[0] - 1
     for i in range(n):
-        ex = W[i, W_E]
-        ey = W[i, W_E + 1]
-        ez = W[i, W_E + 2]
-        if P[i, P_TYPE] == 0.0:
-            vx, vy, vz = cross(
-                ex, ey, ez, pex - W[i, W_O], pey - W[i, W_O + 1], pez - W[i, W_O + 2]
-            )
+        row = S[i]
+        ex = row[W_E]
+        ey = row[W_E + 1]
+        ez = row[W_E + 2]
+        if row[P_TYPE] == 0.0:
+            vx, vy, vz = cross(ex, ey, ez, pex - row[W_O], pey - row[W_O + 1], pez - row[W_O + 2])
             out[0, i] = ex
             out[1, i] = ey
             out[2, i] = ez

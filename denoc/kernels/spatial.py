@@ -1,120 +1,94 @@
-"""6x6 spatial-inertia helpers about link origins, in base-frame axes.
+"""6x6 spatial-inertia helpers about link origins, in base-frame axes, on unique entries.
 
-Twist t = [w; v_O], wrench w = [n_O; f].  The link inertia about O with mass centre offset c is
+Twist t = [w; v_O], wrench w = [n_O; f].  A symmetric 6x6 inertia about O is held as its blocks
+X = [[A, B], [B^T, C]], A and C symmetric (6 unique entries each, order xx, xy, xz, yy, yz, zz),
+B general (9 entries, row-major): 21 numbers, passed around as scalars so that the recursions
+keep them in registers.  The link inertia about O with mass centre offset c is
 M = [[I_C - m c~ c~, m c~], [-m c~, m 1]].  The twist-propagation matrix of eq 6,
-B = [[1, 0], [S, 1]] with S = -a~ (a = o_child - o_parent), gives the congruence B^T X B used by
-the composite (eq 9) and articulated recursions.
+B_{i,i-1} = [[1, 0], [-a~, 1]] (a = O_i - O_{i-1}), gives the congruence B^T X B of the
+composite (eq 9) and articulated recursions.
 """
 
 from __future__ import annotations
 
 from numba import njit
 
-from .layout import P_MASS, W_C, W_I, W_M
+from .kinematics import JIT
+from .layout import P_MASS, W_C, W_I
 
 
-@njit(cache=True)
-def set_link_inertia(S, i):
-    """S[i, W_M:W_M+36] = M_i, the 6x6 inertia of link i about O_i."""
-    P = S
-    W = S
-    m = P[i, P_MASS]
-    cx = W[i, W_C]
-    cy = W[i, W_C + 1]
-    cz = W[i, W_C + 2]
-    # -m c~ c~ = m (|c|^2 1 - c c^T)
-    c2 = cx * cx + cy * cy + cz * cz
-    b = W_M
-    W[i, b + 0] = W[i, W_I + 0] + m * (c2 - cx * cx)
-    W[i, b + 1] = W[i, W_I + 1] - m * cx * cy
-    W[i, b + 2] = W[i, W_I + 2] - m * cx * cz
-    W[i, b + 6] = W[i, W_I + 3] - m * cy * cx
-    W[i, b + 7] = W[i, W_I + 4] + m * (c2 - cy * cy)
-    W[i, b + 8] = W[i, W_I + 5] - m * cy * cz
-    W[i, b + 12] = W[i, W_I + 6] - m * cz * cx
-    W[i, b + 13] = W[i, W_I + 7] - m * cz * cy
-    W[i, b + 14] = W[i, W_I + 8] + m * (c2 - cz * cz)
-    # upper right m c~, lower left -m c~ = (m c~)^T
-    W[i, b + 3] = 0.0
-    W[i, b + 4] = -m * cz
-    W[i, b + 5] = m * cy
-    W[i, b + 9] = m * cz
-    W[i, b + 10] = 0.0
-    W[i, b + 11] = -m * cx
-    W[i, b + 15] = -m * cy
-    W[i, b + 16] = m * cx
-    W[i, b + 17] = 0.0
-    for r in range(3):
-        for c in range(3):
-            W[i, b + 6 * (3 + r) + c] = W[i, b + 6 * c + 3 + r]
-            W[i, b + 6 * (3 + r) + 3 + c] = m if r == c else 0.0
+@njit(**JIT, inline="always")
+def shift_inertia(
+    ax, ay, az,
+    a00, a01, a02, a11, a12, a22,
+    b00, b01, b02, b10, b11, b12, b20, b21, b22,
+    c00, c01, c02, c11, c12, c22,
+):  # fmt: skip
+    """B^T X B: the inertia X about the child's origin O_i, referred to the parent's O_{i-1}.
 
-
-@njit(cache=True, inline="always")
-def _cross_into(ax, ay, az, vx, vy, vz):
-    return ay * vz - az * vy, az * vx - ax * vz, ax * vy - ay * vx
-
-
-@njit(cache=True)
-def congruence_add(S, child, parent, ax, ay, az):
-    """S[parent, M] += B^T X B with X = S[child, M], B = [[1,0],[S,1]], S = -skew(a).
-
-    a (m) is the vector from the parent origin to the child origin.  With X = [[X11, X12],
-    [X12^T, X22]] the blocks are Y = X12^T + X22 S, new11 = X11 + X12 S + S^T Y, new21 = Y,
-    new22 = X22, and every product with S is a cross product with a:
-    (X22 S)[r, :] = a x X22[r, :], (X12 S)[r, :] = a x X12[r, :], (S^T Y)[:, c] = a x Y[:, c].
+    a = (ax, ay, az) = O_i - O_{i-1} (m).  With D = a~ C the blocks are C' = C, B' = B + D and
+    A' = A + a~ B'^T + B a~^T, i.e. A'[r, c] = A[r, c] + (a x B'[c, :])_r + (a x B[r, :])_c:
+    every product with a~ is a cross product with a, and only the upper triangle of A' is formed.
+    Returns the 21 entries of X' in the order of the arguments.
     """
-    W = S
-    b = W_M
-    # Y rows: X12[:, r] + a x X22[r, :]
-    x0, x1, x2 = _cross_into(ax, ay, az, W[child, b + 21], W[child, b + 22], W[child, b + 23])
-    y00 = W[child, b + 3] + x0
-    y01 = W[child, b + 9] + x1
-    y02 = W[child, b + 15] + x2
-    x0, x1, x2 = _cross_into(ax, ay, az, W[child, b + 27], W[child, b + 28], W[child, b + 29])
-    y10 = W[child, b + 4] + x0
-    y11 = W[child, b + 10] + x1
-    y12 = W[child, b + 16] + x2
-    x0, x1, x2 = _cross_into(ax, ay, az, W[child, b + 33], W[child, b + 34], W[child, b + 35])
-    y20 = W[child, b + 5] + x0
-    y21 = W[child, b + 11] + x1
-    y22 = W[child, b + 17] + x2
-    # A rows: a x X12[r, :]
-    a00, a01, a02 = _cross_into(ax, ay, az, W[child, b + 3], W[child, b + 4], W[child, b + 5])
-    a10, a11, a12 = _cross_into(ax, ay, az, W[child, b + 9], W[child, b + 10], W[child, b + 11])
-    a20, a21, a22 = _cross_into(ax, ay, az, W[child, b + 15], W[child, b + 16], W[child, b + 17])
-    # B columns: a x Y[:, c]
-    b00, b10, b20 = _cross_into(ax, ay, az, y00, y10, y20)
-    b01, b11, b21 = _cross_into(ax, ay, az, y01, y11, y21)
-    b02, b12, b22 = _cross_into(ax, ay, az, y02, y12, y22)
-    W[parent, b + 0] += W[child, b + 0] + a00 + b00
-    W[parent, b + 1] += W[child, b + 1] + a01 + b01
-    W[parent, b + 2] += W[child, b + 2] + a02 + b02
-    W[parent, b + 6] += W[child, b + 6] + a10 + b10
-    W[parent, b + 7] += W[child, b + 7] + a11 + b11
-    W[parent, b + 8] += W[child, b + 8] + a12 + b12
-    W[parent, b + 12] += W[child, b + 12] + a20 + b20
-    W[parent, b + 13] += W[child, b + 13] + a21 + b21
-    W[parent, b + 14] += W[child, b + 14] + a22 + b22
-    # new21 = Y (rows 3..5, cols 0..2), new12 = Y^T
-    W[parent, b + 18] += y00
-    W[parent, b + 19] += y01
-    W[parent, b + 20] += y02
-    W[parent, b + 24] += y10
-    W[parent, b + 25] += y11
-    W[parent, b + 26] += y12
-    W[parent, b + 30] += y20
-    W[parent, b + 31] += y21
-    W[parent, b + 32] += y22
-    W[parent, b + 3] += y00
-    W[parent, b + 9] += y01
-    W[parent, b + 15] += y02
-    W[parent, b + 4] += y10
-    W[parent, b + 10] += y11
-    W[parent, b + 16] += y12
-    W[parent, b + 5] += y20
-    W[parent, b + 11] += y21
-    W[parent, b + 17] += y22
-    for r in range(3):
-        for c in range(3):
-            W[parent, b + 6 * (3 + r) + 3 + c] += W[child, b + 6 * (3 + r) + 3 + c]
+    # B' = B + a~ C, column k of a~ C being a x C[:, k]
+    e00 = b00 + (ay * c02 - az * c01)
+    e10 = b10 + (az * c00 - ax * c02)
+    e20 = b20 + (ax * c01 - ay * c00)
+    e01 = b01 + (ay * c12 - az * c11)
+    e11 = b11 + (az * c01 - ax * c12)
+    e21 = b21 + (ax * c11 - ay * c01)
+    e02 = b02 + (ay * c22 - az * c12)
+    e12 = b12 + (az * c02 - ax * c22)
+    e22 = b22 + (ax * c12 - ay * c02)
+    n00 = a00 + (ay * e02 - az * e01) + (ay * b02 - az * b01)
+    n01 = a01 + (ay * e12 - az * e11) + (az * b00 - ax * b02)
+    n02 = a02 + (ay * e22 - az * e21) + (ax * b01 - ay * b00)
+    n11 = a11 + (az * e10 - ax * e12) + (az * b10 - ax * b12)
+    n12 = a12 + (az * e20 - ax * e22) + (ax * b11 - ay * b10)
+    n22 = a22 + (ax * e21 - ay * e20) + (ax * b21 - ay * b20)
+    return (
+        n00, n01, n02, n11, n12, n22,
+        e00, e01, e02, e10, e11, e12, e20, e21, e22,
+        c00, c01, c02, c11, c12, c22,
+    )  # fmt: skip
+
+
+@njit(**JIT, inline="always")
+def add_link_inertia(
+    row,
+    a00, a01, a02, a11, a12, a22,
+    b00, b01, b02, b10, b11, b12, b20, b21, b22,
+    c00, c01, c02, c11, c12, c22,
+):  # fmt: skip
+    """X + M_i: add the 6x6 inertia about O_i of link i, row = S[i] holding its mass (kg),
+    mass-centre offset c = O_i -> C_i (m) and inertia I_C (kg m^2), base axes.
+
+    M_i = [[I_C + m (|c|^2 1 - c c^T), m c~], [-m c~, m 1]].  Returns the 21 entries of X + M_i.
+    (Fewer than 30 arguments: CPython passes more as one tuple, which numba cannot inline.)
+    """
+    m = row[P_MASS]
+    cx = row[W_C]
+    cy = row[W_C + 1]
+    cz = row[W_C + 2]
+    i00 = row[W_I]
+    i01 = row[W_I + 1]
+    i02 = row[W_I + 2]
+    i11 = row[W_I + 3]
+    i12 = row[W_I + 4]
+    i22 = row[W_I + 5]
+    mx = m * cx
+    my = m * cy
+    mz = m * cz
+    return (
+        a00 + i00 + (my * cy + mz * cz),
+        a01 + i01 - mx * cy,
+        a02 + i02 - mx * cz,
+        a11 + i11 + (mx * cx + mz * cz),
+        a12 + i12 - my * cz,
+        a22 + i22 + (mx * cx + my * cy),
+        b00, b01 - mz, b02 + my,
+        b10 + mz, b11, b12 - mx,
+        b20 - my, b21 + mx, b22,
+        c00 + m, c01, c02, c11 + m, c12, c22 + m,
+    )  # fmt: skip
