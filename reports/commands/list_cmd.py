@@ -22,18 +22,11 @@ def collect() -> dict:
     for name in denoc.builtin_robots():
         r = denoc.load_robot(name)
         out["robots"].append({"name": name, "dof": r.dof, "source": r.model.source})
-    try:
-        from scenarios.library import list_scenarios
+    from scenarios.controllers import list_controllers
+    from scenarios.library import list_scenarios
 
-        out["scenarios"] = list_scenarios()
-    except ImportError:
-        pass
-    try:
-        from scenarios.controllers import list_controllers
-
-        out["controllers"] = list_controllers()
-    except ImportError:
-        pass
+    out["scenarios"] = list_scenarios()
+    out["controllers"] = list_controllers()
     return out
 
 
