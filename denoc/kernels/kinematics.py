@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils, errors
+from numba.extending import intrinsic
 
 from .layout import (
     AXIS_GENERAL,
@@ -28,6 +31,7 @@ from .layout import (
     P_ROT,
     P_TYPE,
     ROT_IDENTITY,
+    ROW_BYTES,
     W_A,
     W_C,
     W_E,
@@ -43,6 +47,49 @@ from .layout import (
 #: so numba's reference counting is dead weight (an atomic operation per array view and per
 #: argument, and a MemInfo allocated per array argument at every call from Python).
 JIT = {"cache": True, "fastmath": {"contract"}, "_nrt": False}
+
+
+#: rows ahead of the recursions that :func:`prefetch_row` asks for: a row costs them 10-50 ns,
+#: a cache miss 100 ns or more on a busy machine; 16 rows of S (< 8 KiB) stay well inside L1.
+#: Measured on a 100000-joint chain: 8 and 16 rows both cut the forward dynamics by ~30 %, 16
+#: slightly more; nothing changes below ~1000 joints, where S is in cache anyway.
+PREFETCH_ROWS = 16
+
+
+@intrinsic
+def prefetch_row(typingctx, S, i, nbytes, for_write):
+    """Hint the CPU to bring the first ``nbytes`` (a literal) of row i of S into the caches.
+
+    Only a hint (LLVM's ``llvm.prefetch``: it never faults and changes no result).  The
+    recursions over a long chain stream through S faster than the hardware prefetcher follows
+    a row at a time; asking :data:`PREFETCH_ROWS` rows ahead hides the memory latency.
+    """
+    if not isinstance(nbytes, types.IntegerLiteral):
+        raise errors.RequireLiteralValue("prefetch_row: nbytes must be a literal")
+    if not isinstance(for_write, types.BooleanLiteral):
+        raise errors.RequireLiteralValue("prefetch_row: for_write must be a literal")
+    lines = range(0, nbytes.literal_value, 64)
+    rw = int(for_write.literal_value)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        zero = context.get_constant(types.intp, 0)
+        ptr = cgutils.get_item_pointer(
+            context, builder, aryty, ary, [args[1], zero], wraparound=False
+        )
+        i8p = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0i8")
+        base = builder.bitcast(ptr, i8p)
+        for off in lines:
+            # (address, read 0 / write 1, locality 3 = keep in all levels, data cache 1)
+            addr = builder.gep(base, [ir.Constant(ir.IntType(64), off)])
+            builder.call(fn, [addr, i32(rw), i32(3), i32(1)])
+        return context.get_dummy_value()
+
+    return types.void(S, i, nbytes, for_write), codegen
 
 
 @njit(**JIT, inline="always")
@@ -61,8 +108,8 @@ def joint_sincos(S, q, start, stop):
 
     Returns 0, or 1 if q holds a non-finite value there.  A loop of its own because a call to
     the math library spills every live floating-point register; the recursions then call
-    nothing.  They call it block by block (:data:`SINCOS_BLOCK`), so that a long chain's S is
-    not swept once more through main memory.
+    nothing but it, once per :data:`SINCOS_BLOCK` rows (so that a long chain's S is not swept
+    once more through main memory).
     """
     for i in range(start, stop):
         qi = q[i]
@@ -235,54 +282,57 @@ def forward_kinematics(S, q, with_inertia):
     r0 = r4 = r8 = 1.0
     r1 = r2 = r3 = r5 = r6 = r7 = 0.0
     ox = oy = oz = 0.0
-    for b0 in range(0, n, SINCOS_BLOCK):
-        b1 = min(b0 + SINCOS_BLOCK, n)
-        if joint_sincos(S, q, b0, b1) != 0:
-            return 1
-        for i in range(b0, b1):
-            row = S[i]
-            px, py, pz = ox, oy, oz
-            r0, r1, r2, r3, r4, r5, r6, r7, r8, ox, oy, oz, ex, ey, ez = joint_step(
-                row, q[i], r0, r1, r2, r3, r4, r5, r6, r7, r8, ox, oy, oz
+    nxt = 0  # first row whose sine and cosine are not computed yet
+    for i in range(n):
+        if i == nxt:
+            nxt = min(i + SINCOS_BLOCK, n)
+            if joint_sincos(S, q, i, nxt) != 0:
+                return 1
+        if i + PREFETCH_ROWS < n:
+            prefetch_row(S, i + PREFETCH_ROWS, ROW_BYTES, True)
+        row = S[i]
+        px, py, pz = ox, oy, oz
+        r0, r1, r2, r3, r4, r5, r6, r7, r8, ox, oy, oz, ex, ey, ez = joint_step(
+            row, q[i], r0, r1, r2, r3, r4, r5, r6, r7, r8, ox, oy, oz
+        )
+        row[W_R] = r0
+        row[W_R + 1] = r1
+        row[W_R + 2] = r2
+        row[W_R + 3] = r3
+        row[W_R + 4] = r4
+        row[W_R + 5] = r5
+        row[W_R + 6] = r6
+        row[W_R + 7] = r7
+        row[W_R + 8] = r8
+        row[W_O] = ox
+        row[W_O + 1] = oy
+        row[W_O + 2] = oz
+        row[W_A] = ox - px
+        row[W_A + 1] = oy - py
+        row[W_A + 2] = oz - pz
+        row[W_E] = ex
+        row[W_E + 1] = ey
+        row[W_E + 2] = ez
+        if with_inertia:
+            cx, cy, cz, i00, i01, i02, i11, i12, i22 = link_inertia(
+                row, r0, r1, r2, r3, r4, r5, r6, r7, r8
             )
-            row[W_R] = r0
-            row[W_R + 1] = r1
-            row[W_R + 2] = r2
-            row[W_R + 3] = r3
-            row[W_R + 4] = r4
-            row[W_R + 5] = r5
-            row[W_R + 6] = r6
-            row[W_R + 7] = r7
-            row[W_R + 8] = r8
-            row[W_O] = ox
-            row[W_O + 1] = oy
-            row[W_O + 2] = oz
-            row[W_A] = ox - px
-            row[W_A + 1] = oy - py
-            row[W_A + 2] = oz - pz
-            row[W_E] = ex
-            row[W_E + 1] = ey
-            row[W_E + 2] = ez
-            if with_inertia:
-                cx, cy, cz, i00, i01, i02, i11, i12, i22 = link_inertia(
-                    row, r0, r1, r2, r3, r4, r5, r6, r7, r8
-                )
-                row[W_I] = i00
-                row[W_I + 1] = i01
-                row[W_I + 2] = i02
-                row[W_I + 3] = i11
-                row[W_I + 4] = i12
-                row[W_I + 5] = i22
-            else:
-                lx = row[P_COM]
-                ly = row[P_COM + 1]
-                lz = row[P_COM + 2]
-                cx = r0 * lx + r1 * ly + r2 * lz
-                cy = r3 * lx + r4 * ly + r5 * lz
-                cz = r6 * lx + r7 * ly + r8 * lz
-            row[W_C] = cx
-            row[W_C + 1] = cy
-            row[W_C + 2] = cz
+            row[W_I] = i00
+            row[W_I + 1] = i01
+            row[W_I + 2] = i02
+            row[W_I + 3] = i11
+            row[W_I + 4] = i12
+            row[W_I + 5] = i22
+        else:
+            lx = row[P_COM]
+            ly = row[P_COM + 1]
+            lz = row[P_COM + 2]
+            cx = r0 * lx + r1 * ly + r2 * lz
+            cy = r3 * lx + r4 * ly + r5 * lz
+            cz = r6 * lx + r7 * ly + r8 * lz
+        row[W_C] = cx
+        row[W_C + 1] = cy
+        row[W_C + 2] = cz
     return 0
 
 

@@ -56,6 +56,12 @@ W_O = 69  # 3: link origin O_i (on joint axis i), base frame (m)
 W_MP = 72  # 6: M~_i p_i, the composite-inertia wrench of a unit rate of joint i, about O_i
 NS = 78
 
+# bytes at the start of a row that each pass of the forward dynamics reads or writes
+FD_FORWARD_BYTES = 8 * P_ROT  # groups 1-3 (the general-case geometry after them is rare)
+FD_BACKWARD_BYTES = 8 * P_AXK  # groups 1-2
+FD_LAST_BYTES = 8 * P_MASS  # group 1
+ROW_BYTES = 8 * NS  # the forward kinematics writes group 4 as well
+
 # --- G: globals, row n --------------------------------------------------------------------------
 G_GRAV = 0  # 3 (m/s^2)
 G_EEROT = 3  # 9, end-effector rotation in the last link frame

@@ -12,8 +12,19 @@ from __future__ import annotations
 
 from numba import njit
 
-from .kinematics import JIT, SINCOS_BLOCK, cross, joint_sincos, joint_step, link_inertia
+from .kinematics import (
+    JIT,
+    PREFETCH_ROWS,
+    SINCOS_BLOCK,
+    cross,
+    joint_sincos,
+    joint_step,
+    link_inertia,
+    prefetch_row,
+)
 from .layout import (
+    FD_BACKWARD_BYTES,
+    FD_FORWARD_BYTES,
     P_ARM,
     P_DAMP,
     P_MASS,
@@ -54,74 +65,73 @@ def forward_pass(S, q, qd, qdd, gx, gy, gz):
             nxt = min(i + SINCOS_BLOCK, n)
             if joint_sincos(S, q, i, nxt) != 0:
                 return 1
-        if True:
-            qi = q[i]
-            qdi = qd[i]
-            qddi = qdd[i]
-            row = S[i]
-            px, py, pz = ox, oy, oz
-            r0, r1, r2, r3, r4, r5, r6, r7, r8, ox, oy, oz, ex, ey, ez = joint_step(
-                row, qi, r0, r1, r2, r3, r4, r5, r6, r7, r8, ox, oy, oz
-            )
-            dx = ox - px
-            dy = oy - py
-            dz = oz - pz
-            # acceleration of O_i through link i-1 (B_{i,i-1} part): wd x a + w x (w x a)
-            t1x, t1y, t1z = cross(wx, wy, wz, dx, dy, dz)
-            t2x, t2y, t2z = cross(wx, wy, wz, t1x, t1y, t1z)
-            t3x, t3y, t3z = cross(ax_, ay_, az_, dx, dy, dz)
-            lx += t3x + t2x
-            ly += t3y + t2y
-            lz += t3z + t2z
-            cwx, cwy, cwz = cross(wx, wy, wz, ex, ey, ez)  # w_{i-1} x e_i
-            if row[P_TYPE] == 0.0:
-                ax_ += ex * qddi + cwx * qdi
-                ay_ += ey * qddi + cwy * qdi
-                az_ += ez * qddi + cwz * qdi
-                wx += ex * qdi
-                wy += ey * qdi
-                wz += ez * qdi
-            else:
-                lx += 2.0 * cwx * qdi + ex * qddi
-                ly += 2.0 * cwy * qdi + ey * qddi
-                lz += 2.0 * cwz * qdi + ez * qddi
-            cx, cy, cz, I0, I1, I2, I4, I5, I8 = link_inertia(
-                row, r0, r1, r2, r3, r4, r5, r6, r7, r8
-            )
-            # inertia wrench of link i about O_i
-            m = row[P_MASS]
-            s1x, s1y, s1z = cross(ax_, ay_, az_, cx, cy, cz)
-            s2x, s2y, s2z = cross(wx, wy, wz, cx, cy, cz)
-            s3x, s3y, s3z = cross(wx, wy, wz, s2x, s2y, s2z)
-            fx = m * (lx + s1x + s3x)
-            fy = m * (ly + s1y + s3y)
-            fz = m * (lz + s1z + s3z)
-            iwx = I0 * wx + I1 * wy + I2 * wz
-            iwy = I1 * wx + I4 * wy + I5 * wz
-            iwz = I2 * wx + I5 * wy + I8 * wz
-            gwx, gwy, gwz = cross(wx, wy, wz, iwx, iwy, iwz)
-            cfx, cfy, cfz = cross(cx, cy, cz, fx, fy, fz)
-            row[W_E] = ex
-            row[W_E + 1] = ey
-            row[W_E + 2] = ez
-            row[W_A] = dx
-            row[W_A + 1] = dy
-            row[W_A + 2] = dz
-            row[W_C] = cx
-            row[W_C + 1] = cy
-            row[W_C + 2] = cz
-            row[W_I] = I0
-            row[W_I + 1] = I1
-            row[W_I + 2] = I2
-            row[W_I + 3] = I4
-            row[W_I + 4] = I5
-            row[W_I + 5] = I8
-            row[W_F] = fx
-            row[W_F + 1] = fy
-            row[W_F + 2] = fz
-            row[W_N] = I0 * ax_ + I1 * ay_ + I2 * az_ + gwx + cfx
-            row[W_N + 1] = I1 * ax_ + I4 * ay_ + I5 * az_ + gwy + cfy
-            row[W_N + 2] = I2 * ax_ + I5 * ay_ + I8 * az_ + gwz + cfz
+        if i + PREFETCH_ROWS < n:
+            prefetch_row(S, i + PREFETCH_ROWS, FD_FORWARD_BYTES, True)
+        qi = q[i]
+        qdi = qd[i]
+        qddi = qdd[i]
+        row = S[i]
+        px, py, pz = ox, oy, oz
+        r0, r1, r2, r3, r4, r5, r6, r7, r8, ox, oy, oz, ex, ey, ez = joint_step(
+            row, qi, r0, r1, r2, r3, r4, r5, r6, r7, r8, ox, oy, oz
+        )
+        dx = ox - px
+        dy = oy - py
+        dz = oz - pz
+        # acceleration of O_i through link i-1 (B_{i,i-1} part): wd x a + w x (w x a)
+        t1x, t1y, t1z = cross(wx, wy, wz, dx, dy, dz)
+        t2x, t2y, t2z = cross(wx, wy, wz, t1x, t1y, t1z)
+        t3x, t3y, t3z = cross(ax_, ay_, az_, dx, dy, dz)
+        lx += t3x + t2x
+        ly += t3y + t2y
+        lz += t3z + t2z
+        cwx, cwy, cwz = cross(wx, wy, wz, ex, ey, ez)  # w_{i-1} x e_i
+        if row[P_TYPE] == 0.0:
+            ax_ += ex * qddi + cwx * qdi
+            ay_ += ey * qddi + cwy * qdi
+            az_ += ez * qddi + cwz * qdi
+            wx += ex * qdi
+            wy += ey * qdi
+            wz += ez * qdi
+        else:
+            lx += 2.0 * cwx * qdi + ex * qddi
+            ly += 2.0 * cwy * qdi + ey * qddi
+            lz += 2.0 * cwz * qdi + ez * qddi
+        cx, cy, cz, I0, I1, I2, I4, I5, I8 = link_inertia(row, r0, r1, r2, r3, r4, r5, r6, r7, r8)
+        # inertia wrench of link i about O_i
+        m = row[P_MASS]
+        s1x, s1y, s1z = cross(ax_, ay_, az_, cx, cy, cz)
+        s2x, s2y, s2z = cross(wx, wy, wz, cx, cy, cz)
+        s3x, s3y, s3z = cross(wx, wy, wz, s2x, s2y, s2z)
+        fx = m * (lx + s1x + s3x)
+        fy = m * (ly + s1y + s3y)
+        fz = m * (lz + s1z + s3z)
+        iwx = I0 * wx + I1 * wy + I2 * wz
+        iwy = I1 * wx + I4 * wy + I5 * wz
+        iwz = I2 * wx + I5 * wy + I8 * wz
+        gwx, gwy, gwz = cross(wx, wy, wz, iwx, iwy, iwz)
+        cfx, cfy, cfz = cross(cx, cy, cz, fx, fy, fz)
+        row[W_E] = ex
+        row[W_E + 1] = ey
+        row[W_E + 2] = ez
+        row[W_A] = dx
+        row[W_A + 1] = dy
+        row[W_A + 2] = dz
+        row[W_C] = cx
+        row[W_C + 1] = cy
+        row[W_C + 2] = cz
+        row[W_I] = I0
+        row[W_I + 1] = I1
+        row[W_I + 2] = I2
+        row[W_I + 3] = I4
+        row[W_I + 4] = I5
+        row[W_I + 5] = I8
+        row[W_F] = fx
+        row[W_F + 1] = fy
+        row[W_F + 2] = fz
+        row[W_N] = I0 * ax_ + I1 * ay_ + I2 * az_ + gwx + cfx
+        row[W_N + 1] = I1 * ax_ + I4 * ay_ + I5 * az_ + gwy + cfy
+        row[W_N + 2] = I2 * ax_ + I5 * ay_ + I8 * az_ + gwz + cfz
     return 0
 
 
@@ -135,6 +145,8 @@ def rnea_backward(S, qd, qdd, with_joint_terms, out):
     Fx = Fy = Fz = Nx = Ny = Nz = 0.0
     ax = ay = az = 0.0  # a_{i+1}: from O_i to the child's origin
     for i in range(n - 1, -1, -1):
+        if i >= PREFETCH_ROWS:
+            prefetch_row(S, i - PREFETCH_ROWS, FD_BACKWARD_BYTES, False)
         row = S[i]
         mx, my, mz = cross(ax, ay, az, Fx, Fy, Fz)
         Nx += row[W_N] + mx

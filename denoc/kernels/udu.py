@@ -21,8 +21,10 @@ from __future__ import annotations
 
 from numba import njit
 
-from .kinematics import JIT, cross
+from .kinematics import JIT, PREFETCH_ROWS, cross, prefetch_row
 from .layout import (
+    FD_BACKWARD_BYTES,
+    FD_LAST_BYTES,
     G_GRAV,
     P_ARM,
     P_DAMP,
@@ -60,6 +62,8 @@ def forward_dynamics(S, q, qd, tau, out):
     znx = zny = znz = zfx = zfy = zfz = 0.0
     ax = ay = az = 0.0  # a_{i+1} = O_{i+1} - O_i
     for i in range(n - 1, -1, -1):
+        if i >= PREFETCH_ROWS:
+            prefetch_row(S, i - PREFETCH_ROWS, FD_BACKWARD_BYTES, True)
         row = S[i]
         t = tau[i]
         # B_{i+1,i}^T (.) B_{i+1,i}: refer Mbar_{i+1} and z_{i+1} to O_i
@@ -170,6 +174,8 @@ def forward_dynamics(S, q, qd, tau, out):
     awx = awy = awz = 0.0
     alx = aly = alz = 0.0
     for i in range(n):
+        if i + 2 * PREFETCH_ROWS < n:
+            prefetch_row(S, i + 2 * PREFETCH_ROWS, FD_LAST_BYTES, False)
         row = S[i]
         tx, ty, tz = cross(awx, awy, awz, row[W_A], row[W_A + 1], row[W_A + 2])
         alx += tx
