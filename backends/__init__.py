@@ -9,7 +9,9 @@ from .registry import (
     BACKENDS,
     BackendUnavailable,
     available_backends,
+    available_engines,
     backend_status,
+    is_engine,
     make_plant,
 )
 
@@ -19,6 +21,8 @@ __all__ = [
     "Plant",
     "UnsupportedModel",
     "available_backends",
+    "available_engines",
     "backend_status",
+    "is_engine",
     "make_plant",
 ]

@@ -22,12 +22,19 @@ class BackendSpec:
     cls: str
     engine_module: str | None  # the engine's import name; None for built-in
     extra: str | None  # pip extra that installs the engine
+    #: another backend whose plant this one is: the same engine run through a different closed
+    #: loop (denoc-compiled: the denoc kernels in scenarios/compiled); None for an engine
+    plant_of: str | None = None
 
 
 BACKENDS: dict[str, BackendSpec] = {
     s.name: s
     for s in (
         BackendSpec("denoc", "backends.denoc_backend", "DenocPlant", None, None),
+        # the denoc plant; scenarios.run_scenario runs its whole closed loop compiled
+        BackendSpec(
+            "denoc-compiled", "backends.denoc_backend", "DenocPlant", None, None, plant_of="denoc"
+        ),
         BackendSpec(
             "pinocchio", "backends.pinocchio_backend", "PinocchioPlant", "pinocchio", "pinocchio"
         ),
@@ -78,6 +85,18 @@ def backend_status() -> list[dict]:
 
 def available_backends() -> list[str]:
     return [r["name"] for r in backend_status() if r["available"]]
+
+
+def is_engine(name: str) -> bool:
+    """True for a backend with a plant of its own; False for one that reuses another's
+    (``denoc-compiled``: the denoc plant in a compiled closed loop), so that per-call checks
+    and benchmarks do not count the same plant twice."""
+    return BACKENDS[name].plant_of is None
+
+
+def available_engines() -> list[str]:
+    """The available backends that are engines (:func:`is_engine`), in registry order."""
+    return [b for b in available_backends() if is_engine(b)]
 
 
 def make_plant(name: str, model: RobotModel) -> Plant:

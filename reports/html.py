@@ -139,6 +139,12 @@ def cpu_table(summary, backends: list[str]) -> str:
                 "<th>paper DeNOC (MATLAB)</th><th>paper SimMechanics</th>"
                 '<th class="l">paper sim time</th>'
             )
+        fast = COMPILED if COMPILED in backends else None
+        peer = PEER if fast and PEER in backends else None
+        if peer:
+            head += f"<th>{esc(peer)} / {esc(fast)}</th>"
+        if fast and has_paper:
+            head += f"<th>paper DeNOC / {esc(fast)}</th>"
         rows = []
         for s in scen:
             label = ctrl_of[s] if ctrls.count(ctrl_of[s]) == 1 else f"{ctrl_of[s]} ({s})"
@@ -163,6 +169,13 @@ def cpu_table(summary, backends: list[str]) -> str:
                     cells.append(f'<td class="l">{fmt(paper_sim, 2)} s</td>')
                 else:
                     cells.append('<td class="na">-</td><td class="na">-</td><td></td>')
+            if fast:
+                t_fast = _ok_cpu(sub, s, fast)
+                if peer:
+                    cells.append(_ratio_cell(_ok_cpu(sub, s, peer), t_fast))
+                if has_paper:
+                    p = paper_mod.TABLE2.get((fam, ctrl_of[s]))
+                    cells.append(_ratio_cell(p[0] if p else None, t_fast))
             rows.append("<tr>" + "".join(cells) + "</tr>")
         out.append(
             f'<h3>{esc(title)}</h3><table class="cpu"><tr><th class="l">controller</th>'
@@ -172,9 +185,37 @@ def cpu_table(summary, backends: list[str]) -> str:
         '<p class="note">Ours: CPU seconds of the whole run (process time of its worker, '
         "integration and controller included) on this machine; paper: Intel i7 2.667 GHz, "
         "MATLAB 2013a (Table 2). The paper's KUKA times are for 0.5 s simulated; compare "
-        "per simulated second where our simulated time differs.</p>"
+        "per simulated second where our simulated time differs."
+        + (
+            f" The ratio columns divide by the {COMPILED} CPU time (numba's one-off compile "
+            f"excluded): against {PEER} through the shared Python integrator, measured in this "
+            "run; against the paper's DeNOC column, a different machine and language, so a "
+            "headline rather than a like-for-like ratio."
+            if COMPILED in backends
+            else ""
+        )
+        + "</p>"
     )
     return "\n".join(out)
+
+
+#: the compiled closed loop, and the engine its speed-up is quoted against (issue 6)
+COMPILED = "denoc-compiled"
+PEER = "pinocchio"
+
+
+def _ok_cpu(sub, scenario: str, backend: str) -> float | None:
+    """cpu_s of an ok run of ``scenario`` on ``backend`` in ``sub``; None otherwise."""
+    m = sub[(sub["scenario"] == scenario) & (sub["backend"] == backend)]
+    if len(m) and str(m["status"].iloc[0]) == "ok" and _isnum(m["cpu_s"].iloc[0]):
+        return float(m["cpu_s"].iloc[0])
+    return None
+
+
+def _ratio_cell(num: float | None, den: float | None) -> str:
+    if num is None or den is None or not den > 0:
+        return '<td class="na">-</td>'
+    return f"<td>{num / den:.0f}x</td>"
 
 
 PAPER_QUANTITIES = [

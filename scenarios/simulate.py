@@ -458,6 +458,26 @@ def _columns(n: int, states: list[str]) -> list[str]:
     return cols
 
 
+def _flag_warnings(flags: dict[str, float], sigma_min: float) -> list[str]:
+    """The run's warnings for the loop's flags (name -> first time s), earliest first."""
+    msgs = {
+        "damped_inverse": "J^-1 was damped near a singularity (smallest singular value < "
+        f"{sigma_min:g}), first at t = {{:.6g}} s",
+        "rpy_singular": "the roll-pitch-yaw representation is singular (pitch = +-90 deg), "
+        "first at t = {:.6g} s",
+    }
+    return [
+        msgs.get(fl, fl + " at t = {:.6g} s").format(tf)
+        for fl, tf in sorted(flags.items(), key=lambda kv: kv[1])
+    ]
+
+
+def _force_stats(traj) -> tuple[float, float]:
+    """(peak, final) norm of the contact force (N) over a trajectory's samples; NaN if none."""
+    fn = np.hypot.reduce(traj[["f_x", "f_y", "f_z"]].to_numpy(), axis=1) if len(traj) else []
+    return (float(np.max(fn)) if len(fn) else math.nan, float(fn[-1]) if len(fn) else math.nan)
+
+
 def run_scenario(
     scenario: Scenario, backend: str, *, wall_limit_s: float | None = None
 ) -> RunResult:
@@ -468,7 +488,15 @@ def run_scenario(
     steps (accepted), rhs_evals (every right-hand side call, finite-difference Jacobians
     included), plant_s (s inside plant calls), contact_t (first onset, NaN if none),
     peak_force and final_force (N, norm of the contact force over the samples / at the last).
+
+    ``backend="denoc-compiled"`` runs the whole loop in numba instead (scenarios.compiled,
+    docs/compiled.md): the same trajectory columns and stats, ``plant_s`` NaN.
     """
+    if backend == "denoc-compiled":
+        from .compiled import run_compiled
+
+        return run_compiled(scenario, wall_limit_s=wall_limit_s)
+
     import pandas as pd
 
     from backends import make_plant
@@ -601,15 +629,8 @@ def run_scenario(
     cols = _columns(n, states)
     traj = pd.DataFrame(np.array(rows) if rows else np.zeros((0, len(cols))), columns=cols)
     if loop is not None:
-        msgs = {
-            "damped_inverse": "J^-1 was damped near a singularity (smallest singular value < "
-            f"{sc.setup.sigma_min:g}), first at t = {{:.6g}} s",
-            "rpy_singular": "the roll-pitch-yaw representation is singular (pitch = +-90 deg), "
-            "first at t = {:.6g} s",
-        }
-        for fl, tf in sorted(loop.flags.items(), key=lambda kv: kv[1]):
-            warnings.append(msgs.get(fl, fl + " at t = {:.6g} s").format(tf))
-    fn = np.hypot.reduce(traj[["f_x", "f_y", "f_z"]].to_numpy(), axis=1) if len(traj) else []
+        warnings += _flag_warnings(loop.flags, sc.setup.sigma_min)
+    peak_force, final_force = _force_stats(traj)
     onsets = [te for te, what in events if what == "contact onset"]
     stats = {
         "sim_s": float(traj["t"].iloc[-1]) if len(traj) else 0.0,
@@ -622,8 +643,8 @@ def run_scenario(
         "plant_s": loop.plant_s if loop is not None else 0.0,
         "contact_t": onsets[0] if onsets else math.nan,
         "contact_events": len(events),
-        "peak_force": float(np.max(fn)) if len(fn) else math.nan,
-        "final_force": float(fn[-1]) if len(fn) else math.nan,
+        "peak_force": peak_force,
+        "final_force": final_force,
         "method": sc.integrator.method,
     }
     return RunResult(

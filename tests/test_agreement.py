@@ -32,13 +32,13 @@ from pathlib import Path
 import pytest
 
 import denoc
-from backends import BACKENDS, BackendUnavailable, make_plant
+from backends import BACKENDS, BackendUnavailable, is_engine, make_plant
 from backends.tolerances import QUANTITIES, TOLERANCES, compare, sample_states
 from denoc.generate import random_robot
 from denoc.model import PRISMATIC, REVOLUTE, RobotModel
 
 N_STATES = 50
-ENGINES = [name for name in BACKENDS if name != "denoc"]
+ENGINES = [name for name in BACKENDS if name != "denoc" and is_engine(name)]
 ALLOW_MISSING = os.environ.get("DENOC_ALLOW_MISSING_ENGINES") == "1"
 
 #: (dof, seed, armature, damping); seeds picked so that every robot has both joint types

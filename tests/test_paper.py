@@ -35,8 +35,9 @@ def backend(request):
 
 
 def test_every_backend_is_tested():
-    # the paper checks are meant for all four engines; a missing one must be seen, not skipped
-    assert set(BACKENDS) == {"denoc", "pinocchio", "mujoco", "pybullet"}
+    # the paper checks are meant for all four engines and the compiled loop; a missing one
+    # must be seen, not skipped
+    assert set(BACKENDS) == {"denoc", "denoc-compiled", "pinocchio", "mujoco", "pybullet"}
 
 
 def test_rp_stiffness(backend):

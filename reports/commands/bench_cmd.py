@@ -21,7 +21,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--backend",
         action="append",
         metavar="NAME",
-        help="backend to time (repeatable; default: every available one)",
+        help="engine to time (repeatable; default: every available one)",
     )
     p.add_argument(
         "--sizes",
@@ -73,17 +73,23 @@ def cold_compile_seconds() -> float:
 
 
 def run(args: argparse.Namespace) -> int:
-    from backends import BACKENDS, available_backends
+    from backends import BACKENDS, available_engines, is_engine
     from reports.bench import cases, growth_exponents, ratio, run_in_worker
 
     from ..cli import UserError
     from ..io import write_json_atomic
 
-    avail = available_backends()
+    avail = available_engines()
     names = args.backend or avail
     for b in names:
         if b not in BACKENDS:
             raise UserError(f"--backend: unknown backend '{b}'; known: {', '.join(BACKENDS)}")
+        if not is_engine(b):
+            raise UserError(
+                f"--backend: '{b}' has no per-call dynamics of its own (it is the "
+                f"{BACKENDS[b].plant_of} plant in a compiled closed loop; its speed is the "
+                "matrix's CPU time per scenario)"
+            )
         if b not in avail:
             raise UserError(
                 f"--backend: '{b}' is not installed here: "

@@ -31,12 +31,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _backends(requested: list[str] | None) -> list[str]:
-    from backends import BACKENDS, available_backends
+    from backends import BACKENDS, available_engines, is_engine
 
     from ..cli import UserError
 
     if not requested:
-        names = [b for b in available_backends() if b != REFERENCE]
+        names = [b for b in available_engines() if b != REFERENCE]
         if not names:
             raise UserError("no engine is installed: pip install 'denoc-bench[all]'")
         return names
@@ -45,8 +45,13 @@ def _backends(requested: list[str] | None) -> list[str]:
         if name == REFERENCE:
             raise UserError(f"--backend {REFERENCE}: {REFERENCE} is the reference")
         if name not in BACKENDS:
-            known = ", ".join(b for b in BACKENDS if b != REFERENCE)
+            known = ", ".join(b for b in BACKENDS if b != REFERENCE and is_engine(b))
             raise UserError(f"--backend {name}: unknown backend (known: {known})")
+        if not is_engine(name):
+            raise UserError(
+                f"--backend {name}: not an engine; it runs the {BACKENDS[name].plant_of} plant "
+                "in a compiled closed loop (compare it with `denoc-bench matrix` instead)"
+            )
         if name not in out:
             out.append(name)
     return out

@@ -107,6 +107,26 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _compile_loop(con: Console) -> None:
+    """Compile (or load from numba's cache) the denoc-compiled loop once, here, before the
+    workers start: on a cold cache that takes about a minute, which every worker would
+    otherwise spend at the same time (and which would count against a run's hard limit).  The
+    runs' cpu_s and wall_s never include it.  A failure is left for the runs to report."""
+    from scenarios.compiled import warm_up
+
+    try:
+        with con.status("compiling the denoc-compiled loop (numba; cached after the first time)"):
+            jit_s = warm_up()
+    except Exception:  # each denoc-compiled run then records the compile error itself
+        return
+    if jit_s >= 5.0:
+        con.print(
+            f"compiled the denoc-compiled loop in {jit_s:.0f} s (cached for later runs; kept "
+            "out of every timing)",
+            markup=False,
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     from ..executors import DaskExecutor, LocalExecutor
     from ..matrix import MatrixError, plan_matrix, run_matrix, select_backends, select_scenarios
@@ -149,6 +169,8 @@ def run(args: argparse.Namespace) -> int:
         executor = LocalExecutor(args.jobs)
     t0 = time.perf_counter()
     n_bad = 0
+    if any(t.backend == "denoc-compiled" for t in plan.tasks):
+        _compile_loop(con)
     if plan.tasks:
         con.print(f"running on {executor.description}", markup=False)
         with Progress(
@@ -168,15 +190,18 @@ def run(args: argparse.Namespace) -> int:
                 nonlocal n_bad
                 st = rec.get("status")
                 wall = (rec.get("stats") or {}).get("wall_s")
-                wall_txt = f"{float(wall):7.1f} s" if isinstance(wall, int | float) else ""
+                wall_txt = ""
+                if isinstance(wall, int | float):
+                    # the compiled loop's runs last milliseconds
+                    wall_txt = f"{wall:7.1f} s " if wall >= 1.0 else f"{wall * 1e3:7.1f} ms"
                 if st == "ok":
                     progress.console.print(
-                        f"  ok     {task.scenario:<22} {task.backend:<10} {wall_txt}", markup=False
+                        f"  ok     {task.scenario:<22} {task.backend:<14} {wall_txt}", markup=False
                     )
                 else:
                     n_bad += 1
                     progress.console.print(
-                        f"  {st:<6} {task.scenario:<22} {task.backend:<10} {wall_txt} "
+                        f"  {st:<6} {task.scenario:<22} {task.backend:<14} {wall_txt} "
                         f"{rec.get('reason', '')}",
                         markup=False,
                     )

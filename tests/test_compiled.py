@@ -1,0 +1,397 @@
+"""The compiled closed loop (backend ``denoc-compiled``, scenarios/compiled, docs/compiled.md).
+
+References, none taken from the code under test:
+
+* the Python path (scenarios/simulate.py on the ``denoc`` backend, scipy's own solvers) for the
+  eight library scenarios: the compiled loop is a port of that loop and of scipy's RK45 and
+  Radau, on the same DeNOC kernels;
+* scipy's ``solve_ivp`` and closed-form solutions of linear ODEs for the integrators, the dense
+  output and the event location;
+* numpy's SVD-based ``scenarios.task.damped_solve`` for the compiled damped inverse.
+
+The Python-path runs are shared with tests/test_paper.py and tests/test_scenarios_backends.py
+(same cache, same durations: RP full, KUKA 0.3 s); the compiled runs are cached here.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+from test_paper import run_cached
+
+from reports.summary import deviations
+from scenarios import load_scenario, run_scenario
+from scenarios.compiled import Run, pack_linear
+from scenarios.compiled._layout import M_DOP853, M_RADAU, M_RK23, M_RK45
+
+RP = ["rp-stiffness", "rp-impedance", "rp-admittance", "rp-hybrid"]
+KUKA = ["kuka-stiffness", "kuka-impedance", "kuka-admittance", "kuka-hybrid"]
+SCIPY_NAME = {M_RK45: "RK45", M_RK23: "RK23", M_DOP853: "DOP853", M_RADAU: "Radau"}
+
+
+def _duration(name: str) -> float | None:
+    return None if name in RP else 0.3
+
+
+@functools.cache
+def compiled(name: str):
+    d = _duration(name)
+    return run_scenario(load_scenario(name, {"duration": d} if d else None), "denoc-compiled")
+
+
+# ------------------------------------------------------------------ agreement with the Python path
+# RP (RK45): the port takes the very steps scipy takes (same error norm, controller, initial step,
+# bisection); the two differ only by round-off in the controller arithmetic (numba loops against
+# numpy/BLAS).  Measured: 1.8e-15 rad, 1.2e-15 m, 6e-10 N (the 9e5 N/m spring multiplies),
+# event times 3e-13 s (bisection to 1e-12 s on interpolants a few ulp apart), controller states
+# 1e-13 (m s, N s).
+# KUKA (Radau, stiff): round-off in the finite-difference Jacobian and in the right-hand side
+# (the 1e-5 kg m^2 link divides it) moves the adaptive step sequence, so the runs part at the
+# level of the local error control.  Measured (0.3 s and 0.5 s runs): 1.3e-9 rad, 5e-10 m,
+# 1.0e-6 N, event times 3e-13 s, states 6e-9 N s; the level Pinocchio reaches on the Python
+# path (~1e-9 rad, ~1e-6 N; reports/tolerance_profile.toml).
+# Bounds: 30 to 100x over the measured values, far below a modelling error (1e-4 m or more).
+TOL = {
+    "rp": {"q": 1e-13, "ee": 1e-13, "f": 5e-8, "t": 5e-12, "z": 1e-11},
+    "kuka": {"q": 1e-7, "ee": 2e-8, "f": 1e-4, "t": 1e-8, "z": 1e-6},
+}
+
+
+@pytest.mark.parametrize("name", RP + KUKA)
+def test_agrees_with_the_python_path(name):
+    ref = run_cached(name, "denoc", _duration(name))
+    res = compiled(name)
+    assert ref.status == "ok", ref.reason
+    assert res.status == "ok", res.reason
+    tol = TOL["rp" if name in RP else "kuka"]
+    assert list(res.trajectory.columns) == list(ref.trajectory.columns)
+    assert len(res.trajectory) == len(ref.trajectory)
+    assert np.array_equal(res.trajectory["t"].to_numpy(), ref.trajectory["t"].to_numpy())
+    d = deviations(res.trajectory, ref.trajectory)
+    assert d["dev_q_max"] <= tol["q"], d
+    assert d["dev_ee_max"] <= tol["ee"], d
+    assert d["dev_f_max"] <= tol["f"], d
+    assert res.trajectory["contact"].equals(ref.trajectory["contact"])
+    # contact events: the same sequence, located at the same instants
+    assert [w for _, w in res.events] == [w for _, w in ref.events]
+    for (ta, _), (tb, _) in zip(res.events, ref.events, strict=True):
+        assert abs(ta - tb) <= tol["t"]
+    assert abs(res.stats["contact_t"] - ref.stats["contact_t"]) <= tol["t"]
+    assert abs(res.stats["final_force"] - ref.stats["final_force"]) <= tol["f"]
+    assert abs(res.stats["peak_force"] - ref.stats["peak_force"]) <= tol["f"]
+    assert res.warnings == ref.warnings
+    # the controller-state columns (admittance, hybrid) too
+    states = list(ref.trajectory.columns[18 if name in RP else 30 :])
+    if states:
+        ds = np.abs(res.trajectory[states].to_numpy() - ref.trajectory[states].to_numpy()).max()
+        assert ds <= tol["z"]  # integrated task errors (m s, rad s) and wrenches (N s)
+    if name in RP:
+        # the same step sequence: the port is scipy's RK45, step for step
+        assert res.stats["steps"] == ref.stats["steps"]
+        assert res.stats["rhs_evals"] == ref.stats["rhs_evals"]
+
+
+def test_stats_and_backend_fields():
+    r = compiled("rp-hybrid")
+    assert r.backend == "denoc-compiled"
+    assert r.engine_version and r.stats["method"] == "RK45"
+    for k in ("sim_s", "cpu_s", "wall_s", "steps", "rhs_evals", "contact_t", "jit_s"):
+        assert math.isfinite(r.stats[k]), k
+    assert r.stats["sim_s"] == pytest.approx(1.0, abs=1e-12)
+    # the dynamics is not timed apart inside the compiled loop
+    assert math.isnan(r.stats["plant_s"])
+    assert r.stats["rhs_evals"] >= 6 * r.stats["steps"]  # RK45: 6 stages per step at least
+
+
+def test_registry_lists_the_backend():
+    from backends import BACKENDS, available_backends, make_plant
+    from backends.denoc_backend import DenocPlant
+
+    assert "denoc-compiled" in available_backends()
+    assert BACKENDS["denoc-compiled"].plant_of == "denoc"
+    plant = make_plant("denoc-compiled", load_scenario("rp-stiffness").robot_model)
+    assert isinstance(plant, DenocPlant)  # per-call quantities are the denoc kernels'
+
+
+def test_cli_run_writes_the_csv(tmp_path):
+    import pandas as pd
+
+    from reports.cli import main
+
+    out = tmp_path / "out"
+    assert main(["run", "rp-stiffness", "--backend", "denoc-compiled", "--out", str(out)]) == 0
+    tr = pd.read_csv(out / "rp-stiffness" / "denoc-compiled.csv")
+    ref = run_cached("rp-stiffness", "denoc")
+    assert list(tr.columns) == list(ref.trajectory.columns)
+    assert len(tr) == len(ref.trajectory)
+    s = pd.read_csv(out / "summary.csv")
+    assert list(s["backend"]) == ["denoc-compiled"] and (s["status"] == "ok").all()
+
+
+# ------------------------------------------------------------------ integrators on test ODEs
+def _linear_run(A, y0, T, dt, method, rtol, atol, c=None, segs=None, **kw):
+    """The compiled loop on y' = A y, gap c . y - s(t) (s from ``segs``: far away if None)."""
+    ny = len(y0)
+    c = np.zeros(ny) if c is None else np.asarray(c, float)
+    segs = np.array([[0.0, 1e9, 0.0, 0.0]]) if segs is None else np.asarray(segs, float)
+    prob, y = pack_linear(
+        np.asarray(A, float),
+        np.zeros(ny),
+        np.zeros(ny),
+        c,
+        segs,
+        y0,
+        T,
+        dt,
+        method,
+        rtol,
+        atol,
+        **kw,
+    )
+    run = Run(prob, y)
+    code, _ = run.run()
+    return run, code
+
+
+def _scipy_run(A, y0, T, tout, method, rtol, atol):
+    """scipy's solver stepped as the Python path steps it: samples from each step's dense
+    output.  Returns (samples (k, ny), accepted steps)."""
+    import scipy.integrate as si
+
+    s = getattr(si, SCIPY_NAME[method])(lambda _t, y: A @ y, 0.0, y0, T, rtol=rtol, atol=atol)
+    out, k, steps = [np.array(y0, float)], 1, 0
+    while s.status == "running":
+        s.step()
+        steps += 1
+        sol = s.dense_output()
+        while k < len(tout) and tout[k] <= s.t + 1e-12:
+            out.append(sol(tout[k]))
+            k += 1
+    return np.array(out), steps
+
+
+def _expm_solution(A, y0, t):
+    lam, V = np.linalg.eig(A)
+    c = np.linalg.solve(V, y0)
+    return np.real(V @ (np.exp(np.outer(lam, t)) * c[:, None])).T
+
+
+@pytest.mark.parametrize("method", [M_RK45, M_RK23, M_DOP853, M_RADAU])
+def test_integrators_match_scipy_and_the_closed_form(method):
+    # damped oscillator x'' + 0.4 x' + 4 x = 0; exact y(t) = V exp(L t) V^-1 y0
+    A = np.array([[0.0, 1.0], [-4.0, -0.4]])
+    y0 = np.array([1.0, 0.0])
+    T, dt, rtol, atol = 5.0, 0.01, 1e-8, 1e-10
+    run, code = _linear_run(A, y0, T, dt, method, rtol, atol)
+    assert code == 0
+    tr = run.samples
+    assert len(tr) == 501
+    exact = _expm_solution(A, y0, tr[:, 0])
+    # global error of an rtol 1e-8 integration over about three periods
+    assert np.abs(tr[:, 1:] - exact).max() < 1e-6
+    ref, steps = _scipy_run(A, y0, T, tr[:, 0], method, rtol, atol)
+    # scipy's steps and interpolant: agreement to round-off
+    assert run.counters()["steps"] == steps
+    assert np.abs(tr[:, 1:] - ref).max() < 1e-12
+
+
+def test_stiff_method_on_a_stiff_linear_problem():
+    # eigenvalues -1 and -1e6 mixed by a rotation; closed form by the eigen-decomposition.  An
+    # explicit method would need ~1e6 steps on [0, 2] (stability bound h < 3.3e-6 s).
+    c, s = np.cos(0.3), np.sin(0.3)
+    R = np.array([[c, -s], [s, c]])
+    A = R @ np.diag([-1.0, -1e6]) @ R.T
+    y0 = np.array([1.0, 2.0])
+    run, code = _linear_run(A, y0, 2.0, 0.01, M_RADAU, 1e-8, 1e-10)
+    assert code == 0
+    tr = run.samples
+    exact = _expm_solution(A, y0, tr[:, 0])
+    assert np.abs(tr[:, 1:] - exact).max() < 1e-7
+    n = run.counters()
+    # stiff-stable: an explicit method would need >= 6e5 steps (h < 3.3e-6 s over 2 s)
+    assert n["steps"] < 1000
+    ref, steps = _scipy_run(A, y0, 2.0, tr[:, 0], M_RADAU, 1e-8, 1e-10)
+    # the finite-difference Jacobian (h ~ 1e-8 relative) differs from scipy's by round-off,
+    # which can move a step-size decision by one step; the solutions stay at the error level
+    assert abs(n["steps"] - steps) <= 3
+    assert np.abs(tr[:, 1:] - ref).max() < 1e-8
+
+
+@pytest.mark.parametrize("method", [M_RK45, M_RADAU])
+def test_event_location_on_a_known_crossing(method):
+    # x = sin t, v = cos t; a fixed plane at s = 0.5: contact from pi/6 to 5 pi/6, again at
+    # 13 pi/6 (the gap x - s changes sign there); a plane moving at -0.1 m/s from s = 1.0:
+    # contact when sin t = 1 - 0.1 t, solved by brentq on the closed form.
+    from scipy.optimize import brentq
+
+    A = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    y0 = np.array([0.0, 1.0])
+    run, code = _linear_run(
+        A, y0, 7.0, 0.01, method, 1e-12, 1e-14, c=[1.0, 0.0], segs=[[0.0, 0.5, 0.0, 0.0]]
+    )
+    assert code == 0
+    ev = run.events
+    assert [w for _, w in ev] == ["contact onset", "contact loss", "contact onset"]
+    for (te, _), exact in zip(ev, [np.pi / 6, 5 * np.pi / 6, 13 * np.pi / 6], strict=True):
+        # bisection to 1e-12 s on an interpolant accurate to ~1e-12
+        assert abs(te - exact) < 1e-10
+    run, code = _linear_run(
+        A, y0, 2.0, 0.01, method, 1e-12, 1e-14, c=[1.0, 0.0], segs=[[0.0, 1.0, -0.1, 0.0]]
+    )
+    t1 = brentq(lambda t: np.sin(t) - (1.0 - 0.1 * t), 0.5, 1.6, xtol=1e-15)
+    assert abs(run.events[0][0] - t1) < 1e-10
+    # across the restart at the event the state still follows the closed form
+    tr = run.samples
+    assert np.abs(tr[:, 1] - np.sin(tr[:, 0])).max() < 1e-9
+
+
+def test_plane_breakpoints_restart_the_solver():
+    # a piecewise plane: at rest until 0.3 s, then -0.5 m/s; the solver restarts at 0.3 s
+    # (the initial-step selection runs again: one more evaluation pair than one segment)
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    y0 = np.array([0.0, 1.0])  # x = t
+    segs = [[0.0, 0.5, 0.0, 0.0], [0.3, 0.5, -0.5, 0.0]]
+    run, code = _linear_run(
+        A, y0, 1.0, 0.01, M_RK45, 1e-10, 1e-12, c=[1.0, 0.0], segs=segs, breakpoints=(0.3,)
+    )
+    assert code == 0
+    # x = t meets s = 0.5 - 0.5 (t - 0.3) at t = 0.65 / 1.5
+    assert abs(run.events[0][0] - 0.65 / 1.5) < 1e-11
+
+
+# ------------------------------------------------------------------ divergence, limits, rejection
+def test_runaway_is_diverged_with_time_and_reason():
+    over = {"controller": {"gains": {"K_p": [-1e6, -1e6], "K_vq": [0.0, 0.0]}}}
+    sc = load_scenario("rp-stiffness", over)
+    r = run_scenario(sc, "denoc-compiled")
+    ref = run_scenario(sc, "denoc")
+    assert r.status == "diverged" and "runaway" in r.reason and "t =" in r.reason
+    assert r.reason == ref.reason  # the same step where the rate crosses the bound
+    assert r.stats["sim_s"] < sc.duration
+    assert len(r.trajectory) == len(ref.trajectory)
+    assert np.all(np.isfinite(r.trajectory.drop(columns=["t"]).to_numpy()))
+
+
+def test_linear_runaway_and_chattering():
+    # y' = 50 y from 1: |y| passes the bound 1e3 at t = ln(1e3) / 50 = 0.138 s; the check is
+    # after each accepted step, so the stop is within one step (< 0.01 s here) after that
+    run, code = _linear_run(
+        [[50.0]], np.array([1.0]), 1.0, 0.01, M_RK45, 1e-8, 1e-10, max_rate=1e3, rate_rows=(0, 1)
+    )
+    status, reason = run.reason(code, False, math.inf)
+    assert status == "diverged" and "runaway" in reason
+    assert np.log(1e3) / 50 <= run.time < np.log(1e3) / 50 + 0.01
+    # x = sin(40 t) against a plane at 0: a crossing every pi/40 s, more than 5 by 0.2 s
+    A = np.array([[0.0, 40.0], [-40.0, 0.0]])
+    run, code = _linear_run(
+        A,
+        np.array([-1e-3, 1.0]),
+        1.0,
+        0.01,
+        M_RK45,
+        1e-8,
+        1e-10,
+        c=[1.0, 0.0],
+        segs=[[0.0, 0.0, 0.0, 0.0]],
+        max_events=5,
+    )
+    status, reason = run.reason(code, False, math.inf)
+    assert status == "diverged" and "more than 5 contact events" in reason
+    assert len(run.events) == 6
+
+
+def test_wall_limit_ends_the_run():
+    r = run_scenario(load_scenario("rp-admittance"), "denoc-compiled", wall_limit_s=1e-9)
+    assert r.status == "error" and "wall-clock limit" in r.reason and "t =" in r.reason
+    assert r.stats["sim_s"] < 1.0
+    assert np.all(np.isfinite(r.trajectory.drop(columns=["t"]).to_numpy()))
+
+
+def test_plug_in_controller_is_rejected(tmp_path, monkeypatch):
+    import tomllib
+
+    import tomli_w
+
+    from scenarios import scenario_path
+
+    (tmp_path / "mylaws.py").write_text(
+        "import numpy as np\n"
+        "from scenarios.controllers import Controller\n"
+        "class Hold(Controller):\n"
+        "    name = 'hold'\n"
+        "    def law(self, u):\n"
+        "        return np.zeros(len(u.q)), np.empty(0)\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    data = tomllib.loads(scenario_path("rp-stiffness").read_text())
+    data["controller"] = {"law": "mylaws:Hold", "gains": {"K_vq": [1.0, 1.0]}}
+    path = tmp_path / "plug.toml"
+    path.write_text(tomli_w.dumps(data))
+    sc = load_scenario(path)
+    r = run_scenario(sc, "denoc-compiled")
+    assert r.status == "error"
+    assert "mylaws:Hold" in r.reason and "plug-in" in r.reason and "'denoc'" in r.reason
+    assert len(r.trajectory) == 0
+    assert list(r.trajectory.columns[:3]) == ["t", "q1", "q2"]
+    # a subclass of a library law is a plug-in too: its law() may differ
+    from scenarios.controllers.stiffness import StiffnessController
+
+    sc.controller_cls = type("Mine", (StiffnessController,), {})
+    assert run_scenario(sc, "denoc-compiled").status == "error"
+
+
+def test_bdf_runs_as_radau_with_a_warning():
+    sc = load_scenario("rp-stiffness", {"duration": 0.05, "integrator": {"method": "BDF"}})
+    r = run_scenario(sc, "denoc-compiled")
+    assert r.status == "ok", r.reason
+    assert r.stats["method"] == "Radau"
+    assert any("BDF has no compiled port" in w for w in r.warnings)
+
+
+def test_dop853_scenario_matches_the_python_path():
+    sc = load_scenario("rp-hybrid", {"duration": 0.7, "integrator": {"method": "DOP853"}})
+    a = run_scenario(sc, "denoc-compiled")
+    b = run_scenario(sc, "denoc")
+    assert a.status == b.status == "ok"
+    assert a.stats["steps"] == b.stats["steps"]
+    d = deviations(a.trajectory, b.trajectory)
+    assert d["dev_ee_max"] <= 1e-12 and d["dev_f_max"] <= 1e-7  # as RP on RK45 above
+    assert abs(a.stats["contact_t"] - b.stats["contact_t"]) <= 1e-12
+
+
+# ------------------------------------------------------------------ the damped inverse
+def test_damped_inverse_decides_as_the_svd():
+    # the compiled decision uses singular-value bounds and falls back to the SVD in between;
+    # the reference decides by numpy's SVD (scenarios.task.damped_solve)
+    from numba import njit
+
+    from scenarios.compiled._loop import damped_solve as compiled_solve
+    from scenarios.task import damped_solve
+
+    @njit
+    def call(A, b, out, sigma, Mm, Mi, piv, Sc, m, n):
+        return compiled_solve(A, b, out, sigma, Mm, Mi, piv, Sc, m, n)
+
+    rng = np.random.default_rng(7)
+    seen = set()
+    for k in range(400):
+        m = 6 if k % 2 else 2
+        U, _ = np.linalg.qr(rng.normal(size=(m, m)))
+        Vt, _ = np.linalg.qr(rng.normal(size=(m, m)))
+        s = np.sort(rng.uniform(0.5, 2.0, m))[::-1]
+        s[-1] = 10 ** rng.uniform(-6, -2)  # around sigma_min = 1e-4
+        A = np.ascontiguousarray(U @ np.diag(s) @ Vt)
+        b = rng.normal(size=m)
+        out = np.zeros(m)
+        Mm, Mi, piv = np.zeros((m, m)), np.zeros((m, m)), np.zeros(m, dtype=np.int64)
+        damped = call(A, b, out, 1e-4, Mm, Mi, piv, np.zeros((2 * m + 2, m)), m, m)
+        x, ref_damped = damped_solve(A, b, 1e-4)
+        assert damped == ref_damped
+        seen.add(damped)
+        # the solve: undamped, cond(A) <= 2e4 (s_min >= 1e-4); damped, the normal equations
+        # A A^T + 1e-8 have cond <= 4e8: two LU solves differ by round-off times that
+        assert np.allclose(out, x, rtol=1e-6 if damped else 1e-10, atol=0.0)
+    assert seen == {True, False}
