@@ -116,8 +116,8 @@ def test_near_basis_rotation_is_not_a_shortcut():
     """One off-pattern entry of 1e-17 is enough to need the full product."""
     R = _basis_rotation(0, 0.7)
     R[0, 1] = 1e-17
-    assert layout._rotation_kind(R)[0] == AXIS_GENERAL
-    assert layout._axis_kind(np.array([0.0, 1e-17, 1.0])) == AXIS_GENERAL
+    assert layout._rotation_kinds(R[None])[0][0] == AXIS_GENERAL
+    assert layout._axis_kinds(np.array([[0.0, 1e-17, 1.0]]))[0] == AXIS_GENERAL
 
 
 def test_shortcuts_agree_with_the_general_path():
