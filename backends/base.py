@@ -8,6 +8,7 @@ end-effector point in base-frame axes, ``ee_pose`` a (4, 4) transform in the bas
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 
 import numpy as np
 
@@ -81,3 +82,20 @@ class Plant(ABC):
 
     def describe(self) -> str:
         return f"{self.name} ({self.engine} {self.engine_version})"
+
+    def native_calls(self, q, qd, tau) -> dict[str, Callable[[], object]]:
+        """Zero-argument calls of the engine's own API at the state (q, qd, tau) (n,) each, one
+        per benchmark quantity (``forward_dynamics``, ``mass_matrix``, ``bias_forces``,
+        ``jacobian``), for ``denoc-bench bench``.
+
+        They do the engine's work for that quantity as a user of the engine would call it, on
+        arrays converted once beforehand, without this adapter's per-call checks, copies and
+        reordering: engine speed, as opposed to the plant-interface speed that the closed loop
+        sees.  The default is the plant's own methods (an adapter with nothing to strip).
+        """
+        return {
+            "forward_dynamics": lambda: self.forward_dynamics(q, qd, tau),
+            "mass_matrix": lambda: self.mass_matrix(q),
+            "bias_forces": lambda: self.bias_forces(q, qd),
+            "jacobian": lambda: self.jacobian(q),
+        }

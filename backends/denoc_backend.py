@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 import denoc
 from denoc.model import RobotModel
 from denoc.robot import Robot
@@ -17,6 +19,17 @@ class DenocPlant(Plant):
     def __init__(self, model: RobotModel) -> None:
         super().__init__(model)
         self.robot = Robot(model)
+
+    def native_calls(self, q, qd, tau) -> dict:
+        """denoc.Robot's own methods (its public API; see Plant.native_calls)."""
+        r = self.robot
+        q, qd, tau = (np.array(self._vec(x, k)) for x, k in ((q, "q"), (qd, "qd"), (tau, "tau")))
+        return {
+            "forward_dynamics": lambda: r.forward_dynamics(q, qd, tau),
+            "mass_matrix": lambda: r.mass_matrix(q),
+            "bias_forces": lambda: r.bias_forces(q, qd),
+            "jacobian": lambda: r.jacobian(q),
+        }
 
     def forward_dynamics(self, q, qd, tau):
         return self.robot.forward_dynamics(q, qd, tau)

@@ -63,6 +63,50 @@ class MujocoPlant(Plant):
         mujoco.mj_forward(self.mj_model, self.mj_data)
         return self.mj_data.qacc.copy()
 
+    def native_calls(self, q, qd, tau) -> dict:
+        """Setting the state, then ``mj_forward``; ``mj_kinematics``, ``mj_comPos``,
+        ``mj_makeM``, ``mj_fullM``; the same plus ``mj_comVel`` and ``mj_rne``; and
+        ``mj_jacSite`` after the positions (see Plant.native_calls)."""
+        m, d, site = self.mj_model, self.mj_data, self.site
+        q, qd, tau = (np.array(self._vec(x, k)) for x, k in ((q, "q"), (qd, "qd"), (tau, "tau")))
+        M = np.zeros((self.dof, self.dof))
+        h = np.zeros(self.dof)
+        jacp = np.zeros((3, self.dof))
+        jacr = np.zeros((3, self.dof))
+
+        def fd():
+            d.qpos[:] = q
+            d.qvel[:] = qd
+            d.qfrc_applied[:] = tau
+            mujoco.mj_forward(m, d)
+            return d.qacc
+
+        def positions(with_vel: bool = False):
+            d.qpos[:] = q
+            if with_vel:
+                d.qvel[:] = qd
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+
+        def mass():
+            positions()
+            mujoco.mj_makeM(m, d)
+            mujoco.mj_fullM(m, d, M)
+            return M
+
+        def bias():
+            positions(True)
+            mujoco.mj_comVel(m, d)
+            mujoco.mj_rne(m, d, 0, h)
+            return h
+
+        def jac():
+            positions()
+            mujoco.mj_jacSite(m, d, jacp, jacr, site)
+            return jacp, jacr
+
+        return {"forward_dynamics": fd, "mass_matrix": mass, "bias_forces": bias, "jacobian": jac}
+
     def mass_matrix(self, q) -> np.ndarray:
         """(n, n), armature included."""
         self._state(q)

@@ -172,6 +172,20 @@ class PinocchioPlant(Plant):
             tau = tau - self._damping * qd
         return np.array(pin.aba(self.pin_model, self.data, q, qd, tau))
 
+    def native_calls(self, q, qd, tau) -> dict:
+        """``pin.aba``, ``pin.crba``, ``pin.rnea`` (qdd = 0; with gravity, the same work) and
+        ``pin.computeFrameJacobian`` on this plant's model and data (see Plant.native_calls)."""
+        m, d, f = self.pin_model, self.data, self.ee_frame
+        q, qd, tau = (np.array(self._vec(x, k)) for x, k in ((q, "q"), (qd, "qd"), (tau, "tau")))
+        zero = np.zeros(self.dof)
+        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        return {
+            "forward_dynamics": lambda: pin.aba(m, d, q, qd, tau),
+            "mass_matrix": lambda: pin.crba(m, d, q),
+            "bias_forces": lambda: pin.rnea(m, d, q, qd, zero),
+            "jacobian": lambda: pin.computeFrameJacobian(m, d, q, f, world),
+        }
+
     def mass_matrix(self, q) -> np.ndarray:
         """(n, n), armature included, from the upper triangle: Pinocchio's C++ ``crba`` fills
         only that (pin 4.1's Python binding returns the full matrix; the result is the same)."""

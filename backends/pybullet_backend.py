@@ -269,6 +269,30 @@ class PybulletPlant(Plant):
         rhs = tau - self._id(ql, qdl, gravity=True) - self._damping * np.asarray(qdl)
         return np.linalg.solve(M, rhs)
 
+    def native_calls(self, q, qd, tau) -> dict:
+        """PyBullet has no forward dynamics of its own outside its stepping integrator: the
+        M^-1 route of :meth:`forward_dynamics` (``calculateMassMatrix``,
+        ``calculateInverseDynamics``, a numpy solve), then ``calculateMassMatrix``,
+        ``calculateInverseDynamics`` and ``calculateJacobian``, on lists converted once (see
+        Plant.native_calls)."""
+        b, c, zeros = self.body, self.client, self._zeros
+        ql, qdl = self._list(q, "q"), self._list(qd, "qd")
+        tau = np.asarray(self._list(tau, "tau"))
+
+        def fd():
+            M = np.array(p.calculateMassMatrix(b, ql, physicsClientId=c))
+            h = np.array(p.calculateInverseDynamics(b, ql, qdl, zeros, physicsClientId=c))
+            return np.linalg.solve(M, tau - h)
+
+        return {
+            "forward_dynamics": fd,
+            "mass_matrix": lambda: p.calculateMassMatrix(b, ql, physicsClientId=c),
+            "bias_forces": lambda: p.calculateInverseDynamics(b, ql, qdl, zeros, physicsClientId=c),
+            "jacobian": lambda: p.calculateJacobian(
+                b, self.ee_index, [0.0, 0.0, 0.0], ql, zeros, zeros, physicsClientId=c
+            ),
+        }
+
     def ee_pose(self, q) -> np.ndarray:
         """(4, 4) end-effector frame in the base frame (m); sets the joint positions to q."""
         self._set_positions(self._list(q, "q"))

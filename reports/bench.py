@@ -1,9 +1,12 @@
-"""Per-call benchmarks of the plant quantities, every backend, robots of growing size.
+"""Per-call benchmarks of the plant quantities, every engine, robots of growing size.
 
 Each (backend, robot) case runs in a fresh worker process (``python -m reports.bench``), so that
 its peak memory is its own and an engine that runs out of memory or crashes costs only that
 case.  Timings are medians of repeated blocks of calls from Python, with the 10th and 90th
-percentiles; a block lasts about ``block_s`` seconds.  JIT compilation happens before timing
+percentiles; a block lasts about ``block_s`` seconds.  ``median_us`` times the engine's own API
+(``Plant.native_calls``: ``pin.aba``, ``mj_forward``, ``denoc.Robot.forward_dynamics``, ...);
+``plant_median_us`` the same quantity through the Plant interface, whose per-call input checks
+cost a few microseconds in the Python adapters.  JIT compilation happens before timing
 (numba kernels are cached on disk; a cold cache costs a one-off compile, reported separately).
 """
 
@@ -36,9 +39,14 @@ MAX_MASS_MATRIX_N = 10000
 
 @dataclass
 class Case:
+    """One worker process: ``backend`` on ``robot`` of ``n`` joints; or, with ``together``,
+    every backend named there on the same robot in one process, timed block by block in turn
+    (``backend`` is then the first of them)."""
+
     backend: str
     robot: str  # "rp", "kuka_kr5_arc" or "chain"
     n: int
+    together: tuple[str, ...] = ()
 
 
 def _rss_mb() -> float:
@@ -83,7 +91,10 @@ def run_case(case: Case, block_s: float = 0.02, blocks: int = 15) -> list[dict]:
     q = rng.uniform(-1.0, 1.0, n)
     qd = rng.uniform(-1.0, 1.0, n)
     tau = rng.uniform(-1.0, 1.0, n)
-    calls = {
+    # the engine's own calls (median_us, p10_us, p90_us) and the same through the Plant
+    # interface (plant_median_us: the adapter's per-call checks and conversions included)
+    native = plant.native_calls(q, qd, tau)
+    through_plant = {
         "forward_dynamics": lambda: plant.forward_dynamics(q, qd, tau),
         "mass_matrix": lambda: plant.mass_matrix(q),
         "bias_forces": lambda: plant.bias_forces(q, qd),
@@ -91,7 +102,7 @@ def run_case(case: Case, block_s: float = 0.02, blocks: int = 15) -> list[dict]:
     }
     # slow calls: fewer, longer blocks keep a 100000-joint case to seconds
     records = []
-    for quantity, fn in calls.items():
+    for quantity, fn in native.items():
         rec = {
             "backend": case.backend,
             "robot": case.robot,
@@ -105,6 +116,7 @@ def run_case(case: Case, block_s: float = 0.02, blocks: int = 15) -> list[dict]:
                 median_us=None,
                 p10_us=None,
                 p90_us=None,
+                plant_median_us=None,
                 skipped=f"dense (n, n) matrix of {8 * n * n / 1e9:.0f} GB",
             )
         else:
@@ -113,7 +125,8 @@ def run_case(case: Case, block_s: float = 0.02, blocks: int = 15) -> list[dict]:
             first = time.perf_counter() - t1
             nb = blocks if first < 0.05 else max(3, min(blocks, int(2.0 / max(first, 1e-9))))
             med, p10, p90 = _time_calls(fn, max(block_s, first), nb)
-            rec.update(median_us=med, p10_us=p10, p90_us=p90)
+            plant_med = _time_calls(through_plant[quantity], max(block_s, first), nb)[0]
+            rec.update(median_us=med, p10_us=p10, p90_us=p90, plant_median_us=plant_med)
         records.append(rec)
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     for rec in records:
@@ -121,27 +134,104 @@ def run_case(case: Case, block_s: float = 0.02, blocks: int = 15) -> list[dict]:
     return records
 
 
+def run_together(
+    backends: tuple[str, ...], robot: str, block_s: float = 0.02, blocks: int = 15
+) -> list[dict]:
+    """Time every backend on one small robot in this one process, interleaved: block k of
+    every backend runs before block k + 1 of any, so that a drift of the machine's speed (load,
+    clock) falls on all of them alike and their ratios are same-process, same-moment ratios.
+
+    A backend that refuses the robot gets error records; peak_mem_mb is the RSS growth of
+    building its plant (the process is shared).
+    """
+    import denoc
+    from backends import make_plant
+
+    model = denoc.load_robot(robot).model
+    n = model.dof
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-1.0, 1.0, n)
+    qd = rng.uniform(-1.0, 1.0, n)
+    tau = rng.uniform(-1.0, 1.0, n)
+    plants, records = {}, []
+    for b in backends:
+        before = _rss_mb()
+        t0 = time.perf_counter()
+        try:
+            plants[b] = make_plant(b, model)
+        except Exception as exc:  # a refusal or a missing engine is that backend's result
+            records += [
+                {"backend": b, "robot": robot, "n": n, "quantity": qu, "error": str(exc)[:300]}
+                for qu in QUANTITIES
+            ]
+            continue
+        plants[b] = (plants[b], time.perf_counter() - t0, max(_rss_mb() - before, 0.0))
+    for quantity in QUANTITIES:
+        fns = {}
+        for b, (plant, _, _) in plants.items():
+            fns[b] = {
+                "native": plant.native_calls(q, qd, tau)[quantity],
+                "plant": {
+                    "forward_dynamics": lambda p=plant: p.forward_dynamics(q, qd, tau),
+                    "mass_matrix": lambda p=plant: p.mass_matrix(q),
+                    "bias_forces": lambda p=plant: p.bias_forces(q, qd),
+                    "jacobian": lambda p=plant: p.jacobian(q),
+                }[quantity],
+            }
+        samples = {(b, k): [] for b in fns for k in ("native", "plant")}
+        for _ in range(blocks):
+            for b, pair in fns.items():
+                for k, fn in pair.items():
+                    samples[(b, k)].append(_time_calls(fn, block_s, 1)[0])
+        for b, (plant, build_s, mem) in plants.items():
+            s = samples[(b, "native")]
+            records.append(
+                {
+                    "backend": b,
+                    "robot": robot,
+                    "n": n,
+                    "quantity": quantity,
+                    "engine_version": plant.engine_version,
+                    "build_s": build_s,
+                    "median_us": float(np.median(s)),
+                    "p10_us": float(np.percentile(s, 10)),
+                    "p90_us": float(np.percentile(s, 90)),
+                    "plant_median_us": float(np.median(samples[(b, "plant")])),
+                    "peak_mem_mb": mem,
+                    "same_process": list(plants),
+                }
+            )
+    return records
+
+
 def run_in_worker(case: Case, timeout_s: float = 300.0) -> list[dict]:
     """Run one case in a fresh process; a crash, refusal or timeout becomes an error record."""
     cmd = [sys.executable, "-m", "reports.bench", case.backend, case.robot, str(case.n)]
-    base = {"backend": case.backend, "robot": case.robot, "n": case.n}
+    if case.together:
+        cmd = [sys.executable, "-m", "reports.bench", "--together", case.robot, *case.together]
+    names = case.together or (case.backend,)
+    bases = [{"backend": b, "robot": case.robot, "n": case.n} for b in names]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
     except subprocess.TimeoutExpired:
         return [
-            dict(base, quantity=q, error=f"timeout after {timeout_s:.0f} s") for q in QUANTITIES
+            dict(base, quantity=q, error=f"timeout after {timeout_s:.0f} s")
+            for base in bases
+            for q in QUANTITIES
         ]
     if proc.returncode != 0:
         lines = (proc.stderr or proc.stdout).strip().splitlines()
         why = lines[-1] if lines else f"exit code {proc.returncode}"
-        return [dict(base, quantity=q, error=why[:300]) for q in QUANTITIES]
+        return [dict(base, quantity=q, error=why[:300]) for base in bases for q in QUANTITIES]
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
 def cases(backends: list[str], sizes: tuple[int, ...] = CHAIN_SIZES) -> list[Case]:
-    out = []
+    """The paper's two robots with every backend in one process each (:func:`run_together`),
+    then one process per backend and chain size, up to what each engine can run."""
+    together = tuple(backends)
+    out = [Case(together[0], r, n, together) for r, n in (("rp", 2), ("kuka_kr5_arc", 6))]
     for b in backends:
-        out += [Case(b, "rp", 2), Case(b, "kuka_kr5_arc", 6)]
         cap = MAX_CHAIN.get(b, max(sizes))
         out += [Case(b, "chain", n) for n in sizes if n <= cap]
     return out
@@ -188,6 +278,10 @@ def ratio(records: list[dict], num: str, den: str, robot: str, n: int, quantity:
 
 
 def _main(argv: list[str]) -> int:
+    if argv[0] == "--together":
+        records = run_together(tuple(argv[2:]), argv[1])
+        print(json.dumps(records))
+        return 0
     backend, robot, n = argv[0], argv[1], int(argv[2])
     records = run_case(Case(backend, robot, n))
     print(json.dumps(records))

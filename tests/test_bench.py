@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reports.bench import QUANTITIES, Case, growth_exponents, run_in_worker
+from reports.bench import QUANTITIES, Case, cases, growth_exponents, run_in_worker
 from reports.speed import speed_section
 
 
@@ -38,6 +38,24 @@ def test_worker_times_every_quantity_in_its_own_process():
         assert r["peak_mem_mb"] >= 0
 
 
+def test_paper_robots_time_every_engine_in_one_process():
+    # rp and kuka_kr5_arc: all engines in one worker, interleaved, for same-process ratios
+    todo = cases(["denoc", "pinocchio", "pybullet"], (6,))
+    assert [(c.robot, c.together) for c in todo[:2]] == [
+        ("rp", ("denoc", "pinocchio", "pybullet")),
+        ("kuka_kr5_arc", ("denoc", "pinocchio", "pybullet")),
+    ]
+    assert all(not c.together and c.robot == "chain" for c in todo[2:])
+    recs = run_in_worker(Case("denoc", "kuka_kr5_arc", 6, ("denoc", "pinocchio")))
+    assert sorted((r["backend"], r["quantity"]) for r in recs) == sorted(
+        (b, q) for b in ("denoc", "pinocchio") for q in QUANTITIES
+    )
+    for r in recs:
+        assert r["same_process"] == ["denoc", "pinocchio"]
+        assert 0 < r["p10_us"] <= r["median_us"] <= r["p90_us"]
+        assert r["plant_median_us"] > 0 and r["peak_mem_mb"] >= 0
+
+
 def test_a_refused_case_becomes_an_error_record():
     # pybullet refuses a chain above its joint limit: an error record, not a crash
     recs = run_in_worker(Case("pybullet", "chain", 200))
@@ -64,3 +82,36 @@ def test_speed_section_plots_the_scaling_study(tmp_path):
     (tmp_path / "bench.json").write_text(json.dumps(recs))
     html = speed_section(tmp_path, summary, ["denoc"], {"denoc": "#000"})
     assert "Scaling study" in html and "1.00" in html
+
+
+@pytest.mark.parametrize("backend", ["denoc", "pinocchio", "mujoco", "pybullet"])
+def test_native_calls_compute_the_plant_quantities(backend):
+    # the bench times Plant.native_calls: they must do the work of the quantity they are timed
+    # for, so their results are checked against the plant's (same engine, same state)
+    import denoc
+    from backends import make_plant
+
+    plant = make_plant(backend, denoc.load_robot("kuka_kr5_arc").model)
+    rng = np.random.default_rng(3)
+    q, qd, tau = rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6), rng.uniform(-5, 5, 6)
+    calls = plant.native_calls(q, qd, tau)
+    assert sorted(calls) == sorted(QUANTITIES)
+
+    # the same engine calls, only without the adapter's checks: equal to round-off (1e-12
+    # relative; PyBullet's forward dynamics is the same numpy solve)
+    def close(got, want):
+        got, want = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
+        assert np.max(np.abs(got - want)) <= 1e-12 * max(1.0, np.max(np.abs(want)))
+
+    close(calls["forward_dynamics"](), plant.forward_dynamics(q, qd, tau))
+    close(np.triu(np.asarray(calls["mass_matrix"]())), np.triu(plant.mass_matrix(q)))
+    # the engines' inverse dynamics at qdd = 0 includes gravity (the same work either way)
+    want_h = plant.bias_forces(q, qd)
+    if backend != "denoc":
+        want_h = want_h + plant.gravity_torques(q)
+    close(calls["bias_forces"](), want_h)
+    J = calls["jacobian"]()
+    if backend != "denoc":  # the engines put the linear rows first
+        J = np.vstack(J) if isinstance(J, tuple) else np.asarray(J)
+        J = np.vstack([J[3:], J[:3]])
+    close(J, plant.jacobian(q))

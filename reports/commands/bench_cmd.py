@@ -109,11 +109,15 @@ def run(args: argparse.Namespace) -> int:
     ) as prog:
         task = prog.add_task("bench", total=len(todo))
         for case in todo:
-            prog.update(task, description=f"{case.backend} {case.robot} n={case.n}")
+            who = ", ".join(case.together) if case.together else case.backend
+            prog.update(task, description=f"{who} {case.robot} n={case.n}")
             records += run_in_worker(case)
             prog.advance(task)
 
-    t = Table(title="median us per call (p10-p90)")
+    t = Table(
+        title="median us per call of each engine's own API (the JSON adds p10, p90 and "
+        "plant_median_us, through the Plant interface)"
+    )
     for c in (
         "backend",
         "robot",
@@ -156,7 +160,9 @@ def run(args: argparse.Namespace) -> int:
     for peer in ("pinocchio", "mujoco"):
         rr = ratio(records, "denoc", peer, "kuka_kr5_arc", 6, "forward_dynamics")
         if rr == rr:
-            con.print(f"kuka_kr5_arc forward dynamics: denoc / {peer} = {rr:.2f}")
+            con.print(
+                f"kuka_kr5_arc forward dynamics: denoc / {peer} = {rr:.2f} (own APIs, this run)"
+            )
     if not args.no_compile_time:
         con.print(
             f"numba JIT compile on a cold cache: {cold_compile_seconds():.1f} s "

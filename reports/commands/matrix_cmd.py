@@ -17,6 +17,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
+from ._jit import compile_loop
 from .gate_cmd import add_tolerance_argument, load_profile_or_exit, report_gate
 
 HELP = (
@@ -107,26 +108,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _compile_loop(con: Console) -> None:
-    """Compile (or load from numba's cache) the denoc-compiled loop once, here, before the
-    workers start: on a cold cache that takes about a minute, which every worker would
-    otherwise spend at the same time (and which would count against a run's hard limit).  The
-    runs' cpu_s and wall_s never include it.  A failure is left for the runs to report."""
-    from scenarios.compiled import warm_up
-
-    try:
-        with con.status("compiling the denoc-compiled loop (numba; cached after the first time)"):
-            jit_s = warm_up()
-    except Exception:  # each denoc-compiled run then records the compile error itself
-        return
-    if jit_s >= 5.0:
-        con.print(
-            f"compiled the denoc-compiled loop in {jit_s:.0f} s (cached for later runs; kept "
-            "out of every timing)",
-            markup=False,
-        )
-
-
 def run(args: argparse.Namespace) -> int:
     from ..executors import DaskExecutor, LocalExecutor
     from ..matrix import MatrixError, plan_matrix, run_matrix, select_backends, select_scenarios
@@ -170,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     n_bad = 0
     if any(t.backend == "denoc-compiled" for t in plan.tasks):
-        _compile_loop(con)
+        compile_loop(con)
     if plan.tasks:
         con.print(f"running on {executor.description}", markup=False)
         with Progress(

@@ -50,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
     from ..cli import UserError
     from ..io import write_text_atomic
     from ..summary import summary_csv, summary_row
+    from ._jit import compile_loop
 
     if args.wall_limit is not None and not args.wall_limit > 0:
         raise UserError(f"--wall-limit must be positive, got {args.wall_limit}")
@@ -67,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     # a pipe or log file gets the full table instead of rich's 80 columns
     con = Console(highlight=False, width=None if sys.stdout.isatty() else 150)
+    if "denoc-compiled" in backends:
+        compile_loop(con)
     rows: list[dict] = []
     for sc in scenarios:
         ref = None
@@ -106,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
             _fmt(r["final_force"], ".2f"),
             str(r["steps"]),
             str(r["rhs_evals"]),
-            _fmt(r["wall_s"], ".2f"),
+            _fmt(r["wall_s"], ".3g"),
             _fmt(r["dev_ee_max"], ".1e"),
             _fmt(r["dev_f_max"], ".1e"),
         )
