@@ -262,6 +262,63 @@ def test_plane_breakpoints_restart_the_solver():
     assert abs(run.events[0][0] - 0.65 / 1.5) < 1e-11
 
 
+def _variant(tmp_path, name: str, mutate) -> str:
+    """A copy of library scenario ``name`` changed by ``mutate(dict)``, as a file."""
+    import tomllib
+    from pathlib import Path
+
+    import tomli_w
+
+    import scenarios
+
+    src = Path(scenarios.__file__).parent / "library" / f"{name}.toml"
+    d = tomllib.loads(src.read_text())
+    d.pop("paper", None)
+    d["name"] = f"{name}-variant"
+    d["duration"] = 0.3
+    mutate(d)
+    path = tmp_path / f"{name}-variant.toml"
+    path.write_text(tomli_w.dumps(d))
+    return str(path)
+
+
+def _damped_piecewise_plane(d):
+    d["plane"].update(damping=200.0, tangential_damping=50.0)
+    d["plane"]["motion"] = {
+        "type": "piecewise",
+        "segments": [{"duration": 0.1, "velocity": 0.0}, {"duration": 0.1, "acceleration": -0.3}],
+    }
+
+
+def _translation_task(d):
+    # three task rows for six joints: J is not square, so the admittance law's J^-1 is always
+    # the damped least-squares inverse
+    d["task"] = {"rows": ["x", "y", "z"]}
+    g = d["controller"]["gains"]
+    for k in ("A",):
+        g[k] = g[k][3:]
+    d["desired"]["wrench"] = d["desired"]["wrench"][3:]
+
+
+@pytest.mark.parametrize(
+    "name, mutate",
+    [("kuka-stiffness", _damped_piecewise_plane), ("kuka-admittance", _translation_task)],
+    ids=["damped-piecewise-plane", "translation-task-damped-inverse"],
+)
+def test_agrees_on_features_the_library_leaves_out(tmp_path, name, mutate):
+    sc = load_scenario(_variant(tmp_path, name, mutate))
+    ref, res = run_scenario(sc, "denoc"), run_scenario(sc, "denoc-compiled")
+    assert ref.status == "ok" and res.status == "ok", (ref.reason, res.reason)
+    d = deviations(res.trajectory, ref.trajectory)
+    tol = TOL["kuka"]  # measured 4e-13 / 1.7e-10 rad, 5.5e-8 / 3.8e-7 N
+    assert d["dev_q_max"] <= tol["q"] and d["dev_ee_max"] <= tol["ee"], d
+    assert d["dev_f_max"] <= tol["f"], d
+    assert [w for _, w in res.events] == [w for _, w in ref.events]
+    assert res.warnings == ref.warnings  # the damped-inverse warning, at the same time
+    if name == "kuka-admittance":
+        assert any("damped" in w for w in res.warnings)
+
+
 # ------------------------------------------------------------------ divergence, limits, rejection
 def test_runaway_is_diverged_with_time_and_reason():
     over = {"controller": {"gains": {"K_p": [-1e6, -1e6], "K_vq": [0.0, 0.0]}}}
