@@ -102,7 +102,9 @@ def run_case(case: Case, block_s: float = 0.02, blocks: int = 15) -> list[dict]:
     }
     # slow calls: fewer, longer blocks keep a 100000-joint case to seconds
     records = []
-    for quantity, fn in native.items():
+    # the dense mass matrix last, so that its n^2 memory is not in the others' peak_mem_mb
+    for quantity in ("forward_dynamics", "bias_forces", "jacobian", "mass_matrix"):
+        fn = native[quantity]
         rec = {
             "backend": case.backend,
             "robot": case.robot,
@@ -127,10 +129,11 @@ def run_case(case: Case, block_s: float = 0.02, blocks: int = 15) -> list[dict]:
             med, p10, p90 = _time_calls(fn, max(block_s, first), nb)
             plant_med = _time_calls(through_plant[quantity], max(block_s, first), nb)[0]
             rec.update(median_us=med, p10_us=p10, p90_us=p90, plant_median_us=plant_med)
-        records.append(rec)
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    for rec in records:
+        # peak RSS growth of the process so far: model, plant, and this quantity's calls (and
+        # the ones before it, which need less)
+        peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
         rec["peak_mem_mb"] = max(peak_mb - base_mb, 0.0)
+        records.append(rec)
     return records
 
 
