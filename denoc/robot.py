@@ -68,12 +68,17 @@ class Robot:
             "mass matrix is singular here (check the link masses and inertias)"
         )
 
-    def _call(self, kernel, out, names, args):
-        try:
-            st = kernel(self._S, *args, out)
-        except TypeError:  # not contiguous float64 arrays: coerce once and retry
+    def _call(self, kernel, out, names, args, *, failed: bool = False):
+        # not contiguous float64 arrays: numba's refusal costs about 100 us (it types every
+        # argument to word its TypeError), so it must happen at most once per call
+        if failed:
             args = [self._vec(a, k) for k, a in zip(names, args, strict=True)]
             st = kernel(self._S, *args, out)
+        else:
+            try:
+                st = kernel(self._S, *args, out)
+            except TypeError:
+                return self._call(kernel, out, names, args, failed=True)
         if st:
             self._raise(st, **dict(zip(names, args, strict=True)))
         return out
@@ -85,7 +90,8 @@ class Robot:
         try:
             st = entry.forward_dynamics(self._S, q, qd, tau, out)
         except TypeError:
-            return self._call(entry.forward_dynamics, out, ("q", "qd", "tau"), (q, qd, tau))
+            names = ("q", "qd", "tau")
+            return self._call(entry.forward_dynamics, out, names, (q, qd, tau), failed=True)
         if st:
             self._raise(st, q=q, qd=qd, tau=tau)
         return out
