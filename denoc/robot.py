@@ -47,7 +47,10 @@ class Robot:
         except (TypeError, ValueError):
             raise ValueError(f"{what} must be {self.dof} numbers, got {x!r}") from None
         if x.shape != (self.dof,):
-            raise ValueError(f"{what} must have shape ({self.dof},), got {x.shape}")
+            # worded as the kernels' length check (_raise), whichever path finds it
+            raise ValueError(
+                f"robot '{self.name}' has {self.dof} joints: {what} has shape {x.shape}"
+            )
         return x
 
     def _raise(self, st: int, **arrays) -> None:
