@@ -91,8 +91,12 @@ class Plant(ABC):
         They do the engine's work for that quantity as a user of the engine would call it, on
         arrays converted once beforehand, without this adapter's per-call checks, copies and
         reordering: engine speed, as opposed to the plant-interface speed that the closed loop
-        sees.  The default is the plant's own methods (an adapter with nothing to strip).
+        sees.  The default is :meth:`plant_calls` (an adapter with nothing to strip).
         """
+        return self.plant_calls(q, qd, tau)
+
+    def plant_calls(self, q, qd, tau) -> dict[str, Callable[[], object]]:
+        """The benchmark quantities of :meth:`native_calls` through this plant's own methods."""
         return {
             "forward_dynamics": lambda: self.forward_dynamics(q, qd, tau),
             "mass_matrix": lambda: self.mass_matrix(q),

@@ -94,12 +94,7 @@ def run_case(case: Case, block_s: float = 0.02, blocks: int = 15) -> list[dict]:
     # the engine's own calls (median_us, p10_us, p90_us) and the same through the Plant
     # interface (plant_median_us: the adapter's per-call checks and conversions included)
     native = plant.native_calls(q, qd, tau)
-    through_plant = {
-        "forward_dynamics": lambda: plant.forward_dynamics(q, qd, tau),
-        "mass_matrix": lambda: plant.mass_matrix(q),
-        "bias_forces": lambda: plant.bias_forces(q, qd),
-        "jacobian": lambda: plant.jacobian(q),
-    }
+    through_plant = plant.plant_calls(q, qd, tau)
     # slow calls: fewer, longer blocks keep a 100000-joint case to seconds
     records = []
     # the dense mass matrix last, so that its n^2 memory is not in the others' peak_mem_mb
@@ -174,12 +169,7 @@ def run_together(
         for b, (plant, _, _) in plants.items():
             fns[b] = {
                 "native": plant.native_calls(q, qd, tau)[quantity],
-                "plant": {
-                    "forward_dynamics": lambda p=plant: p.forward_dynamics(q, qd, tau),
-                    "mass_matrix": lambda p=plant: p.mass_matrix(q),
-                    "bias_forces": lambda p=plant: p.bias_forces(q, qd),
-                    "jacobian": lambda p=plant: p.jacobian(q),
-                }[quantity],
+                "plant": plant.plant_calls(q, qd, tau)[quantity],
             }
         samples = {(b, k): [] for b in fns for k in ("native", "plant")}
         for _ in range(blocks):
