@@ -80,6 +80,10 @@ class Plant(ABC):
             raise ValueError(f"{self.name}: non-finite value in {what}")
         return a
 
+    def _state_copies(self, q, qd, tau) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Checked float64 copies of (q, qd, tau), for calls made later (native_calls)."""
+        return tuple(np.array(self._vec(x, k)) for x, k in ((q, "q"), (qd, "qd"), (tau, "tau")))
+
     def describe(self) -> str:
         return f"{self.name} ({self.engine} {self.engine_version})"
 

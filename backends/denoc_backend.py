@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 import denoc
 from denoc.model import RobotModel
 from denoc.robot import Robot
@@ -23,7 +21,7 @@ class DenocPlant(Plant):
     def native_calls(self, q, qd, tau) -> dict:
         """denoc.Robot's own methods (its public API; see Plant.native_calls)."""
         r = self.robot
-        q, qd, tau = (np.array(self._vec(x, k)) for x, k in ((q, "q"), (qd, "qd"), (tau, "tau")))
+        q, qd, tau = self._state_copies(q, qd, tau)
         return {
             "forward_dynamics": lambda: r.forward_dynamics(q, qd, tau),
             "mass_matrix": lambda: r.mass_matrix(q),

@@ -68,7 +68,7 @@ class MujocoPlant(Plant):
         ``mj_makeM``, ``mj_fullM``; the same plus ``mj_comVel`` and ``mj_rne``; and
         ``mj_jacSite`` after the positions (see Plant.native_calls)."""
         m, d, site = self.mj_model, self.mj_data, self.site
-        q, qd, tau = (np.array(self._vec(x, k)) for x, k in ((q, "q"), (qd, "qd"), (tau, "tau")))
+        q, qd, tau = self._state_copies(q, qd, tau)
         M = np.zeros((self.dof, self.dof))
         h = np.zeros(self.dof)
         jacp = np.zeros((3, self.dof))

@@ -176,7 +176,7 @@ class PinocchioPlant(Plant):
         """``pin.aba``, ``pin.crba``, ``pin.rnea`` (qdd = 0; with gravity, the same work) and
         ``pin.computeFrameJacobian`` on this plant's model and data (see Plant.native_calls)."""
         m, d, f = self.pin_model, self.data, self.ee_frame
-        q, qd, tau = (np.array(self._vec(x, k)) for x, k in ((q, "q"), (qd, "qd"), (tau, "tau")))
+        q, qd, tau = self._state_copies(q, qd, tau)
         zero = np.zeros(self.dof)
         world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         return {
