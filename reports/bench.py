@@ -139,7 +139,8 @@ def run_together(
     every backend runs before block k + 1 of any, so that a drift of the machine's speed (load,
     clock) falls on all of them alike and their ratios are same-process, same-moment ratios.
 
-    A backend that refuses the robot gets error records; peak_mem_mb is the RSS growth of
+    A backend that refuses the robot, or whose call raises, gets error records and the others
+    go on (a crash of the process still costs the whole case); peak_mem_mb is the RSS growth of
     building its plant (the process is shared).
     """
     import denoc
@@ -172,12 +173,23 @@ def run_together(
                 "plant": plant.plant_calls(q, qd, tau)[quantity],
             }
         samples = {(b, k): [] for b in fns for k in ("native", "plant")}
+        failed: dict[str, str] = {}  # an engine whose call raised: its error, the others go on
         for _ in range(blocks):
             for b, pair in fns.items():
                 for k, fn in pair.items():
-                    samples[(b, k)].append(_time_calls(fn, block_s, 1)[0])
+                    if b in failed:
+                        continue
+                    try:
+                        samples[(b, k)].append(_time_calls(fn, block_s, 1)[0])
+                    except Exception as exc:
+                        failed[b] = f"{type(exc).__name__}: {exc}"[:300]
         for b, (plant, build_s, mem) in plants.items():
             s = samples[(b, "native")]
+            if b in failed:
+                records.append(
+                    {"backend": b, "robot": robot, "n": n, "quantity": quantity, "error": failed[b]}
+                )
+                continue
             records.append(
                 {
                     "backend": b,

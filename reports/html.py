@@ -140,11 +140,11 @@ def cpu_table(summary, backends: list[str]) -> str:
                 '<th class="l">paper sim time</th>'
             )
         fast = COMPILED if COMPILED in backends else None
-        peer = PEER if fast and PEER in backends else None
-        if peer:
+        peers = [b for b in PEERS if fast and b in backends]
+        for peer in peers:
             head += f"<th>{esc(peer)} / {esc(fast)}</th>"
-        if fast and has_paper:
-            head += f"<th>paper DeNOC / {esc(fast)}</th>"
+        if fast and has_paper and paper_sim:
+            head += f"<th>paper DeNOC / {esc(fast)}, per simulated s</th>"
         rows = []
         for s in scen:
             label = ctrl_of[s] if ctrls.count(ctrl_of[s]) == 1 else f"{ctrl_of[s]} ({s})"
@@ -170,12 +170,14 @@ def cpu_table(summary, backends: list[str]) -> str:
                 else:
                     cells.append('<td class="na">-</td><td class="na">-</td><td></td>')
             if fast:
-                t_fast = _ok_cpu(sub, s, fast)
-                if peer:
-                    cells.append(_ratio_cell(_ok_cpu(sub, s, peer), t_fast))
-                if has_paper:
+                t_fast, sim_fast = _ok_cpu(sub, s, fast)
+                for peer in peers:
+                    cells.append(_ratio_cell(_ok_cpu(sub, s, peer)[0], t_fast))
+                if has_paper and paper_sim:
+                    # CPU s per simulated s on both sides: a shortened run must not inflate it
                     p = paper_mod.TABLE2.get((fam, ctrl_of[s]))
-                    cells.append(_ratio_cell(p[0] if p else None, t_fast))
+                    per_s = t_fast / sim_fast if t_fast and sim_fast else None
+                    cells.append(_ratio_cell(p[0] / paper_sim if p else None, per_s))
             rows.append("<tr>" + "".join(cells) + "</tr>")
         out.append(
             f'<h3>{esc(title)}</h3><table class="cpu"><tr><th class="l">controller</th>'
@@ -188,9 +190,11 @@ def cpu_table(summary, backends: list[str]) -> str:
         "per simulated second where our simulated time differs."
         + (
             f" The ratio columns divide by the {COMPILED} CPU time (numba's one-off compile "
-            f"excluded): against {PEER} through the shared Python integrator, measured in this "
-            "run; against the paper's DeNOC column, a different machine and language, so a "
-            "headline rather than a like-for-like ratio."
+            "excluded), measured in this run: against denoc through the shared Python "
+            "integrator (the same dynamics kernels: what compiling the loop gains), against "
+            f"{PEERS[1]} through that integrator (the issue's target), and against the paper's "
+            "DeNOC column per simulated second, a different machine and language, so a headline "
+            "rather than a like-for-like ratio."
             if COMPILED in backends
             else ""
         )
@@ -199,17 +203,19 @@ def cpu_table(summary, backends: list[str]) -> str:
     return "\n".join(out)
 
 
-#: the compiled closed loop, and the engine its speed-up is quoted against (issue 6)
+#: the compiled closed loop, and the backends its speed-up is quoted against: denoc (the same
+#: kernels in the Python loop) and pinocchio (issue 6's target)
 COMPILED = "denoc-compiled"
-PEER = "pinocchio"
+PEERS = ("denoc", "pinocchio")
 
 
-def _ok_cpu(sub, scenario: str, backend: str) -> float | None:
-    """cpu_s of an ok run of ``scenario`` on ``backend`` in ``sub``; None otherwise."""
+def _ok_cpu(sub, scenario: str, backend: str) -> tuple[float | None, float | None]:
+    """(cpu_s, sim_s) of an ok run of ``scenario`` on ``backend`` in ``sub``; Nones otherwise."""
     m = sub[(sub["scenario"] == scenario) & (sub["backend"] == backend)]
     if len(m) and str(m["status"].iloc[0]) == "ok" and _isnum(m["cpu_s"].iloc[0]):
-        return float(m["cpu_s"].iloc[0])
-    return None
+        sim = m["sim_s"].iloc[0]
+        return float(m["cpu_s"].iloc[0]), float(sim) if _isnum(sim) else None
+    return None, None
 
 
 def _ratio_cell(num: float | None, den: float | None) -> str:

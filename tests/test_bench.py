@@ -115,3 +115,23 @@ def test_native_calls_compute_the_plant_quantities(backend):
         J = np.vstack(J) if isinstance(J, tuple) else np.asarray(J)
         J = np.vstack([J[3:], J[:3]])
     close(J, plant.jacobian(q))
+
+
+def test_one_failing_engine_does_not_cost_the_others_their_records(monkeypatch):
+    # run_together in this process, with PyBullet's Jacobian made to raise
+    from backends.pybullet_backend import PybulletPlant
+    from reports.bench import run_together
+
+    original = PybulletPlant.native_calls
+
+    def broken(self, q, qd, tau):
+        calls = original(self, q, qd, tau)
+        calls["jacobian"] = lambda: 1 / 0
+        return calls
+
+    monkeypatch.setattr(PybulletPlant, "native_calls", broken)
+    recs = run_together(("denoc", "pybullet"), "rp", block_s=0.001, blocks=3)
+    by = {(r["backend"], r["quantity"]): r for r in recs}
+    assert "ZeroDivisionError" in by[("pybullet", "jacobian")]["error"]
+    assert by[("pybullet", "forward_dynamics")]["median_us"] > 0
+    assert all(by[("denoc", q)]["median_us"] > 0 for q in QUANTITIES)

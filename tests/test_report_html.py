@@ -160,3 +160,36 @@ def test_report_rebuilds_from_the_csvs(report_dir, tmp_path):
     a = (report_dir / "summary.csv").read_text().splitlines()
     b = (out / "summary.csv").read_text().splitlines()
     assert a == b
+
+
+def test_cpu_table_speed_up_columns_are_per_simulated_second():
+    # a shortened KUKA hybrid run (0.05 s simulated of the paper's 0.5 s): the ratio to the
+    # paper's DeNOC time must compare CPU per simulated second, not whole runs
+    import pandas as pd
+
+    from reports.html import cpu_table
+
+    rows = [
+        ("denoc", 0.30),
+        ("denoc-compiled", 0.001),
+        ("pinocchio", 0.40),
+    ]
+    summary = pd.DataFrame(
+        [
+            {
+                "scenario": "kuka-hybrid",
+                "robot": "kuka_kr5_arc",
+                "controller": "hybrid",
+                "backend": b,
+                "status": "ok",
+                "cpu_s": cpu,
+                "sim_s": 0.05,
+            }
+            for b, cpu in rows
+        ]
+    )
+    html = cpu_table(summary, [b for b, _ in rows])
+    assert "<td>300x</td>" in html  # denoc / compiled, same run
+    assert "<td>400x</td>" in html  # pinocchio / compiled
+    # paper: 208.23 CPU s for 0.5 s = 416.46 s per simulated s; ours 0.001 / 0.05 = 0.02
+    assert "<td>20823x</td>" in html

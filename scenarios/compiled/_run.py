@@ -341,8 +341,9 @@ def _tables(method: int) -> tuple[tuple, tuple]:
 class Run:
     """One compiled run: the arrays, and the loop driven to its end (or a stop)."""
 
-    def __init__(self, prob: tuple, y0: np.ndarray) -> None:
+    def __init__(self, prob: tuple, y0: np.ndarray, robot_name: str = "") -> None:
         self.prob = prob
+        self.robot_name = robot_name  # for the reasons, worded as denoc.Robot's errors
         self.R, self.W, self.rows, self.ev_t, self.ev_k = workspace(prob, y0)
         self.tab, self.rad = _tables(int(prob[0][I_METHOD]))
 
@@ -447,10 +448,17 @@ class Run:
             k = int(self.prob[0][I_MAXEV])
             return "diverged", (f"more than {k} contact events (chattering) by t = {ts:.6g} s")
         if r == d.R_NONFINITE_TAU:
-            return "diverged", f"ValueError: non-finite value in tau (at t = {ts:.6g} s)"
+            # denoc.Robot names tau only when tau itself is non-finite; an overflow inside the
+            # recursion (a finite but huge tau) is "input" there too
+            from ._loop import R_TOT
+
+            n = int(self.prob[0][I_N])
+            what = "input" if np.all(np.isfinite(self.R[R_TOT, :n])) else "tau"
+            return "diverged", f"ValueError: non-finite value in {what} (at t = {ts:.6g} s)"
         return "error", (
-            "FloatingPointError: a pivot of the UDU^T decomposition is not positive; the mass "
-            f"matrix is singular here (at t = {ts:.6g} s)"
+            f"FloatingPointError: robot '{self.robot_name}': a pivot of the UDU^T decomposition "
+            "is not positive; the mass matrix is singular here (check the link masses and "
+            f"inertias) (at t = {ts:.6g} s)"
         )
 
 
@@ -514,7 +522,7 @@ def run_compiled(scenario, *, wall_limit_s: float | None = None):
         try:
             prob, y0, states, method_name, warns = pack_scenario(sc)
             warnings += warns
-            run = Run(prob, y0)
+            run = Run(prob, y0, sc.robot_model.name)
             code, wall_hit = run.run(wall_limit, wall0)
             status, reason = run.reason(code, wall_hit, wall_limit)
         except Unsupported as exc:
