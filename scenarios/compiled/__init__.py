@@ -15,11 +15,17 @@ ends with status "error" and a reason naming the controller, it is not silently 
 
 from __future__ import annotations
 
-import denoc.kernels.entry  # noqa: F401  (the kernels keep their own cache: import them first)
+from pathlib import Path
 
-from ._cache import keyed_cache
+import denoc.kernels  # the kernels keep their own cache: import (decorate) them first
+from denoc.kernels._cache import keyed_cache
 
-with keyed_cache():
+# keyed on the kernels' sources too: the loop inlines them
+with keyed_cache(
+    "compiled-",
+    [Path(denoc.kernels.__file__).resolve().parent, Path(__file__).resolve().parent],
+    Path(__file__).resolve().parent,
+):
     from . import _driver, _linalg, _loop, _solvers  # noqa: F401  (decorated here: keyed cache)
 
 from ._run import METHOD_MAP, Run, Unsupported, pack_linear, pack_scenario, run_compiled, warm_up
