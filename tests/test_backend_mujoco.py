@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 import pytest
 from conftest import DenseReference, random_state
+from test_rp_closed_form import check_plant_against_closed_forms
 
 import denoc
 from backends import make_plant
@@ -28,7 +29,6 @@ from backends.mjcf import (
 from backends.mujoco_backend import MujocoPlant
 from denoc.generate import chain, random_robot
 
-A1, L2 = 0.079, 1.0  # RP robot, Table 1 and section 4
 # 2-joint closed forms against a double-precision engine: only rounding separates them
 RP_RTOL = 1e-13
 # dense reference (explicit 6n matrices, LU solve) against MuJoCo on a 7-joint robot
@@ -139,30 +139,7 @@ def test_rp_axial_moments_do_not_enter_the_dynamics():
 def test_rp_closed_forms():
     """MuJoCo (with the inertia floor) against eq 29-35."""
     model = denoc.load_robot("rp").model
-    plant = make_plant("mujoco", model)
-    m1, m2 = model.links[0].mass, model.links[1].mass
-    g = -model.gravity[1]
-    rng = np.random.default_rng(29)
-    for _ in range(50):
-        q = np.array([rng.uniform(-np.pi, np.pi), rng.uniform(-0.5, 1.5)])
-        qd = rng.normal(scale=2.0, size=2)
-        c1, s1 = np.cos(q[0]), np.sin(q[0])
-        d2 = q[1] - L2 / 2
-        i11 = m1 * A1**2 / 3 + m2 * L2**2 / 12 + m2 * (A1**2 + d2**2)
-        M = np.array([[i11, m2 * A1], [m2 * A1, m2]])
-        h = np.array([2 * m2 * d2 * qd[1] * qd[0], -m2 * d2 * qd[0] ** 2])
-        tg = np.array([m2 * g * (A1 * c1 - d2 * s1) + m1 * g * A1 * c1 / 2, m2 * g * c1])
-        Jv = np.array([[-A1 * s1 - q[1] * c1, -s1], [A1 * c1 - q[1] * s1, c1]])
-        assert _rel(plant.mass_matrix(q), M) < RP_RTOL
-        assert np.max(np.abs(plant.bias_forces(q, qd) - h)) < RP_RTOL * max(np.max(np.abs(h)), 1)
-        assert _rel(plant.gravity_torques(q), tg) < RP_RTOL
-        J = plant.jacobian(q)
-        assert _rel(J[3:5], Jv) < RP_RTOL
-        np.testing.assert_allclose(J[:3], [[0, 0], [0, 0], [1, 0]], atol=1e-15)
-        assert np.allclose(J[5], 0.0, atol=1e-15)
-        tau = rng.normal(size=2)
-        qdd = np.linalg.solve(M, tau - h - tg)
-        assert _rel(plant.forward_dynamics(q, qd, tau), qdd) < RP_RTOL * 10  # cond(M) ~ 10
+    check_plant_against_closed_forms(make_plant("mujoco", model), model, RP_RTOL)
 
 
 # -- armature, damping, the (q, qd, tau) conventions -------------------------------------------

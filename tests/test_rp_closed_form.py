@@ -86,6 +86,37 @@ def closed_ee(q):
     return np.array([A1 * c1 - q[1] * s1, A1 * s1 + q[1] * c1, 0.0])
 
 
+def check_plant_against_closed_forms(plant, model, rtol: float) -> None:
+    """An engine's plant for the RP robot against eq 29-35 at N_STATES random states.
+
+    ``rtol`` is relative to the largest entry of each quantity (h: of max(|h|, 1), as h
+    vanishes at rest); the forward dynamics gets 10 rtol (cond(M) ~ 10).  Shared by the
+    engine adapters' tests (tests/test_backend_*.py).
+    """
+    m1, m2 = model.links[0].mass, model.links[1].mass
+    g = -model.gravity[1]
+
+    def rel(got, want) -> float:
+        got, want = np.asarray(got), np.asarray(want)
+        return float(np.max(np.abs(got - want)) / max(np.max(np.abs(want)), 1e-300))
+
+    for q, qd, rng in _states(29):
+        M = closed_gim(m1, m2, q)
+        h = closed_h(m2, q, qd)
+        tg = closed_gravity(m1, m2, g, q)
+        assert rel(plant.mass_matrix(q), M) < rtol
+        assert np.max(np.abs(plant.bias_forces(q, qd) - h)) < rtol * max(np.max(np.abs(h)), 1)
+        assert rel(plant.gravity_torques(q), tg) < rtol
+        J = plant.jacobian(q)
+        assert rel(J[3:5], closed_jv(q)) < rtol
+        np.testing.assert_allclose(J[:3], [[0, 0], [0, 0], [1, 0]], atol=1e-15)
+        np.testing.assert_allclose(J[5], 0.0, atol=1e-15)
+        np.testing.assert_allclose(plant.ee_pose(q)[:3, 3], closed_ee(q), atol=1e-15)
+        tau = rng.normal(size=2)
+        qdd = np.linalg.solve(M, tau - h - tg)
+        assert rel(plant.forward_dynamics(q, qd, tau), qdd) < rtol * 10
+
+
 def test_robot_file_matches_paper_geometry(rp):
     assert rp.dof == 2
     assert [j.type for j in rp.model.joints] == ["revolute", "prismatic"]
