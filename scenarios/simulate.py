@@ -472,10 +472,49 @@ def _flag_warnings(flags: dict[str, float], sigma_min: float) -> list[str]:
     ]
 
 
-def _force_stats(traj) -> tuple[float, float]:
-    """(peak, final) norm of the contact force (N) over a trajectory's samples; NaN if none."""
+def _result(
+    sc: Scenario,
+    backend: str,
+    engine_version: str,
+    status: str,
+    reason: str,
+    traj,
+    events: list[tuple[float, str]],
+    warnings: list[str],
+    timing: dict,
+    method: str,
+) -> RunResult:
+    """The RunResult of a finished run, on either loop (this module's or scenarios.compiled).
+
+    ``timing`` holds the loop's own stats (cpu_s, wall_s, the counters, plant_s); the stats
+    derived from the trajectory and the events are added here: sim_s, contact_t (first onset,
+    NaN if none), contact_events, peak_force and final_force (N, norm of the contact force over
+    the samples / at the last; NaN without samples), and method.
+    """
     fn = np.hypot.reduce(traj[["f_x", "f_y", "f_z"]].to_numpy(), axis=1) if len(traj) else []
-    return (float(np.max(fn)) if len(fn) else math.nan, float(fn[-1]) if len(fn) else math.nan)
+    onsets = [te for te, what in events if what == "contact onset"]
+    stats = {
+        "sim_s": float(traj["t"].iloc[-1]) if len(traj) else 0.0,
+        **timing,
+        "contact_t": onsets[0] if onsets else math.nan,
+        "contact_events": len(events),
+        "peak_force": float(np.max(fn)) if len(fn) else math.nan,
+        "final_force": float(fn[-1]) if len(fn) else math.nan,
+        "method": method,
+    }
+    return RunResult(
+        scenario=sc.name,
+        robot=sc.robot,
+        controller=sc.controller,
+        backend=backend,
+        engine_version=engine_version,
+        status=status,
+        reason=reason,
+        trajectory=traj,
+        stats=stats,
+        warnings=warnings,
+        events=events,
+    )
 
 
 def run_scenario(
@@ -630,10 +669,7 @@ def run_scenario(
     traj = pd.DataFrame(np.array(rows) if rows else np.zeros((0, len(cols))), columns=cols)
     if loop is not None:
         warnings += _flag_warnings(loop.flags, sc.setup.sigma_min)
-    peak_force, final_force = _force_stats(traj)
-    onsets = [te for te, what in events if what == "contact onset"]
-    stats = {
-        "sim_s": float(traj["t"].iloc[-1]) if len(traj) else 0.0,
+    timing = {
         "cpu_s": cpu_s,
         "wall_s": wall_s,
         "steps": steps,
@@ -641,22 +677,16 @@ def run_scenario(
         "jac_evals": njev,
         "lu_decompositions": nlu,
         "plant_s": loop.plant_s if loop is not None else 0.0,
-        "contact_t": onsets[0] if onsets else math.nan,
-        "contact_events": len(events),
-        "peak_force": peak_force,
-        "final_force": final_force,
-        "method": sc.integrator.method,
     }
-    return RunResult(
-        scenario=sc.name,
-        robot=sc.robot,
-        controller=sc.controller,
-        backend=backend,
-        engine_version=engine_version,
-        status=status,
-        reason=reason,
-        trajectory=traj,
-        stats=stats,
-        warnings=warnings,
-        events=events,
+    return _result(
+        sc,
+        backend,
+        engine_version,
+        status,
+        reason,
+        traj,
+        events,
+        warnings,
+        timing,
+        sc.integrator.method,
     )

@@ -503,7 +503,7 @@ def run_compiled(scenario, *, wall_limit_s: float | None = None):
 
     import denoc
 
-    from ..simulate import RunResult, _columns, _flag_warnings, _force_stats
+    from ..simulate import _columns, _flag_warnings, _result
 
     sc = scenario
     wall_limit = wall_limit_s if wall_limit_s is not None else sc.integrator.wall_limit_s
@@ -548,31 +548,18 @@ def run_compiled(scenario, *, wall_limit_s: float | None = None):
         if run is not None
         else {"steps": 0, "rhs_evals": 0, "jac_evals": 0, "lu_decompositions": 0}
     )
-    onsets = [te for te, what in events if what == "contact onset"]
-    peak, final = _force_stats(traj)
-    stats = {
-        "sim_s": float(traj["t"].iloc[-1]) if len(traj) else 0.0,
-        "cpu_s": cpu_s,
-        "wall_s": wall_s,
-        **counters,
-        "plant_s": math.nan,
-        "contact_t": onsets[0] if onsets else math.nan,
-        "contact_events": len(events),
-        "peak_force": peak,
-        "final_force": final,
-        "method": method_name,
-        "jit_s": jit_s,
-    }
-    return RunResult(
-        scenario=sc.name,
-        robot=sc.robot,
-        controller=sc.controller,
-        backend="denoc-compiled",
-        engine_version=denoc.__version__,
-        status=status,
-        reason=reason,
-        trajectory=traj,
-        stats=stats,
-        warnings=warnings,
-        events=events,
+    timing = {"cpu_s": cpu_s, "wall_s": wall_s, **counters, "plant_s": math.nan}
+    res = _result(
+        sc,
+        "denoc-compiled",
+        denoc.__version__,
+        status,
+        reason,
+        traj,
+        events,
+        warnings,
+        timing,
+        method_name,
     )
+    res.stats["jit_s"] = jit_s
+    return res
