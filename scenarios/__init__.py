@@ -7,7 +7,9 @@ res = run_scenario(load_scenario("rp-stiffness"), "denoc")
 from .controllers import list_controllers, load_controller
 from .errors import ScenarioError
 from .library import list_scenarios, scenario_path
-from .simulate import RunResult, Scenario, load_scenario, run_scenario
+from .loops import run_scenario
+from .result import RunResult
+from .schema import Scenario, load_scenario
 
 __all__ = [
     "RunResult",

@@ -2,7 +2,7 @@
 
 References, none taken from the code under test:
 
-* the Python path (scenarios/simulate.py on the ``denoc`` backend, scipy's own solvers) for the
+* the Python path (scenarios/loops/shared.py on the ``denoc`` backend, scipy's own solvers) for the
   eight library scenarios: the compiled loop is a port of that loop and of scipy's RK45 and
   Radau, on the same DeNOC kernels;
 * scipy's ``solve_ivp`` and closed-form solutions of linear ODEs for the integrators, the dense

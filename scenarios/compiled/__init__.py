@@ -6,7 +6,7 @@
 Controller (the four library laws), contact, event location, sampling and the integrators
 (ports of scipy's RK45, RK23, DOP853 and Radau) all run inside one numba function, on the DeNOC
 kernels of the ``denoc`` backend.  It produces the same trajectory table and stats as the
-Python path (scenarios/simulate.py); the design, the method mapping and the measured agreement
+shared loop (scenarios/loops/shared.py); the design, the method mapping and the measured agreement
 and speed are in docs/compiled.md.
 
 A plug-in controller (a dotted path in ``[controller] law``) cannot be compiled: such a run

@@ -1,4 +1,4 @@
-"""The event-driven closed loop of scenarios/simulate.py ``run_scenario``, in one numba function.
+"""The event-driven closed loop of scenarios/events.py ``drive``, in one numba function.
 
 Segments end at the plane's breakpoints and at the duration; in each the solver starts afresh
 (f, the initial step, for Radau the first Jacobian), as the Python path builds a new scipy

@@ -1,6 +1,6 @@
 """The closed loop in numba: task space, contact, the four library laws, the right-hand side.
 
-Every equation is the one of the Python path (scenarios/simulate.py ``ClosedLoop``,
+Every equation is the one of the Python path (scenarios/loops/shared.py ``ClosedLoop``,
 scenarios/task.py, scenarios/environment.py, scenarios/controllers/*.py; docs/controllers.md):
 
     tau = tau_law + g_hat(q) - K_vq qd,     M qdd + h + g = tau + J^T w_E,     w_E = [0; f]
@@ -576,7 +576,7 @@ def gap(I, F, S, R, t, y):
 
 @njit(**JIT)
 def record(I, F, S, R, t, y, mode, row):
-    """One trajectory row at (t, y): the columns of scenarios.simulate._columns."""
+    """One trajectory row at (t, y): the columns of scenarios.result.columns."""
     row[0] = t
     if I[I_KIND] == KIND_LINEAR:
         for i in range(I[I_NY]):

@@ -503,7 +503,7 @@ def run_compiled(scenario, *, wall_limit_s: float | None = None):
 
     import denoc
 
-    from ..simulate import _columns, _flag_warnings, _result
+    from ..result import build_result, columns, flag_warnings
 
     sc = scenario
     wall_limit = wall_limit_s if wall_limit_s is not None else sc.integrator.wall_limit_s
@@ -537,19 +537,19 @@ def run_compiled(scenario, *, wall_limit_s: float | None = None):
     cpu_s, wall_s = time.process_time() - cpu0, time.perf_counter() - wall0
 
     n = sc.robot_model.dof
-    cols = _columns(n, states)
+    cols = columns(n, states)
     data = run.samples if run is not None else np.zeros((0, len(cols)))
     traj = pd.DataFrame(data.copy(), columns=cols)
     events = run.events if run is not None else []
     if run is not None:
-        warnings += _flag_warnings(run.flags(), sc.setup.sigma_min)
+        warnings += flag_warnings(run.flags(), sc.setup.sigma_min)
     counters = (
         run.counters()
         if run is not None
         else {"steps": 0, "rhs_evals": 0, "jac_evals": 0, "lu_decompositions": 0}
     )
     timing = {"cpu_s": cpu_s, "wall_s": wall_s, **counters, "plant_s": math.nan}
-    res = _result(
+    res = build_result(
         sc,
         "denoc-compiled",
         denoc.__version__,
