@@ -1,11 +1,18 @@
 # denoc-bench: `make report` runs the main job, `make test` the test suite.
-# Both build a local virtual environment (.venv) from pyproject.toml first.
+# Both build a local virtual environment (.venv) from pyproject.toml first, after the system
+# packages the tests need (Debian's chromium for the real-browser test of the report).
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: setup report test lint bench clean
+.PHONY: setup system-deps report test lint bench clean
+
+# Debian packages the tests use; installed with apt-get when missing (as root, or via sudo).
+SYSTEM_PACKAGES := chromium
+
+system-deps:
+	@bash scripts/system-deps.sh $(SYSTEM_PACKAGES)
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,7 +26,7 @@ report: setup
 	$(BIN)/denoc-bench matrix --out $(OUT) --jobs 2
 
 # pytest exits 5 when it collects no test: that is a failure here, as any non-zero exit.
-test: setup
+test: system-deps setup
 	$(BIN)/pytest -q
 
 lint: setup
