@@ -11,8 +11,8 @@ Mapping (MuJoCo body frame ``i`` = denoc link frame ``i``):
   loss; ``armature`` and (linear) ``damping`` from the robot file.
 * explicit inertial: ``mass``, ``ipos`` = ``Link.com``, and the inertia about the mass centre
   given as principal moments ``inertia`` with principal axes ``iquat``, from
-  ``numpy.linalg.eigh`` of ``Link.inertia``.  (MjSpec's alternative ``fullinertia`` is ordered
-  ``ixx, iyy, izz, ixy, ixz, iyz`` and diagonalised by the compiler; it gave the same agreement,
+  ``denoc.geometry.principal_axes`` of ``Link.inertia``.  (MjSpec's alternative
+  ``fullinertia`` is ordered ``ixx, iyy, izz, ixy, ixz, iyz`` and diagonalised by the compiler; it gave the same agreement,
   but rejects a tensor with a zero principal moment, such as the RP robot's slender rods.)
 * MuJoCo rejects a moving body with a principal moment below ``mjMINVAL`` (1e-15): "mass and
   inertia of moving bodies must be larger than mjMINVAL".  A moment below
@@ -35,6 +35,7 @@ from xml.sax.saxutils import quoteattr
 import mujoco
 import numpy as np
 
+from denoc.geometry import principal_axes
 from denoc.model import PRISMATIC, RobotModel
 
 #: name of the end-effector site
@@ -53,11 +54,9 @@ def _quat(R: np.ndarray) -> np.ndarray:
 
 def principal_inertia(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     """Principal moments (3,) kg m^2, principal-axes quaternion (4,) (w, x, y, z), and whether a
-    moment was raised to :data:`MIN_PRINCIPAL_MOMENT`."""
-    I = np.asarray(inertia, dtype=float)
-    w, V = np.linalg.eigh(0.5 * (I + I.T))
-    if np.linalg.det(V) < 0:  # a proper rotation for the quaternion
-        V[:, 0] = -V[:, 0]
+    moment was raised to :data:`MIN_PRINCIPAL_MOMENT` (axes: :func:`denoc.geometry.principal_axes`,
+    a proper rotation)."""
+    w, V = principal_axes(inertia)
     raised = bool(np.any(w < MIN_PRINCIPAL_MOMENT))
     return np.maximum(w, MIN_PRINCIPAL_MOMENT), _quat(V), raised
 
@@ -66,7 +65,7 @@ def inertia_adjustments(model: RobotModel) -> tuple[str, ...]:
     """One line per link whose inertia MuJoCo gets with a raised principal moment."""
     out = []
     for link in model.links:
-        w = np.linalg.eigvalsh(0.5 * (link.inertia + link.inertia.T))
+        w, _ = principal_axes(link.inertia)
         if np.any(w < MIN_PRINCIPAL_MOMENT):
             out.append(
                 f"link '{link.name}': principal moments "

@@ -34,7 +34,11 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from denoc.geometry import principal_axes
+from denoc.geometry import rpy_from_matrix as matrix_to_rpy
 from denoc.model import PRISMATIC, RobotModel
+
+__all__ = ["ArmatureNotRepresentable", "matrix_to_rpy", "principal_axes", "to_urdf"]
 
 #: joint position limit written for every joint (rad or m): wide enough never to act
 JOINT_LIMIT = 1.0e6
@@ -70,45 +74,9 @@ def _vec(v) -> str:
     return " ".join(_f(x) for x in np.asarray(v, dtype=float).ravel())
 
 
-def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
-    """URDF roll-pitch-yaw (3,) rad of rotation ``R`` (3, 3), with ``R = Rz(y) Ry(p) Rx(r)``.
-
-    Robust at and near gimbal lock (pitch = +-pi/2): yaw is taken from the first column, then
-    removed, and roll and pitch are read from the remainder ``Rz(-y) R = Ry(p) Rx(r)``, whose
-    entries used are all of order one.  Whatever yaw the (then ill-defined) first column gives,
-    the three angles rebuild ``R`` to rounding error.
-    """
-    R = np.asarray(R, dtype=float)
-    yaw = math.atan2(R[1, 0], R[0, 0])
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    # rows of Rz(-yaw) @ R
-    r0 = cy * R[0] + sy * R[1]
-    r1 = -sy * R[0] + cy * R[1]
-    r2 = R[2]
-    pitch = math.atan2(-r2[0], r0[0])
-    roll = math.atan2(-r1[2], r1[1])
-    return np.array([roll, pitch, yaw])
-
-
 def _origin(T: np.ndarray) -> str:
     T = np.asarray(T, dtype=float)
     return f'<origin xyz="{_vec(T[:3, 3])}" rpy="{_vec(matrix_to_rpy(T[:3, :3]))}"/>'
-
-
-def principal_axes(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Principal moments (3,) kg m^2 and a proper rotation R (3, 3), ``inertia = R diag R^T``.
-
-    Returns the identity and the diagonal unchanged when ``inertia`` is already diagonal, so
-    that a diagonal tensor is written exactly as given.
-    """
-    I = np.asarray(inertia, dtype=float)
-    I = 0.5 * (I + I.T)
-    if not np.any(I[np.triu_indices(3, 1)]):
-        return np.diag(I).copy(), np.eye(3)
-    w, V = np.linalg.eigh(I)
-    if np.linalg.det(V) < 0:
-        V[:, 2] = -V[:, 2]
-    return w, V
 
 
 def _inertial(mass: float, com, inertia, principal: bool = False) -> list[str]:

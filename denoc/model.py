@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import RobotFileError
+from .geometry import rpy_matrix  # noqa: F401  (the one home of roll-pitch-yaw; importable here)
 
 REVOLUTE = "revolute"
 PRISMATIC = "prismatic"
@@ -104,19 +105,6 @@ def rot_axis(axis: np.ndarray, a: float) -> np.ndarray:
     k = np.asarray(axis, dtype=float)
     kx = skew(k)
     return np.eye(3) + np.sin(a) * kx + (1.0 - np.cos(a)) * (kx @ kx)
-
-
-def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
-    """URDF/ROS roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
 
 
 def skew(v: np.ndarray) -> np.ndarray:
