@@ -238,22 +238,24 @@ def load_urdf(
     leaves = [name for name in links if not children[name]]
 
     # -- the chain -----------------------------------------------------------------------------
-    if ee_link is None:
-        if len(leaves) != 1:
-            raise RobotFileError(
-                src,
-                "ee_link",
-                f"the tree has several leaf links {leaves}; choose the end-effector with "
-                "ee_link=<link name>",
-            )
-        ee_link = leaves[0]
-    elif ee_link not in links:
-        raise RobotFileError(
-            src,
-            "ee_link",
-            f"no link named {ee_link!r}, so no chain to it; leaf links: {leaves}; "
-            f"all links: {list(links)}",
+    if ee_link is None and len(leaves) != 1:
+        problem = (
+            f"the tree has several leaf links {leaves}; choose the end-effector with "
+            "ee_link=<link name>"
         )
+    elif ee_link is not None and ee_link not in links:
+        problem = (
+            f"no link named {ee_link!r}, so no chain to it; leaf links: {leaves}; "
+            f"all links: {list(links)}"
+        )
+    else:
+        problem = None
+    if problem is not None:
+        err = RobotFileError(src, "ee_link", problem)
+        err.leaves = leaves  # structured, for callers that word their own hint (scenarios)
+        raise err
+    if ee_link is None:
+        ee_link = leaves[0]
     path_joints = []
     name = ee_link
     while name != root:

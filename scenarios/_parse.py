@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import difflib
 import math
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -18,6 +20,8 @@ class Table:
             raise ScenarioError(src, where or "file", f"must be a table, got {data!r}")
         self.src, self.where, self.data = src, where, data
         self._used: set[str] = set()
+        #: keys the parser asked about with has(): known fields, even when absent
+        self._asked: set[str] = set()
 
     def path(self, key: str) -> str:
         return f"{self.where}.{key}" if self.where else key
@@ -26,6 +30,7 @@ class Table:
         return ScenarioError(self.src, self.path(key), problem)
 
     def has(self, key: str) -> bool:
+        self._asked.add(key)
         return key in self.data
 
     def raw(self, key: str, default: Any = ...) -> Any:
@@ -71,12 +76,21 @@ class Table:
             raise self.error(key, f"must be {want}, got {v!r}")
         return np.array([check_number(self, f"{key}[{k}]", x) for k, x in enumerate(v)])
 
-    def check_unknown(self) -> None:
+    def check_unknown(self, known: Iterable[str] = ()) -> None:
+        """Refuse any key the parser did not read, naming the nearest known field.
+
+        Known fields are those read, those asked about with :meth:`has` and ``known``; the
+        suggestion is :func:`difflib.get_close_matches` of the first unread key among them.
+        """
         extra = sorted(set(self.data) - self._used)
-        if extra:
-            raise self.error(
-                extra[0], f"unknown field; expected one of {', '.join(sorted(self._used))}"
-            )
+        if not extra:
+            return
+        key = extra[0]
+        fields = sorted((self._used | self._asked | set(known)) - set(extra))
+        close = difflib.get_close_matches(key, fields, n=1)
+        hint = f"did you mean '{close[0]}'? " if close else ""
+        listed = f"known: {', '.join(fields)}" if fields else "this table takes no fields"
+        raise self.error(key, f"unknown field; {hint}({listed})")
 
 
 def check_number(
