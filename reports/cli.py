@@ -23,11 +23,16 @@ class UserError(Exception):
     """Bad input from the user: printed as one line, exit code 2."""
 
 
+#: commands whose module is not ``<name>_cmd``
+_MODULES = {"init-scenario": "init"}
+
+
 def _load(name: str):
+    module = f"reports.commands.{_MODULES.get(name, name)}_cmd"
     try:
-        return importlib.import_module(f"reports.commands.{name}_cmd")
+        return importlib.import_module(module)
     except ModuleNotFoundError as exc:
-        if exc.name == f"reports.commands.{name}_cmd":
+        if exc.name == module:
             return None
         raise
 

@@ -4,4 +4,6 @@ Each module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(arg
 (0 success, 1 failed check or gate, 2 bad input).  :data:`COMMANDS` lists them in help order.
 """
 
-COMMANDS = ["list", "run", "matrix", "report", "gate", "check", "export", "bench"]
+COMMANDS = [
+    "list", "init-scenario", "run", "matrix", "report", "gate", "check", "export", "bench"
+]  # fmt: skip
