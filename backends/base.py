@@ -31,9 +31,6 @@ class Plant(ABC):
     #: engine name and version, for reports
     engine: str = ""
     engine_version: str = ""
-    #: whether the engine models joint armature / viscous damping from the robot file
-    supports_armature: bool = True
-    supports_damping: bool = True
 
     def __init__(self, model: RobotModel) -> None:
         self.model = model

@@ -12,8 +12,9 @@ Mapping (MuJoCo body frame ``i`` = denoc link frame ``i``):
 * explicit inertial: ``mass``, ``ipos`` = ``Link.com``, and the inertia about the mass centre
   given as principal moments ``inertia`` with principal axes ``iquat``, from
   ``denoc.geometry.principal_axes`` of ``Link.inertia``.  (MjSpec's alternative
-  ``fullinertia`` is ordered ``ixx, iyy, izz, ixy, ixz, iyz`` and diagonalised by the compiler; it gave the same agreement,
-  but rejects a tensor with a zero principal moment, such as the RP robot's slender rods.)
+  ``fullinertia`` is ordered ``ixx, iyy, izz, ixy, ixz, iyz`` and diagonalised by the
+  compiler; it gave the same agreement, but rejects a tensor with a zero principal moment,
+  such as the RP robot's slender rods.)
 * MuJoCo rejects a moving body with a principal moment below ``mjMINVAL`` (1e-15): "mass and
   inertia of moving bodies must be larger than mjMINVAL".  A moment below
   :data:`MIN_PRINCIPAL_MOMENT` is raised to it and reported by :func:`inertia_adjustments`.

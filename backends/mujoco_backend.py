@@ -34,8 +34,6 @@ class MujocoPlant(Plant):
     name = "mujoco"
     engine = "mujoco"
     engine_version = mujoco.__version__
-    supports_armature = True
-    supports_damping = True
 
     def __init__(self, model: RobotModel) -> None:
         super().__init__(model)

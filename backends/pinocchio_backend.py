@@ -152,8 +152,6 @@ class PinocchioPlant(Plant):
     name = "pinocchio"
     engine = "pinocchio"
     engine_version = pin.__version__
-    supports_armature = True
-    supports_damping = True  # applied by the adapter, see module docstring
 
     def __init__(self, model: RobotModel) -> None:
         super().__init__(model)

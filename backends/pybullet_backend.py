@@ -130,8 +130,6 @@ class PybulletPlant(Plant):
     name = "pybullet"
     engine = "pybullet"
     engine_version = _version()
-    supports_armature = False
-    supports_damping = True
 
     def __init__(self, model: RobotModel) -> None:
         check_supported(model)

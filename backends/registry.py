@@ -1,14 +1,35 @@
-"""Registry of backends: each adapter is optional and imports its engine only when used."""
+"""Registry of engines: each adapter is optional and imports its engine only when used.
+
+The registry holds *engines* only (denoc, pinocchio, mujoco, pybullet, and any plug-in): a plant
+per engine.  How a scenario is integrated on an engine (the shared scipy loop, the compiled
+loop, ...) is the other axis, :mod:`scenarios.loops`.
+
+Third-party engines plug in without editing this package: a distribution that implements
+:class:`backends.base.Plant` declares it under the entry-point group ``denoc_bench.engines``::
+
+    [project.entry-points."denoc_bench.engines"]
+    myengine = "my_package.plant:MyPlant"
+
+The entry point's name is the engine's name; the class may carry ``engine_name`` (shown by
+``denoc-bench list``; default: the distribution's name) and ``engine_version`` (default: the
+distribution's version).  A plug-in whose import fails is listed as unavailable with the import
+error; it never breaks the built-in engines.
+"""
 
 from __future__ import annotations
 
 import importlib
 import importlib.util
 from dataclasses import dataclass
+from functools import cache
+from importlib import metadata
 
 from denoc.model import RobotModel
 
 from .base import Plant
+
+#: the entry-point group third-party engines register under
+ENTRY_POINT_GROUP = "denoc_bench.engines"
 
 
 class BackendUnavailable(RuntimeError):
@@ -16,101 +37,228 @@ class BackendUnavailable(RuntimeError):
 
 
 @dataclass(frozen=True)
-class BackendSpec:
+class EngineSpec:
+    """One engine: where its adapter lives and what installs it.
+
+    ``module``/``cls``: the adapter class (imported only when a plant is made or, for a plug-in,
+    when its availability is asked); ``engine_module``: the engine's import name (None: built
+    in, or a plug-in, whose availability is its own import); ``extra``: the pip extra of this
+    package that installs the engine (None for built-in engines and plug-ins); ``dist``: the
+    distribution whose version is the engine's version; ``plugin``: True for an entry-point
+    engine.
+    """
+
     name: str
-    module: str  # adapter module inside backends/
+    module: str
     cls: str
-    engine_module: str | None  # the engine's import name; None for built-in
-    extra: str | None  # pip extra that installs the engine
-    #: another backend whose plant this one is: the same engine run through a different closed
-    #: loop (denoc-compiled: the denoc kernels in scenarios/compiled); None for an engine
-    plant_of: str | None = None
+    engine_module: str | None
+    extra: str | None
+    dist: str | None = None
+    plugin: bool = False
+
+    def install_hint(self) -> str:
+        """What to do to make the engine available (one phrase)."""
+        if self.plugin:
+            return f"reinstall the plug-in distribution '{self.dist}'"
+        return f"pip install 'denoc-bench[{self.extra}]'" if self.extra else ""
 
 
-BACKENDS: dict[str, BackendSpec] = {
+#: the built-in engines, in report order (the reference first)
+BACKENDS: dict[str, EngineSpec] = {
     s.name: s
     for s in (
-        BackendSpec("denoc", "backends.denoc_backend", "DenocPlant", None, None),
-        # the denoc plant; scenarios.run_scenario runs its whole closed loop compiled
-        BackendSpec(
-            "denoc-compiled", "backends.denoc_backend", "DenocPlant", None, None, plant_of="denoc"
+        EngineSpec("denoc", "backends.denoc_backend", "DenocPlant", None, None, "denoc-bench"),
+        EngineSpec(
+            "pinocchio",
+            "backends.pinocchio_backend",
+            "PinocchioPlant",
+            "pinocchio",
+            "pinocchio",
+            "pin",
         ),
-        BackendSpec(
-            "pinocchio", "backends.pinocchio_backend", "PinocchioPlant", "pinocchio", "pinocchio"
+        EngineSpec(
+            "mujoco", "backends.mujoco_backend", "MujocoPlant", "mujoco", "mujoco", "mujoco"
         ),
-        BackendSpec("mujoco", "backends.mujoco_backend", "MujocoPlant", "mujoco", "mujoco"),
-        BackendSpec(
-            "pybullet", "backends.pybullet_backend", "PybulletPlant", "pybullet", "pybullet"
+        EngineSpec(
+            "pybullet",
+            "backends.pybullet_backend",
+            "PybulletPlant",
+            "pybullet",
+            "pybullet",
+            "pybullet",
         ),
     )
 }
 
 
-def _engine_version(spec: BackendSpec) -> str | None:
-    """The installed engine version, or None when the engine is missing."""
+@cache
+def _plugins() -> tuple[tuple[EngineSpec, str], ...]:
+    """(spec, problem) of every entry point in :data:`ENTRY_POINT_GROUP`, once per process;
+    ``problem`` is '' for a well-formed one, else why it cannot be used."""
+    out = []
+    try:
+        eps = metadata.entry_points(group=ENTRY_POINT_GROUP)
+    except Exception:  # a broken metadata directory must not break the built-in engines
+        return ()
+    seen: set[str] = set(BACKENDS)
+    for ep in sorted(eps, key=lambda e: e.name):
+        dist = ep.dist.name if getattr(ep, "dist", None) is not None else None
+        module, _, attr = ep.value.partition(":")
+        spec = EngineSpec(ep.name, module.strip(), attr.strip(), None, None, dist, plugin=True)
+        problem = ""
+        if not module.strip() or not attr.strip():
+            problem = f"entry point value {ep.value!r} is not 'module:PlantClass'"
+        elif ep.name in seen:
+            problem = f"the name '{ep.name}' is taken by another engine"
+        seen.add(ep.name)
+        out.append((spec, problem))
+    return tuple(out)
+
+
+def engine_specs() -> dict[str, EngineSpec]:
+    """Every engine: the built-in ones, then the plug-ins (name order)."""
+    out = dict(BACKENDS)
+    for spec, problem in _plugins():
+        if not problem:
+            out.setdefault(spec.name, spec)
+    return out
+
+
+@cache
+def _plugin_class(spec: EngineSpec) -> type[Plant]:
+    """The plug-in's Plant class; ImportError (with the reason) when it cannot be loaded."""
+    try:
+        cls = getattr(importlib.import_module(spec.module), spec.cls)
+    except Exception as exc:  # any failure of a third-party import is "unavailable"
+        raise ImportError(f"{type(exc).__name__}: {exc}") from None
+    if not (isinstance(cls, type) and issubclass(cls, Plant)):
+        raise ImportError(f"{spec.module}:{spec.cls} is not a backends.base.Plant subclass")
+    return cls
+
+
+def _engine_version(spec: EngineSpec) -> tuple[str | None, str]:
+    """(version, problem): the installed engine version or None, and why it is missing."""
+    if spec.plugin:
+        try:
+            cls = _plugin_class(spec)
+        except ImportError as exc:
+            return None, f"plug-in import failed: {exc}"
+        v = str(getattr(cls, "engine_version", "") or "")
+        if not v and spec.dist:
+            try:
+                v = metadata.version(spec.dist)
+            except metadata.PackageNotFoundError:
+                v = "unknown"
+        return v or "unknown", ""
     if spec.engine_module is None:
         import denoc
 
-        return denoc.__version__
-    from importlib import metadata
-
-    dist = {"pinocchio": "pin", "mujoco": "mujoco", "pybullet": "pybullet"}[spec.engine_module]
+        return denoc.__version__, ""
     try:
         found = importlib.util.find_spec(spec.engine_module) is not None
     except (ImportError, ValueError):
         found = False
     if not found:
-        return None
+        return None, f"the {spec.engine_module} engine is not installed"
     try:
-        return metadata.version(dist)
+        return metadata.version(spec.dist or spec.engine_module), ""
     except metadata.PackageNotFoundError:
-        return "unknown"
+        return "unknown", ""
 
 
 def backend_status() -> list[dict]:
-    """One record per backend: name, available, engine_version, extra."""
+    """One record per engine: name, available, engine_version, extra, engine (the engine's own
+    name), plugin (its distribution, '' for built-in ones) and error (why it is unavailable,
+    '' when available).  Malformed plug-in entry points are listed too, as unavailable."""
     out = []
-    for spec in BACKENDS.values():
-        v = _engine_version(spec)
+    for spec in engine_specs().values():
+        v, problem = _engine_version(spec)
+        engine = spec.name
+        if spec.plugin and v is not None:
+            engine = str(getattr(_plugin_class(spec), "engine_name", "") or spec.dist or engine)
         out.append(
             {
                 "name": spec.name,
                 "available": v is not None,
                 "engine_version": v or "",
                 "extra": spec.extra or "",
+                "engine": engine,
+                "plugin": spec.dist if spec.plugin else "",
+                "error": "" if v is not None else f"{problem}; {spec.install_hint()}".strip("; "),
             }
         )
+    for spec, problem in _plugins():
+        if problem:
+            out.append(
+                {
+                    "name": spec.name,
+                    "available": False,
+                    "engine_version": "",
+                    "extra": "",
+                    "engine": spec.name,
+                    "plugin": spec.dist or "",
+                    "error": problem,
+                }
+            )
     return out
 
 
-def available_backends() -> list[str]:
+def available_engines() -> list[str]:
+    """The engines whose plant can be made here, in registry order."""
     return [r["name"] for r in backend_status() if r["available"]]
 
 
-def is_engine(name: str) -> bool:
-    """True for a backend with a plant of its own; False for one that reuses another's
-    (``denoc-compiled``: the denoc plant in a compiled closed loop), so that per-call checks
-    and benchmarks do not count the same plant twice."""
-    return BACKENDS[name].plant_of is None
+#: the same as :func:`available_engines` (the registry holds engines only)
+available_backends = available_engines
 
 
-def available_engines() -> list[str]:
-    """The available backends that are engines (:func:`is_engine`), in registry order."""
-    return [b for b in available_backends() if is_engine(b)]
+def engine_version(name: str) -> str:
+    """The installed version of engine ``name`` ('' when missing or unknown)."""
+    spec = engine_specs().get(name)
+    return (_engine_version(spec)[0] or "") if spec is not None else ""
+
+
+def unavailable_reason(name: str) -> str:
+    """Why engine ``name`` cannot be used here, with what to install ('' when it can)."""
+    for r in backend_status():
+        if r["name"] == name:
+            return r["error"]
+    return f"unknown engine '{name}'"
 
 
 def make_plant(name: str, model: RobotModel) -> Plant:
-    """Build backend ``name`` for ``model``.
+    """Build engine ``name``'s plant for ``model``.
 
-    Raises KeyError for an unknown name and BackendUnavailable when its engine is missing.
+    Raises KeyError for an unknown name and BackendUnavailable when its engine is missing (or
+    its plug-in does not import).
     """
-    if name not in BACKENDS:
-        raise KeyError(f"unknown backend '{name}'; known: {', '.join(BACKENDS)}")
-    spec = BACKENDS[name]
-    if spec.engine_module is not None and _engine_version(spec) is None:
+    specs = engine_specs()
+    if name not in specs:
+        raise KeyError(f"unknown engine '{name}'; known: {', '.join(specs)}")
+    spec = specs[name]
+    if spec.plugin:
+        try:
+            cls = _plugin_class(spec)
+        except ImportError as exc:
+            raise BackendUnavailable(
+                f"engine '{name}' is not available: its plug-in failed to import ({exc})"
+            ) from None
+        plant = cls(model)
+        # the registry's name is the entry point's; the version that of the distribution
+        if getattr(plant, "name", "") != name:
+            plant.name = name
+        if not getattr(plant, "engine", ""):
+            plant.engine = str(getattr(cls, "engine_name", "") or spec.dist or name)
+        if not getattr(plant, "engine_version", ""):
+            plant.engine_version = _engine_version(spec)[0] or ""
+        return plant
+    if spec.engine_module is not None and _engine_version(spec)[0] is None:
         raise BackendUnavailable(
-            f"backend '{name}' needs the {spec.engine_module} engine: "
-            f"pip install 'denoc-bench[{spec.extra}]'"
+            f"backend '{name}' needs the {spec.engine_module} engine: {spec.install_hint()}"
         )
     cls = getattr(importlib.import_module(spec.module), spec.cls)
     return cls(model)
+
+
+#: the former name of :class:`EngineSpec`
+BackendSpec = EngineSpec

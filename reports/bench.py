@@ -237,7 +237,9 @@ def cases(backends: list[str], sizes: tuple[int, ...] = CHAIN_SIZES) -> list[Cas
     together = tuple(backends)
     out = [Case(together[0], r, n, together) for r, n in (("rp", 2), ("kuka_kr5_arc", 6))]
     for b in backends:
-        cap = MAX_CHAIN.get(b, max(sizes))
+        # an engine without a known limit (a plug-in) stops at 1000 joints: a dense engine's
+        # (n, n) matrices would not fit beyond a few thousand
+        cap = MAX_CHAIN.get(b, 1000)
         out += [Case(b, "chain", n) for n in sizes if n <= cap]
     return out
 

@@ -1,14 +1,16 @@
 """Where the runs of a matrix execute: local worker processes (default) or a Dask cluster.
 
 An executor takes a list of :class:`RunTask` and yields ``(task, outcome)`` pairs in completion
-order.  An *outcome* is the plain dict returned by :func:`execute_task` (``record`` and ``csv``);
+order.  An *outcome* is the dict returned by :func:`execute_task`: ``record`` (a
+:class:`reports.record.RunRecord`) and ``csv`` (the trajectory as text, or None);
 whatever goes wrong outside the run itself (a worker process that crashed, a run past its hard
 wall limit, a lost Dask worker) is turned into an error outcome by :func:`failure_outcome`, so a
 single bad run never stops the matrix.
 
 Only picklable, top-level things cross the process boundary: the task (a frozen dataclass of
-strings and numbers) going out, the outcome (a dict of JSON-able values and the trajectory as CSV
-text) coming back.  The parent writes the files, so a remote Dask cluster needs no shared disk.
+strings and numbers) going out, the outcome (the record, a dataclass of JSON-able values, and
+the trajectory as CSV text) coming back.  The parent writes the files, so a remote Dask cluster
+needs no shared disk.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from datetime import UTC, datetime
 
+from .record import RunRecord
+
 #: seconds a worker may take beyond the run's own wall limit before it is killed: it covers the
 #: start of a fresh worker process (imports, numba's cached kernels) and the CSV transfer.
 HARD_LIMIT_GRACE_S = 60.0
@@ -32,7 +36,7 @@ HARD_LIMIT_GRACE_S = 60.0
 
 @dataclass(frozen=True)
 class RunTask:
-    """One (scenario, backend) run.
+    """One (scenario, backend label) run; ``engine`` and ``loop`` are the label's.
 
     ``source`` is what :func:`scenarios.load_scenario` accepts (a library name or a file path);
     ``wall_limit_s`` (s) is passed to :func:`scenarios.run_scenario` (None: the scenario's own);
@@ -48,6 +52,8 @@ class RunTask:
     robot: str = ""
     controller: str = ""
     fingerprint: str = ""
+    engine: str = ""
+    loop: str = ""
 
 
 Outcome = dict
@@ -58,41 +64,35 @@ def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
 
 
-def base_record(task: RunTask) -> dict:
+def base_record(task: RunTask) -> RunRecord:
     """The record fields known before the run: what ran, where and when."""
-    return {
-        "scenario": task.scenario,
-        "source": task.source,
-        "slug": task.slug,
-        "backend": task.backend,
-        "robot": task.robot,
-        "controller": task.controller,
-        "fingerprint": task.fingerprint,
-        "engine_version": "",
-        "status": "error",
-        "reason": "",
-        "stats": {},
-        "warnings": [],
-        "paper": {},
-        "duration": None,
-        "host": socket.gethostname(),
-        "pid": os.getpid(),
-        "started": _now(),
-        "finished": None,
-    }
+    return RunRecord(
+        scenario=task.scenario,
+        backend=task.backend,
+        engine=task.engine,
+        loop=task.loop,
+        source=task.source,
+        slug=task.slug,
+        robot=task.robot,
+        controller=task.controller,
+        fingerprint=task.fingerprint,
+        host=socket.gethostname(),
+        pid=os.getpid(),
+        started=_now(),
+    )
 
 
 def failure_outcome(task: RunTask, reason: str) -> Outcome:
     """An error outcome for a run that produced no result (crash, timeout, lost worker)."""
     rec = base_record(task)
-    rec.update(status="error", reason=reason, finished=_now())
+    rec.status, rec.reason, rec.finished = "error", reason, _now()
     return {"record": rec, "csv": None}
 
 
 def execute_task(task: RunTask) -> Outcome:
     """Run one scenario on one backend; never raises for a failing engine or scenario.
 
-    Returns ``{"record": dict, "csv": str | None}``: the record holds status, reason, stats
+    Returns ``{"record": RunRecord, "csv": str | None}``: the record holds status, reason, stats
     (s, counts, N, as :func:`scenarios.run_scenario` gives them), warnings and the scenario's
     paper numbers; ``csv`` is the trajectory as CSV text (floats written round-trip exact).
     """
@@ -102,30 +102,27 @@ def execute_task(task: RunTask) -> Outcome:
         from scenarios import load_scenario, run_scenario
 
         sc = load_scenario(task.source)
-        rec["robot"] = str(getattr(sc, "robot", task.robot))
-        rec["controller"] = str(getattr(sc, "controller", task.controller))
-        rec["paper"] = dict(getattr(sc, "paper", {}) or {})
-        rec["duration"] = getattr(sc, "duration", None)
+        rec.robot = str(getattr(sc, "robot", task.robot))
+        rec.controller = str(getattr(sc, "controller", task.controller))
+        rec.paper = dict(getattr(sc, "paper", {}) or {})
+        rec.duration = getattr(sc, "duration", None)
         _warm_up(task, sc)
         res = run_scenario(sc, task.backend, wall_limit_s=task.wall_limit_s)
     except Exception as exc:  # any failure of the engine or the scenario is this run's result
-        rec.update(
-            status="error",
-            reason=f"{type(exc).__name__}: {exc}",
-            traceback=traceback.format_exc(limit=20),
-            finished=_now(),
-        )
-        rec["stats"] = {"wall_s": time.perf_counter() - t0}
+        rec.status, rec.reason = "error", f"{type(exc).__name__}: {exc}"
+        rec.traceback = traceback.format_exc(limit=20)
+        rec.finished = _now()
+        rec.stats = {"wall_s": time.perf_counter() - t0}
         return {"record": rec, "csv": None}
-    rec.update(
-        engine_version=str(res.engine_version or ""),
-        status=str(res.status),
-        reason=str(res.reason or ""),
-        stats={k: _jsonable(v) for k, v in dict(res.stats).items()},
-        warnings=[str(w) for w in (res.warnings or [])],
-        events=[[float(te), str(what)] for te, what in (getattr(res, "events", None) or [])],
-        finished=_now(),
-    )
+    rec.engine_version = str(res.engine_version or "")
+    rec.status = str(res.status)
+    rec.reason = str(res.reason or "")
+    rec.stats = {k: _jsonable(v) for k, v in dict(res.stats).items()}
+    rec.warnings = [str(w) for w in (res.warnings or [])]
+    rec.events = [[float(te), str(what)] for te, what in (getattr(res, "events", None) or [])]
+    # the loop's own traceback of a run that ended in error (an engine raising inside it)
+    rec.traceback = str(getattr(res, "traceback", "") or "") if rec.status == "error" else ""
+    rec.finished = _now()
     traj = res.trajectory
     csv = None
     if traj is not None and len(traj):
@@ -176,6 +173,20 @@ class Executor:
 
     def close(self) -> None:  # noqa: B027 - optional hook
         pass
+
+
+class InProcessExecutor(Executor):
+    """Runs each task in this process, one after the other (``denoc-bench run``): no isolation
+    from a crashing engine and no hard limit beyond the run's own wall limit."""
+
+    description = "this process"
+
+    def __init__(self, worker: Worker = execute_task) -> None:
+        self.worker = worker
+
+    def run(self, tasks: Iterable[RunTask]) -> Iterator[tuple[RunTask, Outcome]]:
+        for task in tasks:
+            yield task, self.worker(task)
 
 
 class LocalExecutor(Executor):

@@ -92,14 +92,14 @@ def decimate(y: np.ndarray, n_max: int = 1200) -> np.ndarray:
 # static figures
 
 
-def _find(records: list[dict], family: str, controller: str) -> dict | None:
+def _find(records: list, family: str, controller: str):
     """The reference record of the first ok scenario of (robot family, controller)."""
     for rec in records:
         if (
-            rec["backend"] == REFERENCE
-            and rec.get("status") == "ok"
-            and robot_family(rec.get("robot", "")) == family
-            and rec.get("controller") == controller
+            rec.backend == REFERENCE
+            and rec.ok
+            and robot_family(rec.robot) == family
+            and rec.controller == controller
         ):
             return rec
     return None
@@ -154,12 +154,12 @@ def _rp_figure(out: Path, records, controllers, torque_for, fname, title, load):
         col = colors[k % len(colors)]
         t = df["t"].to_numpy(float)
         axes[0].plot(t, force_magnitude(df), color=col, label=ctrl)
-        _mark_paper(axes[0], rec.get("paper") or {}, col)
+        _mark_paper(axes[0], rec.paper or {}, col)
         axes[1].plot(t, df["ee_x"], color=col, label=f"{ctrl} x")
         axes[1].plot(t, df["ee_y"], color=col, ls="--", label=f"{ctrl} y")
         if ctrl in torque_for:
             tau = columns(df, "tau")
-            kinds = _joint_types(rec.get("robot", ""), len(tau))
+            kinds = _joint_types(rec.robot, len(tau))
             for j, c in enumerate(tau):
                 unit = "N" if kinds[j] == "prismatic" else "Nm"
                 axes[2].plot(
@@ -192,7 +192,7 @@ def _save(fig, path: Path) -> None:
     write_bytes_atomic(path, buf.getvalue())
 
 
-def write_figures(out: Path, records: list[dict]) -> list[Path]:
+def write_figures(out: Path, records: list) -> list[Path]:
     """Write the paper-style PNGs for the scenarios present; returns the paths written."""
     import matplotlib
 
@@ -236,7 +236,7 @@ def write_figures(out: Path, records: list[dict]) -> list[Path]:
         t = df["t"].to_numpy(float)
         fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
         axes[0].plot(t, force_magnitude(df))
-        _mark_paper(axes[0], rec.get("paper") or {}, "C0")
+        _mark_paper(axes[0], rec.paper or {}, "C0")
         axes[0].set(xlabel="time (s)", ylabel="contact force (N)", title="(a) end-effector force")
         tau = columns(df, "tau")
         for c in tau[:3]:

@@ -14,7 +14,8 @@ bound per summary quantity, and a user TOML file of the same shape overrides any
 
 The most specific entry wins (pair, then scenario, then backend, then default); a quantity that no
 level names is not gated.  A run whose status is not ``ok`` fails the gate, and so does a missing
-deviation (NaN: no reference run to compare with).
+deviation (NaN: no reference run to compare with); a ``skipped`` run (a loop that cannot run the
+scenario, with its reason) is neither a pass nor a failure: it is listed.
 """
 
 from __future__ import annotations
@@ -152,15 +153,20 @@ def _read(path: Path) -> Profile:
 
 @dataclass(frozen=True)
 class Check:
-    """One gate check of one run: ``quantity`` is a dev_* column or 'status'."""
+    """One gate check of one run: ``quantity`` is a dev_* column or 'status'; ``passed`` is
+    None for a skipped run (neither a pass nor a failure)."""
 
     scenario: str
     backend: str
     quantity: str
     value: float | str
     bound: float | None
-    passed: bool
+    passed: bool | None
     message: str
+
+    @property
+    def skipped(self) -> bool:
+        return self.passed is None
 
 
 def _num(v) -> float:
@@ -181,6 +187,10 @@ def evaluate(summary, profile: Profile) -> list[Check]:
         reason = (
             "" if reason is None or (isinstance(reason, float) and math.isnan(reason)) else reason
         )
+        if status == "skipped":
+            msg = f"skipped: {reason}".rstrip(": ")
+            checks.append(Check(sc, be, "status", status, None, None, msg))
+            continue
         checks.append(
             Check(
                 sc,
@@ -212,4 +222,10 @@ def evaluate(summary, profile: Profile) -> list[Check]:
 
 
 def failures(checks: list[Check]) -> list[Check]:
-    return [c for c in checks if not c.passed]
+    """The checks that failed (a skipped run is not one)."""
+    return [c for c in checks if c.passed is False]
+
+
+def skipped(checks: list[Check]) -> list[Check]:
+    """The status checks of skipped runs."""
+    return [c for c in checks if c.skipped]

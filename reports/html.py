@@ -33,6 +33,7 @@ table{border-collapse:collapse;margin:.8em 0;font-size:.88em}
 th,td{border:1px solid #ccc;padding:.25em .55em;text-align:right}
 th{background:#f2f2f2}td.l,th.l{text-align:left}
 td.pass{background:#d9f2d9}td.fail{background:#f8d0d0;font-weight:600}
+td.skip{background:#eeeeee;color:#555}
 td.na{color:#999}.verdict-pass{color:#176317}.verdict-fail{color:#a40000}
 .note{color:#555;font-size:.9em}code{background:#f4f4f4;padding:0 .2em}
 """
@@ -82,7 +83,10 @@ def agreement_table(summary, profile: Profile) -> tuple[str, bool]:
         key = (str(row["scenario"]), str(row["backend"]))
         cs = by_run.get(key, {})
         st = cs.get("status")
-        cls = "pass" if st is not None and st.passed else "fail"
+        if st is not None and st.skipped:
+            cls = "skip"
+        else:
+            cls = "pass" if st is not None and st.passed else "fail"
         reason = "" if st is None or st.passed else f' title="{esc(st.message)}"'
         cells = [
             f'<td class="l">{esc(key[0])}</td><td class="l">{esc(key[1])}</td>',
@@ -100,7 +104,7 @@ def agreement_table(summary, profile: Profile) -> tuple[str, bool]:
                     f' <span class="note">&le; {fmt(c.bound, 2)}</span></td>'
                 )
         rows.append("<tr>" + "".join(cells) + "</tr>")
-    ok = all(c.passed for c in checks) and bool(checks)
+    ok = all(c.passed is not False for c in checks) and any(not c.skipped for c in checks)
     table = (
         '<table class="agreement"><tr><th class="l">scenario</th><th class="l">backend</th>'
         f'<th class="l">status</th>{head}</tr>' + "".join(rows) + "</table>"
@@ -118,6 +122,7 @@ def cpu_table(summary, backends: list[str]) -> str:
     """Table 2's shape: per robot, rows of controllers, our CPU s per backend, then the paper's."""
     out = []
     df = summary
+    refs = speedup_references(summary, backends)
     fams = []
     for r in df["robot"].astype(str):  # rows are in report order: RP first
         f = paper_mod.robot_family(r)
@@ -139,8 +144,8 @@ def cpu_table(summary, backends: list[str]) -> str:
                 "<th>paper DeNOC (MATLAB)</th><th>paper SimMechanics</th>"
                 '<th class="l">paper sim time</th>'
             )
-        fast = COMPILED if COMPILED in backends else None
-        peers = [b for b in PEERS if fast and b in backends]
+        fast = next((b for b in backends if b in refs), None)
+        peers = [b for b in backends if fast and b not in refs]
         for peer in peers:
             head += f"<th>{esc(peer)} / {esc(fast)}</th>"
         if fast and has_paper and paper_sim:
@@ -157,7 +162,9 @@ def cpu_table(summary, backends: list[str]) -> str:
                     if _isnum(m["sim_s"].iloc[0]):
                         sims.add(round(float(m["sim_s"].iloc[0]), 6))
                 elif len(m):
-                    cells.append(f'<td class="fail">{esc(m["status"].iloc[0])}</td>')
+                    st = str(m["status"].iloc[0])
+                    cl = "skip" if st == "skipped" else "fail"
+                    cells.append(f'<td class="{cl}">{esc(st)}</td>')
                 else:
                     cells.append('<td class="na">-</td>')
             sim_txt = ", ".join(fmt(x, 3) for x in sorted(sims))
@@ -189,13 +196,13 @@ def cpu_table(summary, backends: list[str]) -> str:
         "MATLAB 2013a (Table 2). The paper's KUKA times are for 0.5 s simulated; compare "
         "per simulated second where our simulated time differs."
         + (
-            f" The ratio columns divide by the {COMPILED} CPU time (numba's one-off compile "
-            "excluded), measured in this run: against denoc through the shared Python "
-            "integrator (the same dynamics kernels: what compiling the loop gains), against "
-            f"{PEERS[1]} through that integrator (the issue's target), and against the paper's "
-            "DeNOC column per simulated second, a different machine and language, so a headline "
-            "rather than a like-for-like ratio."
-            if COMPILED in backends
+            f" The ratio columns divide each other backend's CPU time by the {esc(refs[0])} "
+            f"run's ({esc(_loop_note(summary, refs[0]))}; a one-off compile excluded), "
+            "measured in this run: against the same engine through the shared Python "
+            "integrator, what compiling the loop gains; against the other engines through that "
+            "integrator; and against the paper's DeNOC column per simulated second, a different "
+            "machine and language, so a headline rather than a like-for-like ratio."
+            if refs
             else ""
         )
         + "</p>"
@@ -203,10 +210,37 @@ def cpu_table(summary, backends: list[str]) -> str:
     return "\n".join(out)
 
 
-#: the compiled closed loop, and the backends its speed-up is quoted against: denoc (the same
-#: kernels in the Python loop) and pinocchio (issue 6's target)
-COMPILED = "denoc-compiled"
-PEERS = ("denoc", "pinocchio")
+def _loop_of(summary, backend: str) -> str:
+    """The loop of backend label ``backend``: the summary's ``loop`` column, else the label's
+    own (scenarios.loops)."""
+    if "loop" in summary.columns:
+        m = summary[summary["backend"].astype(str) == backend]["loop"].dropna().astype(str)
+        if len(m) and m.iloc[0]:
+            return m.iloc[0]
+    from scenarios.loops import parse_label
+
+    b = parse_label(backend)
+    return b.loop if b is not None else ""
+
+
+def speedup_references(summary, backends: list[str]) -> list[str]:
+    """The labels whose loop the report quotes speed-ups over (:attr:`LoopSpec.speedup_reference`:
+    the compiled loop), in ``backends`` order."""
+    from scenarios.loops import LOOPS
+
+    out = []
+    for b in backends:
+        spec = LOOPS.get(_loop_of(summary, b))
+        if spec is not None and spec.speedup_reference:
+            out.append(b)
+    return out
+
+
+def _loop_note(summary, backend: str) -> str:
+    from scenarios.loops import LOOPS
+
+    spec = LOOPS.get(_loop_of(summary, backend))
+    return spec.description if spec is not None else backend
 
 
 def _ok_cpu(sub, scenario: str, backend: str) -> tuple[float | None, float | None]:
@@ -279,21 +313,30 @@ def paper_table(summary, backends: list[str], trajectories: dict | None = None) 
     )
 
 
-def failures_list(records: list[dict]) -> str:
-    bad = [r for r in records if r.get("status") != "ok"]
-    warn = [r for r in records if r.get("warnings")]
+def failures_list(records: list) -> str:
+    """Failed runs, skipped runs (not failures: listed apart) and warnings, from the records."""
+    bad = [r for r in records if r.status not in ("ok", "skipped")]
+    skip = [r for r in records if r.status == "skipped"]
+    warn = [r for r in records if r.warnings]
     parts = []
     if bad:
         items = "".join(
-            f"<li><b>{esc(r['scenario'])}</b> on <b>{esc(r['backend'])}</b>: "
-            f"{esc(r.get('status'))}: {esc(r.get('reason', ''))}</li>"
+            f"<li><b>{esc(r.scenario)}</b> on <b>{esc(r.backend)}</b>: "
+            f"{esc(r.status)}: {esc(r.reason)}</li>"
             for r in bad
         )
         parts.append(f"<h3>Runs that did not finish ok</h3><ul>{items}</ul>")
+    if skip:
+        items = "".join(
+            f"<li><b>{esc(r.scenario)}</b> on <b>{esc(r.backend)}</b>: skipped: "
+            f"{esc(r.reason)}</li>"
+            for r in skip
+        )
+        parts.append(f"<h3>Skipped runs (neither passed nor failed)</h3><ul>{items}</ul>")
     if warn:
         items = "".join(
-            f"<li><b>{esc(r['scenario'])}</b> on <b>{esc(r['backend'])}</b>: "
-            + "; ".join(esc(w) for w in r["warnings"])
+            f"<li><b>{esc(r.scenario)}</b> on <b>{esc(r.backend)}</b>: "
+            + "; ".join(esc(w) for w in r.warnings)
             + "</li>"
             for r in warn
         )
@@ -383,7 +426,7 @@ def scenario_figure(name: str, runs: list[tuple[str, object]], colors: dict[str,
 # the page
 
 
-def build_html(out: Path, summary, records: list[dict], profile: Profile) -> str:
+def build_html(out: Path, summary, records: list, profile: Profile) -> str:
     """The report page as a string (see the module doc)."""
     import plotly
     import plotly.offline
@@ -412,21 +455,21 @@ def build_html(out: Path, summary, records: list[dict], profile: Profile) -> str
 
     trajectories: dict[tuple[str, str], object] = {}
     for rec in records:
-        if rec.get("status") == "ok":
+        if rec.ok:
             df = load_trajectory(out, rec)
             if df is not None and len(df):
-                trajectories[(str(rec["scenario"]), rec["backend"])] = df
+                trajectories[(rec.scenario, rec.backend)] = df
     figs_html = []
-    by_scen: dict[str, list[dict]] = {}
+    by_scen: dict[str, list] = {}
     for rec in records:
-        by_scen.setdefault(str(rec["scenario"]), []).append(rec)
+        by_scen.setdefault(rec.scenario, []).append(rec)
     for s, recs in by_scen.items():
         runs = [
-            (r["backend"], trajectories[(s, r["backend"])])
+            (r.backend, trajectories[(s, r.backend)])
             for r in recs
-            if (s, r["backend"]) in trajectories
+            if (s, r.backend) in trajectories
         ]
-        anchor = esc("scen-" + str(recs[0].get("_dir", s)))
+        anchor = esc("scen-" + (recs[0].dir or s))
         if not runs:
             figs_html.append(
                 f'<h3 id="{anchor}">{esc(s)}</h3><p class="note">no finished run to plot</p>'
@@ -436,8 +479,7 @@ def build_html(out: Path, summary, records: list[dict], profile: Profile) -> str
         div = fig.to_html(full_html=False, include_plotlyjs=False, config={"responsive": True})
         figs_html.append(f'<h3 id="{anchor}">{esc(s)}</h3>{div}')
     toc = " &middot; ".join(
-        f'<a href="#{esc("scen-" + str(r[0].get("_dir", s)))}">{esc(s)}</a>'
-        for s, r in by_scen.items()
+        f'<a href="#{esc("scen-" + (r[0].dir or s))}">{esc(s)}</a>' for s, r in by_scen.items()
     )
     figures_dir = Path(out) / "figures"
     pngs = (
@@ -516,16 +558,18 @@ def _in_report_order(summary, records, backends):
     summary = summary.iloc[order].reset_index(drop=True)
     records = sorted(
         records,
-        key=lambda r: key(r.get("robot", ""), r.get("controller", ""), r["scenario"], r["backend"]),
+        key=lambda r: key(r.robot, r.controller, r.scenario, r.backend),
     )
     return summary, records
 
 
 def _backend_order(summary) -> list[str]:
-    from backends import BACKENDS
+    """The labels of the summary: registered ones in registry order (engines, each engine's
+    loops), then any other."""
+    from scenarios.loops import all_labels
 
     present = list(dict.fromkeys(summary["backend"].astype(str)))
-    known = [b for b in BACKENDS if b in present]
+    known = [b for b in all_labels() if b in present]
     return known + [b for b in present if b not in known]
 
 

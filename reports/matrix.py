@@ -7,48 +7,36 @@ Layout of an output directory ``DIR``::
     DIR/summary.csv                 one row per record, rebuilt from the records
     DIR/report.html, DIR/figures/   see reports.html and reports.figures
 
-``<scenario>`` is the scenario's name when it is a safe file name, else a slug with a hash.
-A record on disk whose fingerprint (scenario file content, backend, engine version) matches and
-whose CSV is present marks a finished run: an interrupted matrix resumes by skipping those.
+``<scenario>`` and ``<backend>`` are names slugified by :func:`reports.paths.slugify` (the name
+itself when it is a safe file name, else a slug with a hash), and every path is built by
+:func:`reports.paths.safe_join`, which refuses one outside DIR.  Records are
+:class:`reports.record.RunRecord` (typed, versioned).  A record on disk whose fingerprint
+(scenario file content, backend, engine version) matches and whose CSV is present marks a
+finished run: an interrupted matrix resumes by skipping those.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import math
-import re
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import SimpleNamespace
 
 from .executors import HARD_LIMIT_GRACE_S, Executor, LocalExecutor, Outcome, RunTask
 from .io import write_json_atomic, write_text_atomic
+from .paths import RESERVED, PathError, safe_join, slugify  # noqa: F401  (re-exported)
+from .record import SCHEMA as RECORD_SCHEMA
+from .record import RecordError, RunRecord
 
+#: the backend label every deviation is measured against
 REFERENCE = "denoc"
-RECORD_SCHEMA = 1
 #: default per-run wall limit (s) when neither the user nor the scenario gives one
 DEFAULT_TIMEOUT_S = 600.0
-
-_SAFE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
 
 class MatrixError(ValueError):
     """Bad matrix input (an unknown backend, a filter that matches nothing): exit code 2."""
-
-
-#: names of DIR's own entries, which no scenario directory may take
-RESERVED = {"figures", "summary.csv", "report.html"}
-
-
-def slugify(name: str) -> str:
-    """A file-system-safe directory name for a scenario name (no separators, no '..', none of
-    DIR's own entries)."""
-    if _SAFE.match(name) and ".." not in name and name.lower() not in RESERVED:
-        return name
-    base = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._-")[:40] or "scenario"
-    return f"{base}-{hashlib.sha1(name.encode()).hexdigest()[:8]}"
 
 
 def _source_digest(scenario) -> str:
@@ -72,10 +60,13 @@ class Plan:
     added_reference: bool = False
 
 
-def _engine_versions() -> dict[str, str]:
-    from backends import backend_status
+def _engine_version(label: str) -> str:
+    """The installed version of the engine of backend ``label`` ('' when unknown)."""
+    from backends import engine_version
+    from scenarios.loops import parse_label
 
-    return {r["name"]: r["engine_version"] for r in backend_status()}
+    b = parse_label(label)
+    return engine_version(b.engine) if b is not None else ""
 
 
 def select_scenarios(
@@ -137,48 +128,49 @@ def _name(entry) -> str:
 
 
 def select_backends(backends: Iterable[str] = ()) -> list[str]:
-    """Backend names: the given ones (checked), else every available one."""
-    from backends import BACKENDS, available_backends
+    """Backend labels: the given ones (checked by :func:`scenarios.loops.resolve_backends`),
+    else every available one."""
+    from scenarios.loops import BackendError, resolve_backends
 
-    backends = list(dict.fromkeys(backends))
-    avail = available_backends()
-    if not backends:
-        return avail
-    for b in backends:
-        if b not in BACKENDS:
-            raise MatrixError(f"--backend {b!r} is unknown; known: {', '.join(BACKENDS)}")
-        if b not in avail:
-            extra = getattr(BACKENDS[b], "extra", None) or b
-            raise MatrixError(
-                f"--backend {b!r} is not available here: pip install 'denoc-bench[{extra}]'"
-            )
-    return backends
+    try:
+        return [b.label for b in resolve_backends(backends, purpose="run")]
+    except BackendError as exc:
+        raise MatrixError(f"--backend: {exc}") from None
 
 
 def record_path(out: Path, slug: str, backend: str) -> Path:
-    return out / slug / f"{backend}.json"
+    """DIR/<slug>/<backend>.json (PathError when it would leave DIR)."""
+    return safe_join(out, slug, f"{slugify(backend)}.json")
 
 
 def csv_path(out: Path, slug: str, backend: str) -> Path:
-    return out / slug / f"{backend}.csv"
+    """DIR/<slug>/<backend>.csv (PathError when it would leave DIR)."""
+    return safe_join(out, slug, f"{slugify(backend)}.csv")
 
 
-def read_record(path: Path) -> dict | None:
-    """A record, or None when it is missing or unreadable (a run to do again)."""
+def read_record(path: Path) -> RunRecord:
+    """The record at ``path``; RecordError (naming the file and the key) when it is missing,
+    unreadable, of another schema or malformed."""
     try:
-        rec = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    return rec if isinstance(rec, dict) and rec.get("schema") == RECORD_SCHEMA else None
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise RecordError(str(path), "(file)", f"cannot read: {exc}") from None
+    except ValueError as exc:
+        raise RecordError(str(path), "(file)", f"not JSON: {exc}") from None
+    return RunRecord.from_dict(data, str(path))
 
 
 def is_finished(out: Path, task: RunTask) -> bool:
-    """A run is finished when its record matches the task's fingerprint and, for a run that left
-    a trajectory, the CSV the record names is there."""
-    rec = read_record(record_path(out, task.slug, task.backend))
-    if rec is None or rec.get("fingerprint") != task.fingerprint:
+    """A run is finished when its record is readable (this schema), matches the task's
+    fingerprint and, for a run that left a trajectory, the CSV the record names is there.  A
+    record of an older schema is not: its run is done again."""
+    try:
+        rec = read_record(record_path(out, task.slug, task.backend))
+    except RecordError:
         return False
-    if rec.get("csv") and not csv_path(out, task.slug, task.backend).is_file():
+    if rec.fingerprint != task.fingerprint:
+        return False
+    if rec.csv and not csv_path(out, task.slug, task.backend).is_file():
         return False
     return True
 
@@ -207,17 +199,21 @@ def plan_matrix(
     *,
     rerun: bool = False,
     timeout_s: float | None = None,
+    add_reference: bool = True,
 ) -> Plan:
-    """Tasks for every (scenario, backend); the reference backend is always part of it.
+    """Tasks for every (scenario, backend); the reference backend is part of it unless
+    ``add_reference`` is False (``denoc-bench run`` runs what it is asked).
 
     ``timeout_s`` (s): per-run wall limit handed to the run (the smaller of it and the
     scenario's own limit applies); the worker is killed ``HARD_LIMIT_GRACE_S`` later.
     """
     plan = Plan()
-    if REFERENCE not in backends:
+    if add_reference and REFERENCE not in backends:
         backends = [REFERENCE, *backends]
         plan.added_reference = True
-    versions = _engine_versions()
+    from scenarios.loops import parse_label
+
+    versions = {b: _engine_version(b) for b in backends}
     for sc in scenarios:
         slug = slugify(str(sc.name))
         integ = getattr(sc, "integrator", None)
@@ -228,6 +224,7 @@ def plan_matrix(
         for b in backends:
             fp = hashlib.sha256(f"{digest}|{b}|{versions.get(b, '')}".encode()).hexdigest()[:16]
             src = _portable_source(sc)
+            parsed = parse_label(b)
             t = RunTask(
                 scenario=str(sc.name),
                 source=src,
@@ -238,6 +235,8 @@ def plan_matrix(
                 robot=str(sc.robot),
                 controller=str(sc.controller),
                 fingerprint=fp,
+                engine=parsed.engine if parsed is not None else "",
+                loop=parsed.loop if parsed is not None else "",
             )
             if not rerun and is_finished(out, t):
                 plan.skipped.append(t)
@@ -248,39 +247,29 @@ def plan_matrix(
     return plan
 
 
-def store_outcome(out: Path, task: RunTask, outcome: Outcome) -> dict:
+def store_outcome(out: Path, task: RunTask, outcome: Outcome) -> RunRecord:
     """Write the run's CSV, then its record (both atomic); returns the record."""
-    rec = dict(outcome["record"])
-    rec["schema"] = RECORD_SCHEMA
+    rec = outcome["record"]
+    if isinstance(rec, dict):  # a worker of another version, or a hand-made outcome
+        rec = RunRecord.from_dict({"schema": RECORD_SCHEMA, **rec}, f"outcome of {task.backend}")
     # the record names what its place in DIR says, whatever the worker wrote
-    rec.update(
-        scenario=task.scenario, backend=task.backend, slug=task.slug, fingerprint=task.fingerprint
-    )
+    rec.scenario, rec.backend, rec.slug = task.scenario, task.backend, task.slug
+    rec.fingerprint, rec.schema = task.fingerprint, RECORD_SCHEMA
+    rec.engine, rec.loop = rec.engine or task.engine, rec.loop or task.loop
     csv = outcome.get("csv")
     cp = csv_path(out, task.slug, task.backend)
     if csv:
         write_text_atomic(cp, csv)
-        rec["csv"] = cp.name
+        rec.csv = cp.name
     else:
         cp.unlink(missing_ok=True)  # a stale trajectory of an earlier run must not be reported
-        rec["csv"] = None
-    write_json_atomic(record_path(out, task.slug, task.backend), _no_nan(rec))
+        rec.csv = None
+    write_json_atomic(record_path(out, task.slug, task.backend), rec.to_dict())
+    rec.dir = task.slug
     return rec
 
 
-def _no_nan(v):
-    """NaN and inf as null: the records stay standard JSON (jq, browsers) and read back as
-    missing values."""
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    if isinstance(v, dict):
-        return {k: _no_nan(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_no_nan(x) for x in v]
-    return v
-
-
-ProgressCb = Callable[[RunTask, dict], None]
+ProgressCb = Callable[[RunTask, RunRecord], None]
 
 
 def run_matrix(
@@ -288,7 +277,7 @@ def run_matrix(
     plan: Plan,
     executor: Executor | None = None,
     on_result: ProgressCb | None = None,
-) -> list[dict]:
+) -> list[RunRecord]:
     """Execute the plan's tasks, storing each outcome as it arrives; returns the new records."""
     out.mkdir(parents=True, exist_ok=True)
     executor = executor or LocalExecutor(1)
@@ -308,59 +297,42 @@ def run_matrix(
 # reading an output directory back
 
 
-def load_records(out: Path) -> list[dict]:
-    """Every run record under ``out``, sorted by scenario then backend (reference first)."""
-    recs = []
+def scan_records(out: Path) -> tuple[list[RunRecord], list[str]]:
+    """(records, rejected): every readable run record under ``out``, sorted by scenario then
+    backend (reference first), and one ``FILE: KEY: PROBLEM`` line per record file that was
+    left out (another schema, malformed)."""
+    recs, rejected = [], []
     for p in sorted(Path(out).glob("*/*.json")):
-        rec = read_record(p)
-        if rec is not None:
-            rec["_dir"] = p.parent.name
-            recs.append(rec)
-    recs.sort(key=lambda r: (str(r["scenario"]), r["backend"] != REFERENCE, r["backend"]))
-    return recs
+        try:
+            rec = read_record(p)
+        except RecordError as exc:
+            rejected.append(str(exc))
+            continue
+        rec.dir = p.parent.name
+        recs.append(rec)
+    recs.sort(key=lambda r: (r.scenario, r.backend != REFERENCE, r.backend))
+    return recs, rejected
 
 
-def load_trajectory(out: Path, rec: dict):
+def load_records(out: Path) -> list[RunRecord]:
+    """Every readable run record under ``out`` (see :func:`scan_records`)."""
+    return scan_records(out)[0]
+
+
+def load_trajectory(out: Path, rec: RunRecord):
     """The run's trajectory DataFrame, or None when it left none."""
     import pandas as pd
 
-    if not rec.get("csv"):
+    if not rec.csv:
         return None
-    p = Path(out) / rec["_dir"] / rec["csv"]
+    p = Path(out) / rec.dir / rec.csv
     try:
         return pd.read_csv(p)
     except (OSError, ValueError):
         return None
 
 
-def _result_view(rec: dict, traj) -> SimpleNamespace:
-    """A RunResult-shaped view of a record, for reports.summary.summary_row."""
-    return SimpleNamespace(
-        scenario=rec["scenario"],
-        robot=rec.get("robot", ""),
-        controller=rec.get("controller", ""),
-        backend=rec["backend"],
-        engine_version=rec.get("engine_version", ""),
-        status=rec.get("status", "error"),
-        reason=rec.get("reason", ""),
-        trajectory=traj,
-        stats=dict(rec.get("stats") or {}),
-        warnings=list(rec.get("warnings") or []),
-    )
-
-
-def _scenario_view(rec: dict) -> SimpleNamespace:
-    return SimpleNamespace(
-        name=rec["scenario"],
-        robot=rec.get("robot", ""),
-        controller=rec.get("controller", ""),
-        duration=rec.get("duration"),
-        source=rec.get("source"),
-        paper=dict(rec.get("paper") or {}),
-    )
-
-
-def summary_frame(out: Path, records: list[dict] | None = None):
+def summary_frame(out: Path, records: list[RunRecord] | None = None):
     """summary.csv's rows (a DataFrame), from the records and CSVs in ``out``."""
     import pandas as pd
 
@@ -370,12 +342,10 @@ def summary_frame(out: Path, records: list[dict] | None = None):
     rows = []
     refs: dict[str, object] = {}
     for rec in records:
-        if rec["backend"] == REFERENCE and rec.get("status") == "ok":
-            refs[rec["_dir"]] = load_trajectory(out, rec)
+        if rec.backend == REFERENCE and rec.ok:
+            refs[rec.dir] = load_trajectory(out, rec)
     for rec in records:
-        traj = load_trajectory(out, rec)
-        row = summary_row(_result_view(rec, traj), refs.get(rec["_dir"]), _scenario_view(rec))
-        rows.append(row)
+        rows.append(summary_row(rec, load_trajectory(out, rec), refs.get(rec.dir)))
     cols = list(SUMMARY_COLUMNS)
     df = pd.DataFrame(rows)
     extra = [c for c in df.columns if c not in cols]
@@ -385,7 +355,7 @@ def summary_frame(out: Path, records: list[dict] | None = None):
     return df[cols + extra]
 
 
-def write_summary(out: Path, records: list[dict] | None = None):
+def write_summary(out: Path, records: list[RunRecord] | None = None):
     """Rebuild DIR/summary.csv from the records; returns the DataFrame."""
     df = summary_frame(out, records)
     write_text_atomic(Path(out) / "summary.csv", df.to_csv(index=False))

@@ -17,6 +17,8 @@ SUMMARY_COLUMNS = [
     "robot",
     "controller",
     "backend",
+    "engine",
+    "loop",
     "engine_version",
     "status",
     "reason",
@@ -75,21 +77,24 @@ def deviations(traj, ref) -> dict[str, float]:
     return out
 
 
-def summary_row(result, reference_trajectory, scenario) -> dict:
-    """The summary row (keys :data:`SUMMARY_COLUMNS`) of a :class:`scenarios.RunResult`.
+def summary_row(record, trajectory, reference_trajectory) -> dict:
+    """The summary row (keys :data:`SUMMARY_COLUMNS`) of a :class:`reports.record.RunRecord`.
 
+    ``trajectory``: the run's trajectory DataFrame (None when it left none);
     ``reference_trajectory``: the denoc run's trajectory of the same scenario, or None.
-    ``scenario``: the :class:`scenarios.Scenario` (for the paper's numbers).
+    The paper's numbers come from the record (the scenario file's ``[paper]`` table).
     """
-    s = result.stats
+    s = record.stats
     row = {
-        "scenario": result.scenario,
-        "robot": result.robot,
-        "controller": result.controller,
-        "backend": result.backend,
-        "engine_version": result.engine_version,
-        "status": result.status,
-        "reason": result.reason,
+        "scenario": record.scenario,
+        "robot": record.robot,
+        "controller": record.controller,
+        "backend": record.backend,
+        "engine": record.engine,
+        "loop": record.loop,
+        "engine_version": record.engine_version,
+        "status": record.status,
+        "reason": record.reason,
     }
     for k in (
         "sim_s",
@@ -103,8 +108,8 @@ def summary_row(result, reference_trajectory, scenario) -> dict:
         "final_force",
     ):
         row[k] = s.get(k, math.nan)
-    row.update(deviations(result.trajectory, reference_trajectory))
-    paper = getattr(scenario, "paper", {}) or {}
+    row.update(deviations(trajectory, reference_trajectory))
+    paper = record.paper or {}
     for k in (
         "paper_contact_t",
         "paper_peak_force",
@@ -115,7 +120,7 @@ def summary_row(result, reference_trajectory, scenario) -> dict:
         v = paper.get(k)
         row[k] = math.nan if v is None else v
     row["method"] = s.get("method", "")
-    row["warnings"] = "; ".join(result.warnings)
+    row["warnings"] = "; ".join(record.warnings)
     return row
 
 

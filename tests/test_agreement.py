@@ -12,9 +12,10 @@ A registered backend whose engine is missing FAILS here, so that a CI run withou
 cannot pass silently; set DENOC_ALLOW_MISSING_ENGINES=1 to skip those instead (the skip names
 the engine and is shown by ``pytest -ra``).
 
-A backend that says it cannot model armature or damping (``supports_armature`` /
-``supports_damping`` False) is checked on the robot with that feature set to zero, and
-``test_unsupported_feature_is_refused`` checks that it refuses the robot with it.
+An engine that cannot model armature or damping (the table :data:`UNMODELLED`, written here
+from docs/backends.md, not read from the adapters) is checked on the robot with that feature
+set to zero, and ``test_unsupported_feature_is_refused`` checks that it refuses the robot with
+it, while every other engine builds it.
 """
 
 from __future__ import annotations
@@ -32,13 +33,16 @@ from pathlib import Path
 import pytest
 
 import denoc
-from backends import BACKENDS, BackendUnavailable, is_engine, make_plant
+from backends import BACKENDS, BackendUnavailable, make_plant
 from backends.tolerances import QUANTITIES, TOLERANCES, compare, sample_states
 from denoc.generate import random_robot
 from denoc.model import PRISMATIC, REVOLUTE, RobotModel
 
 N_STATES = 50
-ENGINES = [name for name in BACKENDS if name != "denoc" and is_engine(name)]
+ENGINES = [name for name in BACKENDS if name != "denoc"]
+#: the robot-file features each engine cannot model and refuses (docs/backends.md,
+#: docs/backend-pybullet.md); an engine not named here models all of them
+UNMODELLED: dict[str, set[str]] = {"pybullet": {"armature"}}
 ALLOW_MISSING = os.environ.get("DENOC_ALLOW_MISSING_ENGINES") == "1"
 
 #: (dof, seed, armature, damping); seeds picked so that every robot has both joint types
@@ -128,9 +132,9 @@ def _engine_or_fail(backend: str):
 @cache
 def _records(robot: str, backend: str) -> tuple[list[dict], RobotModel]:
     """Build the plants once per (robot, backend) and compare over the sample."""
-    cls = _plant_class(backend)
     model = robot_model(robot)
-    model = _without(model, not cls.supports_armature, not cls.supports_damping)
+    lacks = UNMODELLED.get(backend, set())
+    model = _without(model, "armature" in lacks, "damping" in lacks)
     ref = make_plant("denoc", model)
     plant = make_plant(backend, model)
     states = sample_states(model, N_STATES, seed=sum(map(ord, robot)))
@@ -156,14 +160,17 @@ def test_engine_agrees_with_denoc(robot, backend):
 def test_unsupported_feature_is_refused(backend):
     """A backend that cannot model armature/damping refuses such a robot rather than
     silently dropping it."""
-    cls = _engine_or_fail(backend)
+    _engine_or_fail(backend)
     model = robot_model("random16_s116")  # armature and damping on every joint
     assert _has(model, "armature") and _has(model, "damping")
-    if cls.supports_armature and cls.supports_damping:
+    lacks = UNMODELLED.get(backend, set())
+    if not lacks:
         make_plant(backend, model)  # builds
         return
-    with pytest.raises(ValueError, match="armature|damping"):
+    with pytest.raises(ValueError, match="|".join(sorted(lacks))):
         make_plant(backend, model)
+    # and without those features it builds
+    make_plant(backend, _without(model, "armature" in lacks, "damping" in lacks))
 
 
 def test_every_engine_has_tolerances():
@@ -244,7 +251,7 @@ def test_check_cli_skips_an_engine_that_cannot_take_the_robot(tmp_path, capsys):
     assert main(["check", str(robot), "--states", "5"]) == 0
     out = capsys.readouterr().out
     for backend in ENGINES:
-        if not _plant_class(backend).supports_armature:
+        if "armature" in UNMODELLED.get(backend, set()):
             assert f"skipped backend '{backend}'" in out
             assert main(["check", str(robot), "--backend", backend]) == 2
             assert "armature" in capsys.readouterr().err

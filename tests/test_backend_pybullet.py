@@ -229,7 +229,6 @@ def test_refuses_armature():
     with pytest.raises(PybulletUnsupported, match=r"armature") as err:
         make_plant("pybullet", model)
     assert model.name in str(err.value) and model.joints[0].name in str(err.value)
-    assert PybulletPlant.supports_armature is False
 
 
 def test_refuses_more_than_max_joints():

@@ -91,8 +91,8 @@ def test_an_engine_error_on_a_dask_worker_is_recorded(cluster, tmp_path):
     finally:
         ex.close()
     assert task == t
-    assert outcome["record"]["status"] == "error"
-    assert "ScenarioError" in outcome["record"]["reason"]
+    assert outcome["record"].status == "error"
+    assert "ScenarioError" in outcome["record"].reason
 
 
 def test_an_unreachable_scheduler_is_a_clear_error():
@@ -120,5 +120,5 @@ def test_a_task_that_raises_on_the_cluster_is_recorded_as_the_runs_error(cluster
         ex.close()
     assert sorted(got) == ["a", "b"]
     for s, rec in got.items():
-        assert rec["status"] == "error"
-        assert rec["reason"] == f"dask: RuntimeError: boom in {s}"
+        assert rec.status == "error"
+        assert rec.reason == f"dask: RuntimeError: boom in {s}"

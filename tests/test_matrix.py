@@ -21,9 +21,11 @@ from cli_helpers import ROOT, SHARED, cli, shared_matrix
 
 from reports.executors import LocalExecutor, RunTask, base_record, execute_task
 
-#: summary.csv's leading columns, in this order (issue 5's contract)
+#: summary.csv's leading columns, in this order (issue 5's contract; issue 10 adds engine and
+#: loop right after backend)
 SUMMARY_CONTRACT = [
-    "scenario", "robot", "controller", "backend", "engine_version", "status", "reason",
+    "scenario", "robot", "controller", "backend", "engine", "loop", "engine_version", "status",
+    "reason",
     "sim_s", "cpu_s", "wall_s", "steps", "rhs_evals", "plant_s",
     "contact_t", "peak_force", "final_force",
     "dev_q_max", "dev_q_rms", "dev_ee_max", "dev_ee_rms", "dev_f_max", "dev_f_rms",
@@ -188,7 +190,7 @@ def fake_worker(task: RunTask) -> dict:
     if task.backend == "real":
         return execute_task(RunTask(**{**task.__dict__, "backend": "denoc"}))
     rec = base_record(task)
-    rec.update(status="ok", reason="", stats={"wall_s": 0.0})
+    rec.status, rec.reason, rec.stats = "ok", "", {"wall_s": 0.0}
     return {"record": rec, "csv": None}
 
 
@@ -205,11 +207,11 @@ def test_a_crashed_worker_is_recorded_and_the_pool_recreated():
     got = {t.scenario: o["record"] for t, o in ex.run(tasks)}
     ex.close()
     assert sorted(got) == ["a", "b", "c", "d"]
-    assert got["b"]["status"] == "error"
-    assert "crashed" in got["b"]["reason"] and "BrokenProcessPool" in got["b"]["reason"]
+    assert got["b"].status == "error"
+    assert "crashed" in got["b"].reason and "BrokenProcessPool" in got["b"].reason
     # the innocent tasks that shared the broken pool were run again and finished
     for s in "acd":
-        assert got[s]["status"] == "ok", got[s]
+        assert got[s].status == "ok", got[s]
 
 
 def test_a_run_past_its_hard_limit_is_killed_and_recorded():
@@ -218,8 +220,8 @@ def test_a_run_past_its_hard_limit_is_killed_and_recorded():
     t0 = time.monotonic()
     got = {t.scenario: o["record"] for t, o in ex.run(tasks)}
     ex.close()
-    assert got["fine"]["status"] == "ok"
-    assert got["slow"]["status"] == "error" and "timeout" in got["slow"]["reason"]
+    assert got["fine"].status == "ok"
+    assert got["slow"].status == "error" and "timeout" in got["slow"].reason
     # killed, not waited for (the worker sleeps 120 s); generous bound, not a timing assertion
     assert time.monotonic() - t0 < 60
 
@@ -237,9 +239,9 @@ def test_a_crash_in_the_matrix_is_recorded_in_the_output(tmp_path):
     plan = Plan(tasks=[real, crash])
     out = tmp_path / "out"
     run_matrix(out, plan, LocalExecutor(2, worker=fake_worker))
-    recs = {r["backend"]: r for r in load_records(out)}
-    assert recs["segfault"]["status"] == "error" and "crashed" in recs["segfault"]["reason"]
-    assert recs["real"]["status"] == "ok" and (out / "rp-stiffness" / "real.csv").is_file()
+    recs = {r.backend: r for r in load_records(out)}
+    assert recs["segfault"].status == "error" and "crashed" in recs["segfault"].reason
+    assert recs["real"].status == "ok" and (out / "rp-stiffness" / "real.csv").is_file()
     summary = write_summary(out)
     assert set(summary["backend"]) == {"real", "segfault"}
 
@@ -283,7 +285,7 @@ def test_an_empty_directory_is_bad_input(tmp_path):
 
 
 def test_slugs_are_safe_and_distinct():
-    from reports.matrix import slugify
+    from reports.paths import slugify
 
     names = ["rp-stiffness", "../../etc/passwd", "<script>alert(1)</script>", "a/b", "a_b", ".x"]
     names += ["figures", "summary.csv"]  # DIR's own entries

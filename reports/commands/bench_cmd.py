@@ -73,28 +73,16 @@ def cold_compile_seconds() -> float:
 
 
 def run(args: argparse.Namespace) -> int:
-    from backends import BACKENDS, available_engines, is_engine
     from reports.bench import cases, growth_exponents, ratio, run_in_worker
+    from scenarios.loops import BackendError, resolve_backends
 
     from ..cli import UserError
     from ..io import write_json_atomic
 
-    avail = available_engines()
-    names = args.backend or avail
-    for b in names:
-        if b not in BACKENDS:
-            raise UserError(f"--backend: unknown backend '{b}'; known: {', '.join(BACKENDS)}")
-        if not is_engine(b):
-            raise UserError(
-                f"--backend: '{b}' has no per-call dynamics of its own (it is the "
-                f"{BACKENDS[b].plant_of} plant in a compiled closed loop; its speed is the "
-                "matrix's CPU time per scenario)"
-            )
-        if b not in avail:
-            raise UserError(
-                f"--backend: '{b}' is not installed here: "
-                f"pip install 'denoc-bench[{BACKENDS[b].extra}]'"
-            )
+    try:
+        names = [b.engine for b in resolve_backends(args.backend or (), purpose="dynamics")]
+    except BackendError as exc:
+        raise UserError(f"--backend: {exc}") from None
     sizes = _parse_sizes(args.sizes)
     con = Console(highlight=False)
     todo = cases(names, sizes)

@@ -31,30 +31,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _backends(requested: list[str] | None) -> list[str]:
-    from backends import BACKENDS, available_engines, is_engine
+    """The engines to check: the requested ones (not the reference), else every available
+    one; UserError for an unknown, missing or compiled-loop label
+    (:func:`scenarios.loops.resolve_backends`, purpose "dynamics")."""
+    from scenarios.loops import BackendError, resolve_backends
 
     from ..cli import UserError
 
     if not requested:
-        names = [b for b in available_engines() if b != REFERENCE]
+        names = [b.engine for b in resolve_backends(purpose="dynamics") if b.engine != REFERENCE]
         if not names:
             raise UserError("no engine is installed: pip install 'denoc-bench[all]'")
         return names
-    out = []
-    for name in requested:
-        if name == REFERENCE:
-            raise UserError(f"--backend {REFERENCE}: {REFERENCE} is the reference")
-        if name not in BACKENDS:
-            known = ", ".join(b for b in BACKENDS if b != REFERENCE and is_engine(b))
-            raise UserError(f"--backend {name}: unknown backend (known: {known})")
-        if not is_engine(name):
-            raise UserError(
-                f"--backend {name}: not an engine; it runs the {BACKENDS[name].plant_of} plant "
-                "in a compiled closed loop (compare it with `denoc-bench matrix` instead)"
-            )
-        if name not in out:
-            out.append(name)
-    return out
+    if REFERENCE in requested:
+        raise UserError(f"--backend {REFERENCE}: {REFERENCE} is the reference")
+    try:
+        return [b.engine for b in resolve_backends(requested, purpose="dynamics")]
+    except BackendError as exc:
+        raise UserError(f"--backend: {exc}") from None
 
 
 class _Refused(Exception):

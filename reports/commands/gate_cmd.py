@@ -38,27 +38,38 @@ def load_profile_or_exit(path: str | None, err: Console):
 
 
 def report_gate(summary, profile, con: Console) -> int:
-    """Print the gate's verdict and every failure; returns 0 (pass) or 1 (fail)."""
-    from ..gate import evaluate, failures
+    """Print the gate's verdict, every failure and every skipped run; returns 0 (pass) or 1
+    (fail).  A skipped run counts neither way; a DIR with nothing but skipped runs fails (no
+    run to check)."""
+    from ..gate import evaluate, failures, skipped
 
     checks = evaluate(summary, profile)
-    bad = failures(checks)
-    n_runs = len(summary)
-    if not checks:
+    bad, skip = failures(checks), skipped(checks)
+    n_runs = len(summary) - len(skip)
+    if len(checks) == len(skip):
         con.print("gate: FAIL: no run to check", markup=False)
-        return 1
-    if not bad:
+        code = 1
+    elif not bad:
         n = sum(1 for c in checks if c.quantity != "status")
-        con.print(f"gate: PASS: {n_runs} runs ok, {n} deviations within tolerance", markup=False)
-        return 0
-    con.print(f"gate: FAIL: {len(bad)} check(s) failed over {n_runs} runs", markup=False)
-    for c in bad:
-        con.print(f"  FAIL {c.scenario} / {c.backend} / {c.quantity}: {c.message}", markup=False)
-    return 1
+        extra = f"; {len(skip)} skipped" if skip else ""
+        con.print(
+            f"gate: PASS: {n_runs} runs ok, {n} deviations within tolerance{extra}", markup=False
+        )
+        code = 0
+    else:
+        con.print(f"gate: FAIL: {len(bad)} check(s) failed over {n_runs} runs", markup=False)
+        for c in bad:
+            con.print(
+                f"  FAIL {c.scenario} / {c.backend} / {c.quantity}: {c.message}", markup=False
+            )
+        code = 1
+    for c in skip:
+        con.print(f"  SKIP {c.scenario} / {c.backend}: {c.message}", markup=False)
+    return code
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..matrix import load_records, read_summary, write_summary
+    from ..matrix import read_summary, scan_records, write_summary
 
     con = Console(highlight=False, soft_wrap=True)
     err = Console(stderr=True, highlight=False, soft_wrap=True)
@@ -72,7 +83,9 @@ def run(args: argparse.Namespace) -> int:
     try:
         summary = read_summary(out)
     except FileNotFoundError:
-        records = load_records(out)
+        records, rejected = scan_records(out)
+        for line in rejected:
+            err.print(f"denoc-bench gate: note: left out {line}", markup=False)
         if not records:
             err.print(
                 f"denoc-bench gate: error: {out}: no summary.csv and no run records; "

@@ -7,7 +7,10 @@ import argparse
 from rich.console import Console
 from rich.table import Table
 
-HELP = "list robots, scenarios, controllers and backends, with availability and engine versions"
+HELP = (
+    "list robots, scenarios, controllers and engines (with the loops each supports, "
+    "availability and versions)"
+)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -17,8 +20,32 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def collect() -> dict:
     import denoc
     from backends import backend_status
+    from scenarios.loops import LOOPS, engine_loops
 
-    out: dict = {"robots": [], "scenarios": [], "controllers": [], "backends": backend_status()}
+    loops = engine_loops()
+    engines = [
+        {
+            **r,
+            "loops": loops.get(r["name"], []),
+            "labels": [LOOPS[lp].label(r["name"]) for lp in loops.get(r["name"], [])],
+        }
+        for r in backend_status()
+    ]
+    out: dict = {
+        "robots": [],
+        "scenarios": [],
+        "controllers": [],
+        "backends": engines,
+        "loops": [
+            {
+                "name": lp.name,
+                "description": lp.description,
+                "engines": list(lp.engines) if lp.engines is not None else "every engine",
+                "per_call_dynamics": lp.per_call_dynamics,
+            }
+            for lp in LOOPS.values()
+        ],
+    }
     for name in denoc.builtin_robots():
         r = denoc.load_robot(name)
         out["robots"].append({"name": name, "dof": r.dof, "source": r.model.source})
@@ -39,12 +66,28 @@ def run(args: argparse.Namespace) -> int:
     for r in data["robots"]:
         t.add_row(r["name"], str(r["dof"]), r["source"])
     con.print(t)
-    t = Table(title="backends")
-    for c in ("name", "available", "engine version", "install"):
+    t = Table(title="engines (a backend label is ENGINE for the shared loop, ENGINE-LOOP else)")
+    for c in ("name", "available", "engine version", "loops", "backend labels", "install / why"):
         t.add_column(c)
     for b in data["backends"]:
-        hint = "" if b["available"] else f"pip install 'denoc-bench[{b['extra']}]'"
-        t.add_row(b["name"], "yes" if b["available"] else "no", b["engine_version"], hint)
+        why = b.get("error", "")
+        if b.get("plugin") and b["available"]:
+            why = f"plug-in ({b['plugin']})"
+        t.add_row(
+            b["name"],
+            "yes" if b["available"] else "no",
+            b["engine_version"],
+            ", ".join(b["loops"]),
+            ", ".join(b["labels"]),
+            why,
+        )
+    con.print(t)
+    t = Table(title="loops")
+    for c in ("name", "engines", "per-call dynamics (check, bench)", "what"):
+        t.add_column(c)
+    for lp in data["loops"]:
+        eng = lp["engines"] if isinstance(lp["engines"], str) else ", ".join(lp["engines"])
+        t.add_row(lp["name"], eng, "yes" if lp["per_call_dynamics"] else "no", lp["description"])
     con.print(t)
     if data["scenarios"]:
         t = Table(title="scenarios")

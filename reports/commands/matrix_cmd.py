@@ -17,7 +17,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
-from ._jit import compile_loop
+from ._jit import warm_up_loops
 from .gate_cmd import add_tolerance_argument, load_profile_or_exit, report_gate
 
 HELP = (
@@ -100,6 +100,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="wall-clock limit of one run in seconds (default: the scenario's own, else 600); "
         "a worker still busy a minute past it is killed",
     )
+    add_traceback_argument(p)
     p.add_argument(
         "--dask-scheduler",
         default=None,
@@ -108,9 +109,35 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_traceback_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--traceback",
+        action="store_true",
+        help="print the stored traceback of each run that ended in error",
+    )
+
+
+def run_line(task, rec, traceback: bool = False) -> list[str]:
+    """The terminal lines of one finished run: status, scenario, backend, wall time, reason;
+    then its stored traceback when asked for and the run ended in error."""
+    wall = rec.stats.get("wall_s")
+    wall_txt = ""
+    if isinstance(wall, int | float) and wall == wall:
+        # the compiled loop's runs last milliseconds
+        wall_txt = f"{wall:7.1f} s " if wall >= 1.0 else f"{wall * 1e3:7.1f} ms"
+    line = f"  {rec.status:<7} {task.scenario:<22} {task.backend:<14} {wall_txt}"
+    if not rec.ok:
+        line += f" {rec.reason}"
+    lines = [line.rstrip()]
+    if traceback and rec.status == "error" and rec.traceback:
+        lines += ["    " + x for x in rec.traceback.rstrip().splitlines()]
+    return lines
+
+
 def run(args: argparse.Namespace) -> int:
     from ..executors import DaskExecutor, LocalExecutor
     from ..matrix import MatrixError, plan_matrix, run_matrix, select_backends, select_scenarios
+    from ..paths import PathError
     from .report_cmd import build_all
 
     con = Console(highlight=False, soft_wrap=True)
@@ -126,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
         scenarios = select_scenarios(args.scenario, args.robot, args.controller)
         backends = select_backends(args.backend)
         plan = plan_matrix(out, scenarios, backends, rerun=args.rerun, timeout_s=args.timeout)
-    except MatrixError as exc:
+    except (MatrixError, PathError) as exc:
         err.print(f"denoc-bench matrix: error: {exc}", markup=False)
         return 2
     if plan.added_reference:
@@ -148,8 +175,7 @@ def run(args: argparse.Namespace) -> int:
             return 2
     else:
         executor = LocalExecutor(args.jobs)
-    if any(t.backend == "denoc-compiled" for t in plan.tasks):
-        compile_loop(con)  # before the clock: the runs' wall time below excludes it
+    warm_up_loops(con, [t.backend for t in plan.tasks])  # before the clock: not in the wall time
     t0 = time.perf_counter()
     n_bad = 0
     if plan.tasks:
@@ -169,30 +195,21 @@ def run(args: argparse.Namespace) -> int:
 
             def on_result(task, rec) -> None:
                 nonlocal n_bad
-                st = rec.get("status")
-                wall = (rec.get("stats") or {}).get("wall_s")
-                wall_txt = ""
-                if isinstance(wall, int | float):
-                    # the compiled loop's runs last milliseconds
-                    wall_txt = f"{wall:7.1f} s " if wall >= 1.0 else f"{wall * 1e3:7.1f} ms"
-                if st == "ok":
-                    progress.console.print(
-                        f"  ok     {task.scenario:<22} {task.backend:<14} {wall_txt}", markup=False
-                    )
-                else:
+                if rec.status not in ("ok", "skipped"):
                     n_bad += 1
-                    progress.console.print(
-                        f"  {st:<6} {task.scenario:<22} {task.backend:<14} {wall_txt} "
-                        f"{rec.get('reason', '')}",
-                        markup=False,
-                    )
+                for line in run_line(task, rec, args.traceback):
+                    progress.console.print(line, markup=False)
                 progress.advance(bar)
 
-            run_matrix(out, plan, executor, on_result)
+            try:
+                run_matrix(out, plan, executor, on_result)
+            except PathError as exc:
+                err.print(f"denoc-bench matrix: error: {exc}", markup=False)
+                return 2
     else:
         executor.close()
     elapsed = time.perf_counter() - t0
-    path = build_all(out, profile)
+    path = build_all(out, profile, err)
     if n_bad:
         con.print(
             f"{n_bad} run(s) did not finish ok; their reasons are in the report", markup=False

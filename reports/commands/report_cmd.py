@@ -17,20 +17,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_tolerance_argument(p)
 
 
-def build_all(out: Path, profile) -> Path:
-    """summary.csv, figures and report.html of ``out``; returns the report's path."""
+def build_all(out: Path, profile, err: Console | None = None) -> Path:
+    """summary.csv, figures and report.html of ``out``; returns the report's path.  Record
+    files that cannot be read (another schema, malformed) are left out, each with a note on
+    ``err`` naming the file and the key."""
     from ..figures import write_figures
     from ..html import write_report
-    from ..matrix import load_records, write_summary
+    from ..matrix import scan_records, write_summary
 
-    records = load_records(out)
+    records, rejected = scan_records(out)
+    if err is not None:
+        for line in rejected:
+            err.print(f"note: left out {line}", markup=False)
     summary = write_summary(out, records)
     write_figures(out, records)
     return write_report(out, summary, records, profile)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..matrix import load_records
+    from ..matrix import scan_records
 
     con = Console(highlight=False, soft_wrap=True)
     err = Console(stderr=True, highlight=False, soft_wrap=True)
@@ -41,13 +46,15 @@ def run(args: argparse.Namespace) -> int:
     profile = load_profile_or_exit(args.tolerances, err)
     if profile is None:
         return 2
-    if not load_records(out):
+    records, rejected = scan_records(out)
+    if not records:
+        why = f" ({len(rejected)} unreadable, e.g. {rejected[0]})" if rejected else ""
         err.print(
-            f"denoc-bench report: error: {out}: no run records (DIR/<scenario>/<backend>.json); "
-            "run `denoc-bench matrix --out DIR` first",
+            f"denoc-bench report: error: {out}: no run records (DIR/<scenario>/<backend>.json)"
+            f"{why}; run `denoc-bench matrix --out DIR` first",
             markup=False,
         )
         return 2
-    path = build_all(out, profile)
+    path = build_all(out, profile, err)
     con.print(f"report: {path}", markup=False)
     return 0

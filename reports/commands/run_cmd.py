@@ -1,4 +1,4 @@
-"""denoc-bench run: simulate scenarios on backends; write trajectories and a summary."""
+"""denoc-bench run: a matrix of one: the runs asked for, in this process, into a matrix DIR."""
 
 from __future__ import annotations
 
@@ -7,10 +7,15 @@ import math
 import sys
 from pathlib import Path
 
-HELP = "run scenarios on backends: DIR/<scenario>/<backend>.csv and DIR/summary.csv"
+HELP = (
+    "run scenarios on backends: DIR/<scenario>/<backend>.csv and .json, DIR/summary.csv "
+    "(the matrix's layout: `report DIR` and `gate DIR` read it)"
+)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from .matrix_cmd import add_traceback_argument
+
     p.add_argument(
         "scenarios",
         nargs="+",
@@ -32,57 +37,78 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="wall-clock limit per run in seconds (default: the scenario's)",
     )
+    add_traceback_argument(p)
 
 
 def _fmt(v, spec: str) -> str:
-    if v is None or (isinstance(v, float) and math.isnan(v)):
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
         return "-"
-    return format(v, spec)
+    return "-" if math.isnan(x) else format(x, spec)
 
 
 def run(args: argparse.Namespace) -> int:
+    """Plan the runs like ``matrix`` (every scenario on every backend, no reference added, each
+    run again), execute them in this process, store each record and CSV, rebuild summary.csv
+    from every record in DIR (earlier runs included).  Exit 0 when every run that was not
+    skipped ended ok, 1 otherwise, 2 on bad input."""
     from rich.console import Console
     from rich.table import Table
 
-    from backends import BACKENDS, available_backends
-    from scenarios import load_scenario, run_scenario
-
     from ..cli import UserError
-    from ..io import write_text_atomic
-    from ..summary import summary_csv, summary_row
-    from ._jit import compile_loop
+    from ..executors import InProcessExecutor
+    from ..matrix import (
+        REFERENCE,
+        MatrixError,
+        plan_matrix,
+        run_matrix,
+        select_backends,
+        select_scenarios,
+        write_summary,
+    )
+    from ..paths import PathError
+    from ._jit import warm_up_loops
+    from .matrix_cmd import run_line
 
     if args.wall_limit is not None and not args.wall_limit > 0:
         raise UserError(f"--wall-limit must be positive, got {args.wall_limit}")
-    avail = available_backends()
-    backends = args.backends or avail
-    for b in backends:
-        if b not in BACKENDS:
-            raise UserError(f"unknown backend '{b}'; known: {', '.join(BACKENDS)}")
-        if b not in avail:
-            raise UserError(f"backend '{b}' is not installed: pip install 'denoc-bench[{b}]'")
-    # denoc first: it is the reference of the deviations
-    backends = sorted(dict.fromkeys(backends), key=lambda b: b != "denoc")
-    scenarios = [load_scenario(s) for s in args.scenarios]  # bad files fail before any run
-
     out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: not a directory")
+    try:
+        # bad files fail before any run
+        scenarios = select_scenarios(args.scenarios)
+        # the reference first: it is what the deviations compare with
+        backends = sorted(select_backends(args.backends or ()), key=lambda b: b != REFERENCE)
+        plan = plan_matrix(
+            out,
+            scenarios,
+            backends,
+            rerun=True,
+            timeout_s=args.wall_limit,
+            add_reference=False,
+        )
+    except (MatrixError, PathError) as exc:
+        raise UserError(str(exc)) from None
+
     # a pipe or log file gets the full table instead of rich's 80 columns
     con = Console(highlight=False, width=None if sys.stdout.isatty() else 150)
-    if "denoc-compiled" in backends:
-        compile_loop(con)
-    rows: list[dict] = []
-    for sc in scenarios:
-        ref = None
-        for b in backends:
-            res = run_scenario(sc, b, wall_limit_s=args.wall_limit)
-            write_text_atomic(out / sc.name / f"{b}.csv", res.trajectory.to_csv(index=False))
-            if b == "denoc" and res.status == "ok":
-                ref = res.trajectory
-            rows.append(summary_row(res, ref, sc))
-            con.print(f"{sc.name} on {b}: {res.status} {res.reason}".rstrip(), markup=False)
-            for w in res.warnings:
-                con.print(f"  warning: {w}", markup=False)
-    write_text_atomic(out / "summary.csv", summary_csv(rows))
+    warm_up_loops(con, [t.backend for t in plan.tasks])
+    mine: list[tuple[str, str]] = []
+
+    def on_result(task, rec) -> None:
+        mine.append((task.scenario, task.backend))
+        for line in run_line(task, rec, args.traceback):
+            con.print(line, markup=False)
+        for w in rec.warnings:
+            con.print(f"    warning: {w}", markup=False)
+
+    try:
+        records = run_matrix(out, plan, InProcessExecutor(), on_result)
+    except PathError as exc:
+        raise UserError(str(exc)) from None
+    summary = write_summary(out)
 
     t = Table(title=f"runs ({out / 'summary.csv'})")
     for c in (
@@ -99,19 +125,21 @@ def run(args: argparse.Namespace) -> int:
         "dev f N",
     ):
         t.add_column(c, justify="left" if c in ("scenario", "backend", "status") else "right")
-    for r in rows:
+    for r in summary.to_dict("records"):
+        if (str(r["scenario"]), str(r["backend"])) not in mine:
+            continue
         t.add_row(
-            r["scenario"],
-            r["backend"],
-            r["status"],
+            str(r["scenario"]),
+            str(r["backend"]),
+            str(r["status"]),
             _fmt(r["contact_t"], ".4f"),
             _fmt(r["peak_force"], ".2f"),
             _fmt(r["final_force"], ".2f"),
-            str(r["steps"]),
-            str(r["rhs_evals"]),
+            _fmt(r["steps"], ".0f"),
+            _fmt(r["rhs_evals"], ".0f"),
             _fmt(r["wall_s"], ".3g"),
             _fmt(r["dev_ee_max"], ".1e"),
             _fmt(r["dev_f_max"], ".1e"),
         )
     con.print(t)
-    return 0 if all(r["status"] == "ok" for r in rows) else 1
+    return 0 if all(r.status in ("ok", "skipped") for r in records) else 1
