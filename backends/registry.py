@@ -11,9 +11,11 @@ Third-party engines plug in without editing this package: a distribution that im
     myengine = "my_package.plant:MyPlant"
 
 The entry point's name is the engine's name; the class may carry ``engine_name`` (shown by
-``denoc-bench list``; default: the distribution's name) and ``engine_version`` (default: the
-distribution's version).  A plug-in whose import fails is listed as unavailable with the import
-error; it never breaks the built-in engines.
+``denoc-bench list``; default: the distribution's name), ``engine_version`` (default: the
+distribution's version) and ``tolerances`` (quantity -> relative tolerance of its agreement
+with denoc for ``denoc-bench check``; default :data:`PLUGIN_RTOL` for every quantity).  A
+plug-in whose import fails is listed as unavailable with the import error; it never breaks the
+built-in engines.
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ from .base import Plant
 
 #: the entry-point group third-party engines register under
 ENTRY_POINT_GROUP = "denoc_bench.engines"
+#: relative agreement tolerance of a plug-in engine with denoc, unless its class says otherwise
+PLUGIN_RTOL = 1e-12
 
 
 class BackendUnavailable(RuntimeError):
@@ -133,7 +137,28 @@ def _plugin_class(spec: EngineSpec) -> type[Plant]:
         raise ImportError(f"{type(exc).__name__}: {exc}") from None
     if not (isinstance(cls, type) and issubclass(cls, Plant)):
         raise ImportError(f"{spec.module}:{spec.cls} is not a backends.base.Plant subclass")
+    _register_tolerances(spec, cls)
     return cls
+
+
+def _register_tolerances(spec: EngineSpec, cls: type[Plant]) -> None:
+    """Enter the plug-in's agreement tolerances in backends.tolerances.TOLERANCES (its own
+    ``tolerances`` mapping, else :data:`PLUGIN_RTOL`), so that ``check`` compares it as it
+    compares a built-in engine."""
+    from .tolerances import _ATOL, QUANTITIES, TOLERANCES, Tolerance
+
+    if spec.name in TOLERANCES:
+        return
+    own = dict(getattr(cls, "tolerances", None) or {})
+    TOLERANCES[spec.name] = {
+        q: Tolerance(
+            float(own.get(q, PLUGIN_RTOL)),
+            _ATOL,
+            f"{spec.name}: {'declared by' if q in own else 'default of'} the plug-in "
+            f"{spec.dist or spec.module}",
+        )
+        for q in QUANTITIES
+    }
 
 
 def _engine_version(spec: EngineSpec) -> tuple[str | None, str]:

@@ -1,0 +1,1 @@
+"""A dense-matrix engine for denoc-bench (a test plug-in)."""
