@@ -149,7 +149,7 @@ class RobotSpec:
 def _robot_target(t: Table, key: str, text: str, base_dir: Path) -> Path:
     """The robot file named by field ``key`` (``text``), resolved against ``base_dir``."""
     p = Path(text)
-    target = p if p.is_absolute() else base_dir / p
+    target = p if p.is_absolute() else (base_dir / p).resolve()
     if not target.is_file():
         if key == "file":
             raise t.error(key, f"no such robot file '{text}' (looked for {target})")
