@@ -38,9 +38,9 @@ class LoopSpec:
     ``"module:function"`` returning seconds, a one-off cost (a JIT compile) a command pays once
     before its runs, announced with ``warm_up_message`` when it takes long.
     ``per_call_dynamics``: whether its labels have per-call dynamics of their own (check and
-    bench time and compare plants call by call; a loop that reuses an engine's plant in another
-    integrator has none).  ``speedup_reference``: the report quotes the other runs' CPU time
-    over this loop's runs.
+    bench time and compare plants call by call; only the shared loop, whose labels are the
+    engines themselves: a loop that reuses an engine's plant in another integrator has none).
+    ``speedup_reference``: the report quotes the other runs' CPU time over this loop's runs.
     """
 
     name: str
@@ -49,7 +49,7 @@ class LoopSpec:
     engines: tuple[str, ...] | None = None
     warm_up: str | None = None
     warm_up_message: str = ""
-    per_call_dynamics: bool = True
+    per_call_dynamics: bool = False
     speedup_reference: bool = False
 
     def supports(self, engine: str) -> bool:
@@ -67,6 +67,7 @@ LOOPS: dict[str, LoopSpec] = {
             "shared",
             "scipy's ODE solvers with located contact events, on the engine's plant",
             "scenarios.loops.shared:run_shared",
+            per_call_dynamics=True,
         ),
         LoopSpec(
             "compiled",
