@@ -11,6 +11,10 @@ Convention (docs/scenarios.md):
   damping (N s/m) and c_t an optional tangential viscous damping (N s/m) on the end-effector's
   velocity tangent to the plane.  Out of contact f = 0.  The moment about the end-effector point
   is zero (point contact), so ``w_E = [0; f]`` and the plant receives ``J^T w_E``.
+
+The arithmetic is the numba kernels of :mod:`scenarios.kernels.plane` (which the compiled loop
+calls too): :class:`PlaneMotion` packs its segments as ``seg`` (nseg, 4) and :class:`Plane` its
+normal and gains as ``P`` (6,) for them.
 """
 
 from __future__ import annotations
@@ -18,6 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from .kernels import plane as _k
 
 
 @dataclass(frozen=True)
@@ -41,20 +47,14 @@ class PlaneMotion:
     def __init__(self, segments: list[Segment], description: str) -> None:
         self.segments = segments
         self.description = description
-        self._t0 = np.array([s.t0 for s in segments])
-
-    def _seg(self, t: float) -> Segment:
-        k = int(np.searchsorted(self._t0, t, side="right")) - 1
-        return self.segments[max(k, 0)]
+        #: (nseg, 4) rows (t0 s, s0 m, v0 m/s, a m/s^2): the kernels' ``seg``
+        self.packed = np.array([[s.t0, s.s0, s.v0, s.a] for s in segments], dtype=float)
 
     def position(self, t: float) -> float:
-        s = self._seg(t)
-        dt = t - s.t0
-        return s.s0 + s.v0 * dt + 0.5 * s.a * dt * dt
+        return _k.motion(self.packed, float(t))[0]
 
     def velocity(self, t: float) -> float:
-        s = self._seg(t)
-        return s.v0 + s.a * (t - s.t0)
+        return _k.motion(self.packed, float(t))[1]
 
     def breakpoints(self) -> list[float]:
         """Times (s) where the acceleration jumps: the integrator restarts there."""
@@ -102,10 +102,21 @@ class Plane:
         self.stiffness = float(stiffness)
         self.damping = float(damping)
         self.tangential_damping = float(tangential_damping)
+        #: (6,) [normal (3,), k N/m, c N s/m, c_t N s/m]: the kernels' ``P``
+        self.packed = np.array(
+            [*self.normal, self.stiffness, self.damping, self.tangential_damping], dtype=float
+        )
 
     def penetration(self, t: float, p: np.ndarray) -> float:
         """d (m) of end-effector point p (3,) at time t: positive inside the plane."""
-        return float(self.normal @ p) - self.motion.position(t)
+        return _k.gap(self.packed, self.motion.packed, float(t), p)
+
+    def contact_force(self, t: float, p: np.ndarray, v: np.ndarray, in_contact: bool):
+        """(6,): the force f (N) on the end-effector in [0:3], the rate of its spring part
+        (N/s) in [3:6], base frame (see :meth:`force`)."""
+        out = np.empty(6)
+        _k.force(self.packed, self.motion.packed, float(t), p, v, bool(in_contact), out)
+        return out
 
     def force(self, t: float, p: np.ndarray, v: np.ndarray, in_contact: bool):
         """(f (3,) N on the end-effector, base frame; df/dt of the spring part (3,) N/s).
@@ -113,16 +124,5 @@ class Plane:
         ``in_contact`` is the contact mode of the current integration segment: the force law is
         smooth inside a segment and the onset/loss of contact is located as an event.
         """
-        if not in_contact:
-            return np.zeros(3), np.zeros(3)
-        n = self.normal
-        d = float(n @ p) - self.motion.position(t)
-        vn = float(n @ v)
-        dd = vn - self.motion.velocity(t)
-        f = -(self.stiffness * d + self.damping * dd) * n
-        if self.tangential_damping:
-            f = f - self.tangential_damping * (v - vn * n)
-        # Rate of the spring part only: the damper's rate needs the acceleration (an algebraic
-        # loop), so a controller's wrench derivative sees k d' alone.
-        fdot = -self.stiffness * dd * n
-        return f, fdot
+        fc = self.contact_force(t, p, v, in_contact)
+        return fc[:3], fc[3:]

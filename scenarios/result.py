@@ -22,6 +22,8 @@ class RunResult:
     stats: dict
     warnings: list[str] = field(default_factory=list)
     events: list[tuple[float, str]] = field(default_factory=list)
+    #: the Python traceback of an "error" run ("" otherwise), for a --traceback option
+    traceback: str = ""
 
 
 def columns(n: int, states: list[str]) -> list[str]:

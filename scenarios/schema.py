@@ -357,7 +357,7 @@ def parse_scenario(data: dict, src: str, base_dir: Path | None = None) -> Scenar
 
     ct = top.table("controller")
     law = ct.string("law")
-    cls = load_controller(law, source=src, field=ct.path("law"))
+    cls = load_controller(law, source=src, field=ct.path("law"), base_dir=base_dir)
     gt = ct.table("gains", required=False)
     gains: dict[str, np.ndarray] = {}
     gt._used.update(cls.all_gains())  # so an unknown gain's error lists every known one

@@ -5,31 +5,49 @@ Task coordinates are a selection of ``[roll, pitch, yaw, x, y, z]`` (rad, m; bas
 roll-pitch-yaw (eq 14): ``R = Rz(yaw) Ry(pitch) Rx(roll)``.  Its rates relate to the angular
 velocity by ``w = E(psi) psi'`` with det E = cos(pitch): the representation is singular at
 pitch = +-90 deg, where roll and yaw are not defined separately.
+
+The arithmetic is the numba kernels of :mod:`scenarios.kernels.task` and
+:mod:`scenarios.kernels.linalg`, which the compiled loop calls too; this module is their
+NumPy-facing face (it allocates the outputs and scratch).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .kernels import linalg as _linalg
+from .kernels import task as _k
+from .kernels.task import RPY_SINGULAR_COS
+
 TASK_NAMES = ("roll", "pitch", "yaw", "x", "y", "z")
 
-#: below this cos(pitch) the RPY Jacobian is taken as singular
-RPY_SINGULAR_COS = 1e-6
+__all__ = [
+    "RPY_SINGULAR_COS",
+    "TASK_NAMES",
+    "TaskSpace",
+    "damped_solve",
+    "rpy_from_matrix",
+    "rpy_rate_matrix",
+    "wrap_angle",
+]
+
+
+def _f64(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=float)
 
 
 def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
     """[roll, pitch, yaw] (rad) of a (3, 3) rotation R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
-    roll = np.arctan2(R[2, 1], R[2, 2])
-    yaw = np.arctan2(R[1, 0], R[0, 0])
-    return np.array([roll, pitch, yaw])
+    out = np.empty(3)
+    _k.rpy(_f64(R), out)
+    return out
 
 
 def rpy_rate_matrix(rpy: np.ndarray) -> np.ndarray:
     """E (3, 3) with w = E rpy' (w: angular velocity in base axes)."""
-    _, p, y = rpy
-    cp, sp, cy, sy = np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array([[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]])
+    E = np.empty((3, 3))
+    _k.rate_matrix(_f64(rpy), E)
+    return E
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
@@ -42,53 +60,56 @@ class TaskSpace:
 
     def __init__(self, rows: list[str]) -> None:
         self.names = list(rows)
-        self.idx = np.array([TASK_NAMES.index(r) for r in rows], dtype=int)
+        #: (m,) int64 indices into [roll, pitch, yaw, x, y, z]: the kernels' ``rows``
+        self.idx = np.array([TASK_NAMES.index(r) for r in rows], dtype=np.int64)
         self.dim = len(rows)
         self.angular = bool(np.any(self.idx < 3))
         #: mask of the angular task rows (errors on them are wrapped)
         self.is_angle = self.idx < 3
+        self._W = np.zeros((10, 3))  # scratch of the singular branch of the Jacobian
 
     def pose(self, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(task pose (m,), full [rpy; p] (6,)) of a (4, 4) end-effector pose."""
-        full = np.concatenate([rpy_from_matrix(T[:3, :3]), T[:3, 3]])
-        return full[self.idx], full
+        full, x = np.empty(6), np.empty(self.dim)
+        _k.pose(T, self.idx, full, x, True)
+        return x, full
 
     def jacobian(self, J: np.ndarray, rpy: np.ndarray) -> tuple[np.ndarray, bool]:
         """(analytic task Jacobian (m, n), rpy singular?) from the geometric J (6, n).
 
-        Angular rows map joint rates to RPY rates: E(rpy)^-1 J_w, applied by a solve.
+        Angular rows map joint rates to RPY rates: E(rpy)^-1 J_w, in closed form; at the RPY
+        singularity (|cos(pitch)| < RPY_SINGULAR_COS) the minimum-norm least-squares solution.
         """
-        if not self.angular:
-            return J[self.idx], False
-        E = rpy_rate_matrix(rpy)
-        singular = abs(np.cos(rpy[1])) < RPY_SINGULAR_COS
-        Ja = J.copy()
-        if not singular:
-            Ja[:3] = np.linalg.solve(E, J[:3])
-        else:
-            Ja[:3] = np.linalg.lstsq(E, J[:3], rcond=None)[0]
-        return Ja[self.idx], singular
+        Ja = np.empty((self.dim, J.shape[1]))
+        singular = _k.analytic_jacobian(J, rpy, self.idx, Ja, self._W)
+        return Ja, bool(singular)
 
     def error(self, target: np.ndarray, x: np.ndarray) -> np.ndarray:
         """target - x (m,), angular rows wrapped into [-pi, pi)."""
-        e = target - x
-        if self.angular:
-            e = np.where(self.is_angle, wrap_angle(e), e)
-        return e
+        out = np.empty(self.dim)
+        _k.error(_f64(target), _f64(x), self.idx, out)
+        return out
+
+    def sensed(self, fc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(w_s (m,), its spring-part rate (m,)) on the task rows from fc (6,) = [f; df/dt] of
+        the contact (Plane.contact_force): w_s = -w_E[rows], w_E = [0, 0, 0, f]."""
+        ws, wsd = np.empty(self.dim), np.empty(self.dim)
+        _k.sensed(fc, self.idx, ws, wsd)
+        return ws, wsd
 
 
 def damped_solve(A: np.ndarray, b: np.ndarray, sigma_min: float) -> tuple[np.ndarray, bool]:
     """x = A^-1 b by a solve; damped least squares when A is near-singular.
 
-    Returns (x, damped).  ``A`` is (m, n); when m != n or the smallest singular value is below
-    ``sigma_min``, x = A^T (A A^T + lambda^2 1)^-1 b with lambda = sigma_min (Nakamura's damped
-    least squares), which bounds |x| near a singularity at the cost of a residual.
+    Returns (x (n,), damped).  ``A`` is (m, n); when m != n or the smallest singular value is
+    below ``sigma_min``, x = A^T (A A^T + lambda^2 1)^-1 b with lambda = sigma_min (Nakamura's
+    damped least squares), which bounds |x| near a singularity at the cost of a residual.  The
+    kernel :func:`scenarios.kernels.linalg.damped_solve`, as in the compiled loop.
     """
+    A = _f64(A)
     m, n = A.shape
-    if m == n:
-        s = np.linalg.svd(A, compute_uv=False)
-        if s[-1] >= sigma_min:
-            return np.linalg.solve(A, b), False
-    lam2 = sigma_min * sigma_min
-    y = np.linalg.solve(A @ A.T + lam2 * np.eye(m), b)
-    return A.T @ y, True
+    out = np.empty(n)
+    W = np.empty((4 * m + 2, max(m, 1)))
+    piv = np.empty(max(m, 1), dtype=np.int64)
+    damped = _linalg.damped_solve(A, _f64(b), out, float(sigma_min), W, piv, m, n)
+    return out, bool(damped)

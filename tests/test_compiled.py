@@ -7,7 +7,7 @@ References, none taken from the code under test:
   Radau, on the same DeNOC kernels;
 * scipy's ``solve_ivp`` and closed-form solutions of linear ODEs for the integrators, the dense
   output and the event location;
-* numpy's SVD-based ``scenarios.task.damped_solve`` for the compiled damped inverse.
+* numpy's SVD and least squares for the damped inverse (the one kernel both loops call).
 
 The Python-path runs are shared with tests/test_paper.py and tests/test_scenarios_backends.py
 (same cache, same durations: RP full, KUKA 0.3 s); the compiled runs are cached here.
@@ -367,7 +367,7 @@ def test_wall_limit_ends_the_run():
     assert np.all(np.isfinite(r.trajectory.drop(columns=["t"]).to_numpy()))
 
 
-def test_plug_in_controller_is_rejected(tmp_path, monkeypatch):
+def test_law_without_a_kernel_is_skipped(tmp_path):
     import tomllib
 
     import tomli_w
@@ -382,22 +382,39 @@ def test_plug_in_controller_is_rejected(tmp_path, monkeypatch):
         "    def law(self, u):\n"
         "        return np.zeros(len(u.q)), np.empty(0)\n"
     )
-    monkeypatch.syspath_prepend(str(tmp_path))
     data = tomllib.loads(scenario_path("rp-stiffness").read_text())
     data["controller"] = {"law": "mylaws:Hold", "gains": {"K_vq": [1.0, 1.0]}}
     path = tmp_path / "plug.toml"
     path.write_text(tomli_w.dumps(data))
-    sc = load_scenario(path)
+    sc = load_scenario(path)  # mylaws.py next to the scenario, no sys.path entry
     r = run_scenario(sc, "denoc-compiled")
-    assert r.status == "error"
-    assert "mylaws:Hold" in r.reason and "plug-in" in r.reason and "'denoc'" in r.reason
+    assert r.status == "skipped"
+    assert "mylaws:Hold" in r.reason and "kernel" in r.reason and "'denoc'" in r.reason
     assert len(r.trajectory) == 0
     assert list(r.trajectory.columns[:3]) == ["t", "q1", "q2"]
-    # a subclass of a library law is a plug-in too: its law() may differ
+    # a subclass of a library law that overrides law() has no kernel: its law() may differ
     from scenarios.controllers.stiffness import StiffnessController
 
+    sc.controller_cls = type("Mine", (StiffnessController,), {"law": HoldLaw.law})
+    assert run_scenario(sc, "denoc-compiled").status == "skipped"
+
+
+class HoldLaw:
+    def law(self, u):
+        return np.zeros(len(u.q)), np.empty(0)
+
+
+def test_subclass_of_a_library_law_runs_compiled():
+    # without its own law() a subclass computes the library law: its kernel runs compiled
+    from scenarios.controllers.stiffness import StiffnessController
+
+    sc = load_scenario("rp-stiffness", {"duration": 0.2})
+    ref = run_scenario(sc, "denoc-compiled")
     sc.controller_cls = type("Mine", (StiffnessController,), {})
-    assert run_scenario(sc, "denoc-compiled").status == "error"
+    r = run_scenario(sc, "denoc-compiled")
+    assert r.status == "ok", r.reason
+    # the same kernel on the same arrays: bit for bit
+    assert np.array_equal(r.trajectory.to_numpy(), ref.trajectory.to_numpy())
 
 
 def test_bdf_runs_as_radau_with_a_warning():
@@ -421,16 +438,10 @@ def test_dop853_scenario_matches_the_python_path():
 
 # ------------------------------------------------------------------ the damped inverse
 def test_damped_inverse_decides_as_the_svd():
-    # the compiled decision uses singular-value bounds and falls back to the SVD in between;
-    # the reference decides by numpy's SVD (scenarios.task.damped_solve)
-    from numba import njit
-
-    from scenarios.compiled._loop import damped_solve as compiled_solve
+    # the kernel decides by singular-value bounds and falls back to a Jacobi SVD in between;
+    # the reference decides by numpy's SVD (LAPACK) and solves by numpy (LAPACK gesv / the
+    # damped normal equations), so neither the decision nor the solve is taken from the kernel
     from scenarios.task import damped_solve
-
-    @njit
-    def call(A, b, out, sigma, Mm, Mi, piv, Sc, m, n):
-        return compiled_solve(A, b, out, sigma, Mm, Mi, piv, Sc, m, n)
 
     rng = np.random.default_rng(7)
     seen = set()
@@ -442,13 +453,21 @@ def test_damped_inverse_decides_as_the_svd():
         s[-1] = 10 ** rng.uniform(-6, -2)  # around sigma_min = 1e-4
         A = np.ascontiguousarray(U @ np.diag(s) @ Vt)
         b = rng.normal(size=m)
-        out = np.zeros(m)
-        Mm, Mi, piv = np.zeros((m, m)), np.zeros((m, m)), np.zeros(m, dtype=np.int64)
-        damped = call(A, b, out, 1e-4, Mm, Mi, piv, np.zeros((2 * m + 2, m)), m, m)
-        x, ref_damped = damped_solve(A, b, 1e-4)
+        x, damped = damped_solve(A, b, 1e-4)
+        ref_damped = np.linalg.svd(A, compute_uv=False)[-1] < 1e-4
+        if ref_damped:
+            ref = A.T @ np.linalg.solve(A @ A.T + 1e-8 * np.eye(m), b)
+        else:
+            ref = np.linalg.solve(A, b)
         assert damped == ref_damped
         seen.add(damped)
         # the solve: undamped, cond(A) <= 2e4 (s_min >= 1e-4); damped, the normal equations
         # A A^T + 1e-8 have cond <= 4e8: two LU solves differ by round-off times that
-        assert np.allclose(out, x, rtol=1e-6 if damped else 1e-10, atol=0.0)
+        assert np.allclose(x, ref, rtol=1e-6 if damped else 1e-10, atol=0.0)
     assert seen == {True, False}
+    # not square: always damped least squares
+    A = rng.normal(size=(3, 6))
+    b = rng.normal(size=3)
+    x, damped = damped_solve(A, b, 1e-4)
+    assert damped
+    assert np.allclose(x, A.T @ np.linalg.solve(A @ A.T + 1e-8 * np.eye(3), b), rtol=1e-10)

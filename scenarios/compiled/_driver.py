@@ -4,9 +4,9 @@ Segments end at the plane's breakpoints and at the duration; in each the solver 
 (f, the initial step, for Radau the first Jacobian), as the Python path builds a new scipy
 solver.  After every accepted step: non-finite and runaway checks, the gap at the new point,
 and on a sign change of the gap the crossing located by bisection on the step's interpolant to
-1e-12 s (the side it lands on is the new mode's); samples due up to there come from the same
-interpolant; at a crossing the event is recorded and the solver restarts there in the new
-contact mode.
+scenarios.events.EVENT_TOL (the side it lands on is the new mode's); samples due up to there
+(SAMPLE_TOL) come from the same interpolant (both tolerances arrive packed in F); at a
+crossing the event is recorded and the solver restarts there in the new contact mode.
 
 ``drive`` returns after at most about ``budget`` right-hand side calls (at a step boundary) so
 that the Python caller can check the wall clock; all state lives in the workspace, and the next
@@ -20,9 +20,11 @@ import math
 from numba import njit
 
 from ._layout import (
+    F_EVTOL,
     F_FIRST,
     F_MAXRATE,
     F_MAXSTEP,
+    F_SMPTOL,
     F_TEND,
     I_CNT,
     I_FIRST,
@@ -92,8 +94,6 @@ R_SINGULAR = 7
 
 #: error-estimator order of each method (select_initial_step), by M_* code
 _ORDER = (4, 2, 7, 3)
-#: bisection resolution of the event location (s), as the Python path's
-EVENT_TOL = 1e-12
 
 
 @njit(**JIT)
@@ -210,7 +210,7 @@ def drive(prob, R, W, tab, rad, rows, ev_t, ev_k, budget):
         g_new = gap(I, F, S, R, t_new, y)
         crossed = (g_new > 0.0) if not mode else (g_new <= 0.0)
         k_out = si[SI_KOUT]
-        sample_due = k_out < nout and TOUT[k_out] <= t_new + 1e-12
+        sample_due = k_out < nout and TOUT[k_out] <= t_new + F[F_SMPTOL]
         if method == M_DOP853 and (crossed or sample_due) and si[SI_DENSE] != D_CONST:
             st = dop853_dense(prob, R, W, tab)
             if st != ST_OK:
@@ -219,7 +219,7 @@ def drive(prob, R, W, tab, rad, rows, ev_t, ev_k, budget):
         if crossed:
             lo = t_old
             hi = t_new
-            while hi - lo > EVENT_TOL:
+            while hi - lo > F[F_EVTOL]:
                 mid = 0.5 * (lo + hi)
                 dense_eval(prob, W, mid, yd)
                 gm = gap(I, F, S, R, mid, yd)
@@ -228,7 +228,7 @@ def drive(prob, R, W, tab, rad, rows, ev_t, ev_k, budget):
                 else:
                     lo = mid
             t_stop = hi
-        while k_out < nout and TOUT[k_out] <= t_stop + 1e-12:
+        while k_out < nout and TOUT[k_out] <= t_stop + F[F_SMPTOL]:
             dense_eval(prob, W, TOUT[k_out], yd)
             record(I, F, S, R, TOUT[k_out], yd, mode, rows[k_out])
             k_out += 1

@@ -4,37 +4,40 @@ from __future__ import annotations
 
 import math
 import time
+import traceback
 
 import numpy as np
 
+from ..events import EVENT_TOL, SAMPLE_TOL
 from ._layout import (
+    COLUMN_KEYS,
     F_ATOL,
-    F_CPL,
-    F_CTPL,
+    F_EVTOL,
     F_FIRST,
-    F_KPL,
     F_MAXRATE,
     F_MAXSTEP,
-    F_NRM,
+    F_PLANE,
     F_RTOL,
     F_SIGMA,
+    F_SMPTOL,
     F_TEND,
     FL_DAMPED,
     FL_RPY,
-    GAIN_SLOTS,
     I_ANG,
     I_CNT,
+    I_CZ,
     I_D,
     I_FIRST,
     I_IDX,
     I_KIND,
-    I_LAW,
+    I_LAWC,
+    I_LAWJ,
     I_M,
     I_MAXEV,
     I_METHOD,
     I_N,
     I_NCOL,
-    I_NEND,
+    I_NG,
     I_NOUT,
     I_NSEG,
     I_NY,
@@ -47,20 +50,14 @@ from ._layout import (
     I_RLO,
     KIND_LINEAR,
     KIND_ROBOT,
-    LAW_ADMITTANCE,
-    LAW_HYBRID,
-    LAW_IMPEDANCE,
-    LAW_STIFFNESS,
     M_DOP853,
     M_RADAU,
     M_RK23,
     M_RK45,
     NFL,
     NFP,
-    NG,
     NIP,
     NV,
-    V_SEL,
     V_WD,
     V_XD,
     V_XDD,
@@ -81,30 +78,52 @@ BUDGET = 5000
 
 
 class Unsupported(ValueError):
-    """The scenario cannot run compiled (a plug-in controller law); the message says why."""
+    """The scenario cannot run compiled (a law without a kernel); the message says why."""
 
 
-def _law_code(sc) -> int:
-    from ..controllers.admittance import AdmittanceController
-    from ..controllers.hybrid import HybridController
-    from ..controllers.impedance import ImpedanceController
-    from ..controllers.stiffness import StiffnessController
+def law_addresses(kernel) -> tuple[int, int]:
+    """(C-wrapper address, numba-ABI address) of a law kernel compiled for LAW_SIG (compiled
+    here if it is a lazy numba function); the loop calls it through them (``_loop.law_at``).
+    The caller keeps ``kernel`` alive while the addresses are in use."""
+    from numba.core.dispatcher import Dispatcher
+    from numba.experimental.function_type import _get_jit_address, _get_wrapper_address
 
-    codes = {
-        StiffnessController: LAW_STIFFNESS,
-        ImpedanceController: LAW_IMPEDANCE,
-        AdmittanceController: LAW_ADMITTANCE,
-        HybridController: LAW_HYBRID,
-    }
-    code = codes.get(sc.controller_cls)
-    if code is None:
-        cls = sc.controller_cls
+    from ..kernels.law import LAW_SIG
+
+    if not isinstance(kernel, Dispatcher):
+        raise TypeError(f"a law kernel must be a numba function (@law_kernel), got {kernel!r}")
+    kernel.get_compile_result(LAW_SIG)  # compiles a lazy @njit for the signature
+    return int(_get_wrapper_address(kernel, LAW_SIG)), int(_get_jit_address(kernel, LAW_SIG))
+
+
+def _law_kernel(sc):
+    from ..controllers import kernel_of
+
+    cls = sc.controller_cls
+    k = kernel_of(cls)
+    if k is None:
         raise Unsupported(
-            f"controller '{sc.controller}' ({cls.__module__}.{cls.__qualname__}) is a plug-in "
-            "law, which cannot be compiled: denoc-compiled runs the library laws (stiffness, "
-            "impedance, admittance, hybrid); run this scenario on the 'denoc' backend"
+            f"law '{sc.controller}' ({cls.__module__}.{cls.__qualname__}) has no numba kernel, "
+            "so denoc-compiled cannot run it: give the class a `kernel` of the law-kernel "
+            "signature (docs/controllers.md, 'Writing a law kernel'), or run the scenario on "
+            "the 'denoc' backend"
         )
-    return code
+    return k
+
+
+def _column_offsets(ip: np.ndarray, cols: list[str], n: int, states: list[str]) -> None:
+    """The column offsets record() writes at, read from scenarios.result.columns, into ip."""
+    blocks = {"q1": n, "qd1": n, "tau1": n, "ee_x": 3, "ee_roll": 3, "f_x": 3}
+    for slot, key in COLUMN_KEYS:
+        k = cols.index(key)
+        width = blocks.get(key, 1)
+        # a block is contiguous in the table (q1..qn, ee_x ee_y ee_z, ...)
+        stem = key[:-1] if key[-1] == "1" else None
+        if stem is not None and cols[k : k + width] != [f"{stem}{i + 1}" for i in range(width)]:
+            raise AssertionError(f"trajectory columns {key}..: not a contiguous block")
+        ip[slot] = k
+    ip[I_CZ] = cols.index(states[0]) if states else len(cols)
+    ip[I_NCOL] = len(cols)
 
 
 # --------------------------------------------------------------------------------- tableaus
@@ -179,6 +198,10 @@ def _base_ip_fp(ny: int, method: int, rtol: float, atol: float, duration: float)
     fp[F_MAXSTEP] = math.inf
     fp[F_TEND] = duration
     fp[F_MAXRATE] = math.inf
+    # the event and sample tolerances of both loops, passed in rather than compiled in: an
+    # edit of scenarios/events.py then needs no recompile (the loop's cache is not keyed on it)
+    fp[F_EVTOL] = EVENT_TOL
+    fp[F_SMPTOL] = SAMPLE_TOL
     ip[I_MAXEV] = 1000
     return ip, fp
 
@@ -190,10 +213,14 @@ def _times(duration: float, dt_out: float, breakpoints) -> tuple[np.ndarray, np.
 
 
 def pack_scenario(sc) -> tuple[tuple, np.ndarray, list[str], str, list[str]]:
-    """(problem (I, F, S, ENDS, TOUT), y0, state column names, method run, warnings)."""
+    """(problem (I, F, S, ENDS, TOUT), y0, state column names, method run, warnings).
+
+    The law kernel's addresses go into I; keep ``sc.controller_cls`` alive while it runs."""
     from denoc.kernels.layout import pack
 
-    law = _law_code(sc)
+    from ..result import columns
+
+    kernel = _law_kernel(sc)
     it = sc.integrator
     method, method_name = METHOD_MAP[it.method]
     warns = []
@@ -215,7 +242,7 @@ def pack_scenario(sc) -> tuple[tuple, np.ndarray, list[str], str, list[str]]:
     ip[I_N] = n
     ip[I_M] = m
     ip[I_NZ] = nz
-    ip[I_LAW] = law
+    ip[I_LAWC], ip[I_LAWJ] = law_addresses(kernel)
     ip[I_ANG] = 1 if sc.task.angular else 0
     ip[I_IDX : I_IDX + m] = sc.task.idx
     ip[I_MAXEV] = it.max_events
@@ -225,27 +252,23 @@ def pack_scenario(sc) -> tuple[tuple, np.ndarray, list[str], str, list[str]]:
         ip[I_FIRST] = 1
         fp[F_FIRST] = it.first_step
     fp[F_SIGMA] = sc.setup.sigma_min
-    fp[F_KPL] = sc.plane.stiffness
-    fp[F_CPL] = sc.plane.damping
-    fp[F_CTPL] = sc.plane.tangential_damping
-    fp[F_NRM : F_NRM + 3] = sc.plane.normal
+    fp[F_PLANE : F_PLANE + 6] = sc.plane.packed
     fp[F_MAXRATE] = it.max_joint_rate
-    d = max(m, n, 1)
-    G = np.zeros((NG, d, d))
-    for k, gname in enumerate(GAIN_SLOTS[law]):
-        K = np.asarray(sc.gains[gname], dtype=float)
-        G[k, : K.shape[0], : K.shape[1]] = K
+    # gains: K_vq, then the law's in declaration order (what the kernel reads as K)
+    from ..controllers.kernel import pack_gains
+
+    cls = sc.controller_cls
+    G = pack_gains({"K_vq": None, **cls.gains}, sc.gains, m, n)
+    ip[I_NG] = len(cls.gains)
+    d = G.shape[1]
     V = np.zeros((NV, d))
     V[V_XD, :m] = sc.setup.x_D
     V[V_XDD, :m] = sc.setup.xd_D
     V[V_WD, :m] = sc.setup.w_D
-    if law == LAW_HYBRID:
-        V[V_SEL, :m] = np.diag(sc.gains["S"])
-    segs = np.array([[s.t0, s.s0, s.v0, s.a] for s in sc.plane.motion.segments], dtype=float)
+    segs = sc.plane.motion.packed
     ends, tout = _times(sc.duration, sc.dt_out, sc.plane.motion.breakpoints())
-    ip[I_NEND] = len(ends)
     ip[I_NOUT] = len(tout)
-    ip[I_NCOL] = 1 + 3 * n + 11 + nz
+    _column_offsets(ip, columns(n, states), n, states)
     I, F = _assemble(ip, fp, G, V, segs)
     S = np.ascontiguousarray(pack(model))
     y0 = np.concatenate([sc.q0, sc.qd0, z0]).astype(float)
@@ -283,13 +306,12 @@ def pack_linear(
     lo, hi = rate_rows if rate_rows is not None else (0, 0)
     ip[I_RLO], ip[I_RHI] = lo, hi
     fp[F_MAXRATE] = max_rate
-    G = np.zeros((NG, 1, 1))
+    G = np.zeros((1, 1, 1))
     V = np.zeros((NV, ny))
     V[0], V[1], V[2] = b0, b1, c
     ip_, F = _assemble(ip, fp, G, V, np.atleast_2d(np.asarray(plane_segments, dtype=float)), A)
     ip_[I_D] = ny  # V rows are ny long
     ends, tout = _times(duration, dt_out, breakpoints)
-    ip_[I_NEND] = len(ends)
     ip_[I_NOUT] = len(tout)
     ip_[I_NCOL] = 1 + ny
     S = np.zeros((2, NS))
@@ -299,14 +321,18 @@ def pack_linear(
 # --------------------------------------------------------------------------------- workspace
 def workspace(prob: tuple, y0: np.ndarray) -> tuple:
     """(R, W, rows, ev_t, ev_k): every array the compiled loop writes."""
-    from ._loop import MIN_WIDTH, NR, R_FL, R_QL
+    from ..kernels.law import X_POSE_D
+    from ._loop import MIN_WIDTH, NR, R_FL, R_QL, R_X
     from ._solvers import NSF, NSI, NVEC, SF_ERR_OLD, SF_HABS_OLD, WV_Y
 
-    ip = prob[0]
-    n, ny = int(ip[I_N]), int(ip[I_NY])
-    R = np.zeros((NR, max(n, MIN_WIDTH)))
+    ip, fp = prob[0], prob[1]
+    n, ny, m = int(ip[I_N]), int(ip[I_NY]), int(ip[I_M])
+    R = np.zeros((NR, max(n, int(ip[I_NZ]), MIN_WIDTH)))
     R[R_FL, :NFL] = np.nan
     R[R_QL] = np.nan  # no pose computed yet
+    if ip[I_KIND] == KIND_ROBOT:  # x_D, xd_D, w_D: the law's X rows, constant over the run
+        d, ov = int(ip[I_D]), int(ip[I_OV])
+        R[R_X + X_POSE_D : R_X + X_POSE_D + NV, :m] = fp[ov : ov + NV * d].reshape(NV, d)[:, :m]
     sf = np.zeros(NSF)
     sf[SF_HABS_OLD] = sf[SF_ERR_OLD] = np.nan
     vec = np.zeros((NVEC, ny))
@@ -497,8 +523,9 @@ def run_compiled(scenario, *, wall_limit_s: float | None = None):
     """Simulate ``scenario`` in the compiled loop: a :class:`scenarios.RunResult` with the
     trajectory columns and stats of the Python path (``plant_s`` NaN: the dynamics is not
     timed separately inside the compiled loop; ``jit_s`` the one-time compile or cache load of
-    this call, kept out of ``cpu_s`` / ``wall_s``).  Never raises for divergence, an engine
-    error or a scenario it cannot compile (status "error", the reason says why)."""
+    this call, kept out of ``cpu_s`` / ``wall_s``).  Never raises for divergence or an engine
+    error (status "error" or "diverged", the reason says why; ``traceback`` the Python one); a
+    law without a kernel gives status "skipped", the reason naming the law and what to add."""
     import pandas as pd
 
     import denoc
@@ -507,7 +534,7 @@ def run_compiled(scenario, *, wall_limit_s: float | None = None):
 
     sc = scenario
     wall_limit = wall_limit_s if wall_limit_s is not None else sc.integrator.wall_limit_s
-    status, reason = "ok", ""
+    status, reason, tb = "ok", "", ""
     warnings: list[str] = []
     run = None
     states: list[str] = []
@@ -526,7 +553,7 @@ def run_compiled(scenario, *, wall_limit_s: float | None = None):
             code, wall_hit = run.run(wall_limit, wall0)
             status, reason = run.reason(code, wall_hit, wall_limit)
         except Unsupported as exc:
-            status, reason = "error", str(exc)
+            status, reason = "skipped", str(exc)
             try:
                 states = sc.make_controller().states()
             except Exception:
@@ -534,6 +561,7 @@ def run_compiled(scenario, *, wall_limit_s: float | None = None):
         except Exception as exc:
             t = run.time if run is not None else 0.0
             status, reason = "error", f"{type(exc).__name__}: {exc} (at t = {t:.6g} s)"
+            tb = traceback.format_exc()
     cpu_s, wall_s = time.process_time() - cpu0, time.perf_counter() - wall0
 
     n = sc.robot_model.dof
@@ -562,4 +590,5 @@ def run_compiled(scenario, *, wall_limit_s: float | None = None):
         method_name,
     )
     res.stats["jit_s"] = jit_s
+    res.traceback = tb
     return res

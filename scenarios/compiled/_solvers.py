@@ -30,8 +30,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ..kernels.linalg import lu_factor, lu_solve
 from ._layout import F_ATOL, F_MAXSTEP, F_RTOL, I_METHOD, I_NY, JIT, M_DOP853, M_RK45, ST_OK
-from ._linalg import lu_factor, lu_solve
 from ._loop import rhs
 
 EPS = 2.220446049250313e-16

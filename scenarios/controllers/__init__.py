@@ -1,53 +1,127 @@
-"""The control laws: one module each, behind :class:`~scenarios.controllers.base.Controller`.
+"""The control laws: one module per law, behind :class:`~scenarios.controllers.base.Controller`.
 
-``load_controller("stiffness")`` looks a law up in :data:`REGISTRY`;
-``load_controller("mypkg.mylaw:MyLaw")`` (or ``"mypkg.mylaw.MyLaw"``) imports a user's law
-without editing this package.  :func:`register` adds one to the registry at run time.
+A law module declares its gains, its states, its numba kernel (:mod:`.kernel`) and its
+Controller subclass; nothing else names it.  The registry is discovered: every module on this
+package's ``__path__`` (pkgutil; a directory appended to it is scanned too) that defines a
+Controller subclass with a ``name`` is a law, listed by ``order`` then name.
+
+``load_controller("stiffness")`` looks a law up by name; ``load_controller("mylaws:PD")`` (or
+``"mylaws.PD"``) loads a user's law: first ``mylaws.py`` next to the scenario file
+(``base_dir``), loaded by path under a private module name without touching ``sys.path``, then
+an importable module.  :func:`register` adds a law under a name for the current process.
 """
 
 from __future__ import annotations
 
+import hashlib
 import importlib
+import importlib.util
+import pkgutil
+import sys
+import types
+from pathlib import Path
 
 from ..errors import ScenarioError
-from .base import ControlInput, Controller, ControlSetup, Gain
+from .base import ControlInput, Controller, ControlSetup, Gain, LawError, kernel_of
 
-#: law name -> "module:Class"
-REGISTRY: dict[str, str] = {
-    "stiffness": "scenarios.controllers.stiffness:StiffnessController",
-    "impedance": "scenarios.controllers.impedance:ImpedanceController",
-    "admittance": "scenarios.controllers.admittance:AdmittanceController",
-    "hybrid": "scenarios.controllers.hybrid:HybridController",
-}
+#: laws added by :func:`register`: name -> Controller subclass or "module:Class"
+_EXTRA: dict[str, str | type] = {}
+#: the package the users' law files are loaded under (never on sys.path)
+USER_PACKAGE = "denoc_bench_user"
+_NOT_LAWS = {"base", "kernel"}
+
+
+def _discover() -> dict[str, type[Controller]]:
+    """name -> class of every law module on ``__path__``, in ``order`` then name."""
+    found: dict[str, type[Controller]] = {}
+    for info in pkgutil.iter_modules(__path__):
+        if info.name in _NOT_LAWS or info.name.startswith("_"):
+            continue
+        mod = importlib.import_module(f"{__name__}.{info.name}")
+        for obj in vars(mod).values():
+            if (
+                isinstance(obj, type)
+                and issubclass(obj, Controller)
+                and obj.__module__ == mod.__name__
+                and obj.name
+            ):
+                found.setdefault(obj.name, obj)
+    return dict(sorted(found.items(), key=lambda kv: (kv[1].order, kv[0])))
+
+
+def registry() -> dict[str, type[Controller]]:
+    """Every law by name: the discovered library laws, then those :func:`register` added."""
+    out = _discover()
+    for name, target in _EXTRA.items():
+        out[name] = target if isinstance(target, type) else _import(target, "<registry>", name)
+    return out
 
 
 def register(name: str, target: str | type[Controller]) -> None:
     """Add a law under ``name``: a Controller subclass or its "module:Class" path."""
-    if isinstance(target, type):
-        target = f"{target.__module__}:{target.__qualname__}"
-    REGISTRY[name] = target
+    _EXTRA[name] = target
 
 
-def _import(path: str, source: str, field: str) -> type[Controller]:
+def _user_module(path: Path) -> types.ModuleType:
+    """The module of the user's file ``path``, loaded by path as
+    ``denoc_bench_user.<digest of its directory>.<stem>`` and registered in sys.modules (so that
+    pickling and dataclasses find it); reloaded when the file changed."""
+    path = path.resolve()
+    digest = "d" + hashlib.sha256(str(path.parent).encode()).hexdigest()[:12]
+    pkg = f"{USER_PACKAGE}.{digest}"
+    name = f"{pkg}.{path.stem}"
+    st = path.stat()
+    stamp = (st.st_mtime_ns, st.st_size)
+    mod = sys.modules.get(name)
+    if mod is not None and getattr(mod, "__denoc_stamp__", None) == stamp:
+        return mod
+    for p in (USER_PACKAGE, pkg):  # namespace parents, so that `import a.b.c` resolves
+        if p not in sys.modules:
+            parent = types.ModuleType(p)
+            parent.__path__ = []
+            sys.modules[p] = parent
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    mod.__denoc_stamp__ = stamp
+    sys.modules[name] = mod
+    try:
+        spec.loader.exec_module(mod)
+    except BaseException:
+        del sys.modules[name]
+        raise
+    return mod
+
+
+def _import(path: str, source: str, field: str, base_dir: Path | None = None) -> type[Controller]:
     mod_name, sep, cls_name = path.partition(":")
     if not sep:
         mod_name, _, cls_name = path.rpartition(".")
+    known = ", ".join(_discover())
     if not mod_name or not cls_name:
         raise ScenarioError(
             source,
             field,
-            f"unknown controller '{path}'; known: {', '.join(REGISTRY)}, or a "
-            "dotted path 'package.module:ClassName'",
+            f"unknown controller '{path}'; known: {known}, or a "
+            "path 'module:ClassName' (module.py next to the scenario, or importable)",
         )
+    file = Path(base_dir) / (mod_name.replace(".", "/") + ".py") if base_dir else None
     try:
-        mod = importlib.import_module(mod_name)
+        if file is not None and file.is_file():
+            mod = _user_module(file)
+        else:
+            mod = importlib.import_module(mod_name)
     except ImportError as exc:
+        where = f" (no {file.name} next to the scenario)" if file is not None else ""
         raise ScenarioError(
             source,
             field,
-            f"unknown controller '{path}': cannot import {mod_name}: {exc}; "
-            f"known: {', '.join(REGISTRY)}",
+            f"unknown controller '{path}': cannot import {mod_name}{where}: {exc}; known: {known}",
         ) from None
+    except Exception as exc:
+        from .base import describe_user_error
+
+        msg = describe_user_error(exc, type(exc), path).replace(f"law '{path}' raised", "raised")
+        raise ScenarioError(source, field, f"loading controller '{path}' {msg}") from None
     cls = getattr(mod, cls_name, None)
     if not (isinstance(cls, type) and issubclass(cls, Controller)):
         raise ScenarioError(
@@ -57,31 +131,45 @@ def _import(path: str, source: str, field: str) -> type[Controller]:
 
 
 def load_controller(
-    name_or_dotted_path: str, *, source: str = "<controller>", field: str = "controller.law"
+    name_or_dotted_path: str,
+    *,
+    source: str = "<controller>",
+    field: str = "controller.law",
+    base_dir: str | Path | None = None,
 ) -> type[Controller]:
-    """The Controller class for a registry name or a dotted path; ScenarioError if unknown."""
+    """The Controller class for a law name or ``module:Class``; ScenarioError if unknown.
+
+    ``base_dir``: the scenario file's directory, searched first for ``module.py``.
+    """
     key = str(name_or_dotted_path)
-    if key in REGISTRY:
-        return _import(REGISTRY[key], source, field)
-    return _import(key, source, field)
+    reg = registry()
+    if key in reg:
+        return reg[key]
+    return _import(key, source, field, Path(base_dir) if base_dir is not None else None)
 
 
 def list_controllers() -> list[dict]:
-    """One record per registered law: name, module, description."""
-    out = []
-    for name, path in REGISTRY.items():
-        cls = load_controller(name)
-        out.append({"name": name, "module": path, "description": cls.description})
-    return out
+    """One record per registered law: name, module, description, compiled (has a kernel)."""
+    return [
+        {
+            "name": name,
+            "module": f"{cls.__module__}:{cls.__qualname__}",
+            "description": cls.description,
+            "compiled": kernel_of(cls) is not None,
+        }
+        for name, cls in registry().items()
+    ]
 
 
 __all__ = [
-    "REGISTRY",
     "ControlInput",
     "ControlSetup",
     "Controller",
     "Gain",
+    "LawError",
+    "kernel_of",
     "list_controllers",
     "load_controller",
     "register",
+    "registry",
 ]

@@ -12,23 +12,54 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kernels.linalg import damped_solve
+from ..kernels.task import wrap_row
 from .base import ControlInput, Controller, Gain
+from .kernel import FLAG_DAMPED, X_POSE, X_POSE_D, X_WRENCH_D, X_WS, gain_index, law_kernel
+
+GAINS = {
+    "A": Gain("task", "m/(N s) | rad/(N m s)", "admittance (eq 23-24)", None),
+    "K_pa": Gain("joint", "N m/rad | N/m", "joint stiffness on J^-1 dx (eq 25)", None),
+}
+_A = gain_index(GAINS, "A")
+_KPA = gain_index(GAINS, "K_pa")
+
+
+@law_kernel
+def admittance_kernel(t, contact, q, qd, z, X, Ja, K, rows, sigma_min, W, iw, tau, zdot):
+    """zdot = A (w_D - w_s); tau = K_pa J^-1 wrap(x_D + q_a - x), J^-1 damped if near-singular."""
+    m = X.shape[1]
+    n = tau.shape[0]
+    ef = W[0]
+    dchi = W[1]
+    dq = W[2]
+    for i in range(m):
+        ef[i] = X[X_WRENCH_D, i] - X[X_WS, i]
+    for i in range(m):
+        acc = 0.0
+        for j in range(m):
+            acc += K[_A, i, j] * ef[j]
+        zdot[i] = acc
+        dchi[i] = wrap_row(rows[i], (X[X_POSE_D, i] + z[i]) - X[X_POSE, i])
+    damped = damped_solve(Ja, dchi, dq, sigma_min, W[3:], iw, m, n)
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += K[_KPA, i, j] * dq[j]
+        tau[i] = acc
+    return FLAG_DAMPED if damped else 0
 
 
 class AdmittanceController(Controller):
     name = "admittance"
     description = "admittance: q_a' = A (w_D - w_s), K_pa J^-1 (x_D + q_a - x)"
-    gains = {
-        "A": Gain("task", "m/(N s) | rad/(N m s)", "admittance (eq 23-24)", None),
-        "K_pa": Gain("joint", "N m/rad | N/m", "joint stiffness on J^-1 dx (eq 25)", None),
-    }
+    order = 3
+    gains = GAINS
+    kernel = admittance_kernel
 
     def states(self) -> list[str]:
         return [f"qa_{r}" for r in self.task.names]
 
     def law(self, u: ControlInput) -> tuple[np.ndarray, np.ndarray]:
-        s = self.setup
-        qa = u.z
-        zdot = self.K["A"] @ (s.w_D - u.w_s)
-        dchi = self.task.error(s.x_D + qa, u.x)
-        return self.K["K_pa"] @ self.solve_J(u, dchi), zdot
+        """(K_pa J^-1 (x_D + q_a - x), A (w_D - w_s)): :func:`admittance_kernel`."""
+        return self.run_kernel(u)

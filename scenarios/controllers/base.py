@@ -10,17 +10,23 @@ where ``g_hat`` is the plant's own gravity torque and ``K_vq qd`` equals the pap
 ``K_vq J^-1 t_e`` (t_e = J qd) for a square, non-singular J.  The plant then integrates
 ``M qdd + h + g = tau + J^T w_E``.  Sign conventions: docs/controllers.md.
 
-To plug in a new law, subclass :class:`Controller` anywhere importable and name it in the
-scenario file as ``law = "package.module:ClassName"`` (docs/controllers.md).
+A law is one module: its gains, its states, its numba kernel (signature in
+:mod:`scenarios.controllers.kernel`) and this class, whose ``law()`` calls the kernel; the
+compiled loop calls the same kernel.  A plug-in law needs only ``law()`` (Python); with a
+``kernel`` it runs compiled too.
 """
 
 from __future__ import annotations
 
+import traceback as _tb
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
+from ..kernels.control import common_torque
 from ..task import TaskSpace, damped_solve
+from .kernel import FLAG_DAMPED, IW_LEN, NX, W_ROWS, X_RATE, X_WS, X_WS_RATE, pack_gains
 
 
 @dataclass(frozen=True)
@@ -79,19 +85,79 @@ class ControlInput:
     flags: set = field(default_factory=set)
 
 
+class LawError(Exception):
+    """A law raised or returned the wrong shape; the message names the law, where, and when."""
+
+    def __init__(self, message: str, t: float) -> None:
+        super().__init__(f"{message} (at t = {t:.6g} s)")
+        self.t = t
+
+
+def _defined_in(cls: type, attr: str) -> type | None:
+    for c in cls.__mro__:
+        if attr in c.__dict__:
+            return c
+    return None
+
+
+def kernel_of(cls: type):
+    """The law kernel of Controller class ``cls``, or None.
+
+    A ``kernel`` counts only where it is declared at or below the class that defines ``law()``:
+    a subclass that overrides ``law()`` but inherits its parent's kernel may compute something
+    else, so it has none.
+    """
+    owner = _defined_in(cls, "kernel")
+    if owner is None:
+        return None
+    k = owner.__dict__["kernel"]
+    if isinstance(k, staticmethod):
+        k = k.__func__
+    if k is None:
+        return None
+    law_owner = _defined_in(cls, "law")
+    if law_owner is not None and not issubclass(owner, law_owner):
+        return None
+    return k
+
+
+def describe_user_error(exc: BaseException, cls: type, label: str) -> str:
+    """``law 'label' raised Type: message at file.py:line``: the last traceback frame in the
+    file of ``cls`` (the law's module), or the last frame when none is."""
+    try:
+        import inspect
+
+        src = Path(inspect.getfile(cls)).resolve()
+    except (TypeError, OSError):
+        src = None
+    frames = _tb.extract_tb(exc.__traceback__)
+    where = None
+    for fr in frames:
+        if src is not None and Path(fr.filename).resolve() == src:
+            where = fr
+    if where is None and frames:
+        where = frames[-1]
+    at = f" at {Path(where.filename).name}:{where.lineno}" if where is not None else ""
+    return f"law '{label}' raised {type(exc).__name__}: {exc}{at}"
+
+
 class Controller:
     """Base class of the force-control laws.
 
-    Subclasses set ``name``, ``description``, ``gains`` (dict of :class:`Gain`, K_vq is added
-    automatically) and ``state_names`` (column suffixes for their states), and implement
-    :meth:`law`.  Gains arrive as (m, m) or (n, n) float arrays in ``self.K``.
+    Subclasses set ``name``, ``description``, ``gains`` (dict of :class:`Gain`; K_vq is added
+    automatically), override :meth:`states` if the law has ODE states, and implement
+    :meth:`law` — or give a numba ``kernel`` of the law-kernel signature
+    (:mod:`scenarios.controllers.kernel`), which the default :meth:`law` calls and the compiled
+    loop runs.  Gains arrive as (m, m) or (n, n) float arrays in ``self.K``.
     """
 
     name: str = ""
     description: str = ""
     gains: dict[str, Gain] = {}
-    #: names of the law's ODE states (trajectory columns); their count is the state size
-    state_names: tuple[str, ...] = ()
+    #: the law kernel (LAW_SIG), or None: a Python-only law (shared loop only)
+    kernel = None
+    #: position in ``denoc-bench list`` (library laws: the paper's order)
+    order: float = 100.0
 
     COMMON_GAINS = {
         "K_vq": Gain("joint", "N m s/rad | N s/m", "joint damping (eq 17)", 0.0),
@@ -101,27 +167,93 @@ class Controller:
         self.K = K
         self.setup = setup
         self.task = setup.task
-        self.Kvq = K["K_vq"]
+        self.Kvq = np.ascontiguousarray(K["K_vq"], dtype=float)
+        #: how errors name the law: the scenario's ``law`` (the loops set it), else the name
+        self.label = self.name or type(self).__qualname__
+        self._kernel = kernel_of(type(self))
+        if self._kernel is not None:
+            m, n = setup.task.dim, setup.dof
+            self._K = pack_gains(self.gains, K, m, n)
+            self._X = np.zeros((NX, m))
+            self._X[4] = setup.x_D
+            self._X[5] = setup.xd_D
+            self._X[6] = setup.w_D
+            self._W = np.zeros((W_ROWS, max(m, n, 1)))
+            self._iw = np.zeros(IW_LEN, dtype=np.int64)
+            self._nz = len(self.states())
 
     @classmethod
     def all_gains(cls) -> dict[str, Gain]:
         return {**cls.gains, **cls.COMMON_GAINS}
 
     def states(self) -> list[str]:
-        """Column names of the states (e.g. ``qa_x``)."""
-        return list(self.state_names)
+        """Column names of the law's ODE states (e.g. ``qa_x``); their count is the state size."""
+        return []
 
     def initial_state(self) -> np.ndarray:
         return np.zeros(len(self.states()))
 
     def law(self, u: ControlInput) -> tuple[np.ndarray, np.ndarray]:
-        """(tau_law (n,), state rates) for this instant."""
-        raise NotImplementedError
+        """(tau_law (n,), state rates (nz,)) for this instant: the kernel's, if there is one."""
+        if self._kernel is None:
+            raise NotImplementedError(f"{type(self).__qualname__} has neither law() nor kernel")
+        return self.run_kernel(u)
+
+    def run_kernel(self, u: ControlInput) -> tuple[np.ndarray, np.ndarray]:
+        """The law kernel at ``u``: (tau_law (n,), state rates (nz,)); flags into ``u.flags``."""
+        X = self._X
+        X[0] = u.x
+        X[X_RATE] = u.xd
+        X[X_WS] = u.w_s
+        X[X_WS_RATE] = u.w_s_dot
+        tau, zdot = np.empty(len(u.qd)), np.empty(self._nz)
+        flags = self._kernel(
+            u.t,
+            u.contact,
+            u.q,
+            u.qd,
+            u.z,
+            X,
+            u.J,
+            self._K,
+            self.task.idx,
+            self.setup.sigma_min,
+            self._W,
+            self._iw,
+            tau,
+            zdot,
+        )
+        if flags & FLAG_DAMPED:
+            u.flags.add("damped_inverse")
+        return tau, zdot
 
     def torque(self, u: ControlInput, g_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(commanded joint torque tau (n,), state rates): tau_law + g_hat - K_vq qd."""
-        tau_law, zdot = self.law(u)
-        return tau_law + g_hat - self.Kvq @ u.qd, zdot
+        """(commanded joint torque tau (n,), state rates): tau_law + g_hat - K_vq qd.
+
+        Raises :class:`LawError` when the law raises (naming the law, the file and line of the
+        law's module, the time) or returns the wrong shapes.
+        """
+        try:
+            tau_law, zdot = self.law(u)
+        except LawError:
+            raise
+        except Exception as exc:
+            raise LawError(describe_user_error(exc, type(self), self.label), u.t) from exc
+        n, nz = len(u.qd), len(u.z)
+        tau_law = np.asarray(tau_law, dtype=float)
+        zdot = np.asarray(zdot, dtype=float)
+        if tau_law.shape != (n,) or zdot.shape != (nz,):
+            what, exp, got = (
+                ("tau_law", (n,), tau_law.shape)
+                if tau_law.shape != (n,)
+                else ("state rates", (nz,), zdot.shape)
+            )
+            raise LawError(
+                f"law '{self.label}' returned {what} of shape {got}, expected {exp}", u.t
+            )
+        out = np.empty(n)
+        common_torque(tau_law, g_hat, self.Kvq, u.qd, out)
+        return out, zdot
 
     # helpers for laws
     def solve_J(self, u: ControlInput, v: np.ndarray) -> np.ndarray:

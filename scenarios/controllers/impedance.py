@@ -12,7 +12,46 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kernels.task import jt, wrap_row
 from .base import ControlInput, Controller, Gain
+from .kernel import X_POSE, X_POSE_D, X_RATE, X_RATE_D, X_WS, gain_index, law_kernel
+
+GAINS = {
+    "K_p": Gain("task", "N/m | N m/rad", "pose stiffness", None),
+    "K_v": Gain("task", "N s/m | N m s/rad", "twist damping", None),
+    "K_Fq": Gain("task", "m/N | rad/(N m)", "wrench-to-pose compliance", 0.0),
+    "K_Ft": Gain("task", "m/(N s) | rad/(N m s)", "wrench-to-twist compliance", 0.0),
+}
+_KP = gain_index(GAINS, "K_p")
+_KV = gain_index(GAINS, "K_v")
+_KFQ = gain_index(GAINS, "K_Fq")
+_KFT = gain_index(GAINS, "K_Ft")
+
+
+@law_kernel
+def impedance_kernel(t, contact, q, qd, z, X, Ja, K, rows, sigma_min, W, iw, tau, zdot):
+    """tau = Ja^T [K_p e + K_v ed], e = wrap(x_D - K_Fq w_s - x), ed = xd_D - K_Ft w_s - xd."""
+    m = X.shape[1]
+    e = W[0]
+    ed = W[1]
+    f = W[2]
+    for i in range(m):
+        kq = 0.0
+        kt = 0.0
+        for j in range(m):
+            kq += K[_KFQ, i, j] * X[X_WS, j]
+            kt += K[_KFT, i, j] * X[X_WS, j]
+        e[i] = wrap_row(rows[i], (X[X_POSE_D, i] - kq) - X[X_POSE, i])
+        ed[i] = (X[X_RATE_D, i] - kt) - X[X_RATE, i]
+    for i in range(m):
+        kp = 0.0
+        kv = 0.0
+        for j in range(m):
+            kp += K[_KP, i, j] * e[j]
+            kv += K[_KV, i, j] * ed[j]
+        f[i] = kp + kv
+    jt(Ja, f, tau)
+    return 0
 
 
 class ImpedanceController(Controller):
@@ -20,15 +59,10 @@ class ImpedanceController(Controller):
     description = (
         "impedance: J^T [K_p (x_D - x) + K_v (xd_D - xd)], optional compliances K_Fq, K_Ft"
     )
-    gains = {
-        "K_p": Gain("task", "N/m | N m/rad", "pose stiffness", None),
-        "K_v": Gain("task", "N s/m | N m s/rad", "twist damping", None),
-        "K_Fq": Gain("task", "m/N | rad/(N m)", "wrench-to-pose compliance", 0.0),
-        "K_Ft": Gain("task", "m/(N s) | rad/(N m s)", "wrench-to-twist compliance", 0.0),
-    }
+    order = 2
+    gains = GAINS
+    kernel = impedance_kernel
 
     def law(self, u: ControlInput) -> tuple[np.ndarray, np.ndarray]:
-        K, s = self.K, self.setup
-        e = self.task.error(s.x_D - K["K_Fq"] @ u.w_s, u.x)
-        ed = s.xd_D - K["K_Ft"] @ u.w_s - u.xd
-        return u.J.T @ (K["K_p"] @ e + K["K_v"] @ ed), np.empty(0)
+        """J^T [K_p (x_D - K_Fq w_s - x) + K_v (xd_D - K_Ft w_s - xd)]: :func:`impedance_kernel`."""
+        return self.run_kernel(u)

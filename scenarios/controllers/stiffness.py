@@ -12,18 +12,45 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kernels.task import jt, wrap_row
 from .base import ControlInput, Controller, Gain
+from .kernel import X_POSE, X_POSE_D, X_WS, gain_index, law_kernel
+
+GAINS = {
+    "K_p": Gain("task", "N/m | N m/rad", "pose stiffness (eq 13-16)", None),
+    "K_F": Gain("task", "m/N | rad/(N m)", "force-feedback compliance", 0.0),
+}
+_KP = gain_index(GAINS, "K_p")
+_KF = gain_index(GAINS, "K_F")
+
+
+@law_kernel
+def stiffness_kernel(t, contact, q, qd, z, X, Ja, K, rows, sigma_min, W, iw, tau, zdot):
+    """tau = Ja^T K_p e, e = wrap(x_D - K_F w_s - x)."""
+    m = X.shape[1]
+    e = W[0]
+    f = W[1]
+    for i in range(m):
+        kf = 0.0
+        for j in range(m):
+            kf += K[_KF, i, j] * X[X_WS, j]
+        e[i] = wrap_row(rows[i], (X[X_POSE_D, i] - kf) - X[X_POSE, i])
+    for i in range(m):
+        acc = 0.0
+        for j in range(m):
+            acc += K[_KP, i, j] * e[j]
+        f[i] = acc
+    jt(Ja, f, tau)
+    return 0
 
 
 class StiffnessController(Controller):
     name = "stiffness"
     description = "active stiffness: J^T K_p (x_D - K_F w_s - x), force-feedback compliance K_F"
-    gains = {
-        "K_p": Gain("task", "N/m | N m/rad", "pose stiffness (eq 13-16)", None),
-        "K_F": Gain("task", "m/N | rad/(N m)", "force-feedback compliance", 0.0),
-    }
+    order = 1
+    gains = GAINS
+    kernel = stiffness_kernel
 
     def law(self, u: ControlInput) -> tuple[np.ndarray, np.ndarray]:
-        target = self.setup.x_D - self.K["K_F"] @ u.w_s
-        e = self.task.error(target, u.x)
-        return u.J.T @ (self.K["K_p"] @ e), np.empty(0)
+        """J^T K_p (x_D - K_F w_s - x): :func:`stiffness_kernel`."""
+        return self.run_kernel(u)

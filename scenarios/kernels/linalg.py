@@ -1,4 +1,5 @@
-"""Small dense linear algebra for the compiled loop: LU with partial pivoting, real or complex.
+"""Small dense linear algebra of the closed loop: LU with partial pivoting (real or complex), a
+one-sided Jacobi SVD, and the damped solve of J^-1 b, allocation-free.
 
 scipy's Radau factorises its two iteration matrices once and reuses them for many solves
 (``lu_factor`` / ``lu_solve``, LAPACK getrf / getrs).  numba's ``np.linalg.solve`` refactorises on
@@ -9,9 +10,11 @@ whole rows swapped.  One Python source serves float64 and complex128 (numba comp
 
 from __future__ import annotations
 
+import math
+
 from numba import njit
 
-from ._layout import JIT
+from ._jit import JIT
 
 
 @njit(**JIT)
@@ -134,3 +137,80 @@ def svd_jacobi(A, U, s, V, m, n):
         if nrm > 0.0:
             for i in range(m):
                 U[i, j] /= nrm
+
+
+@njit(**JIT)
+def damped_solve(A, b, out, sigma_min, W, piv, m, n):
+    """out[:n] = A^-1 b for A (m, n), b (m,); damped least squares near a singularity.
+
+    Undamped iff A is square and its smallest singular value s_min is >= ``sigma_min``: then
+    ``A x = b`` by LU.  Else Nakamura's damped least squares, x = A^T (A A^T + sigma_min^2 1)^-1 b,
+    which bounds |x| near a singularity at the cost of a residual.  The decision is made without
+    an SVD where a bound settles it: s_min >= |det A| / (||A||_F^2 / (m - 1))^((m - 1) / 2)
+    (AM-GM on the other singular values; det from the LU factors the solve needs anyway), and
+    1 / ||A^-1||_F <= s_min <= sqrt(m) / ||A^-1||_F; a Jacobi SVD decides the rest.
+
+    Scratch: W float64 (>= 4 m + 2, >= m), piv int64 (>= m); nothing is allocated.  Returns
+    True when damped.
+    """
+    Mm = W[:m]
+    Mi = W[m : 2 * m]
+    Sc = W[2 * m : 4 * m + 2]
+    if m == n:
+        fro2 = 0.0
+        for i in range(m):
+            for j in range(m):
+                Mm[i, j] = A[i, j]
+                fro2 += A[i, j] * A[i, j]
+        LU = Mm[:m, :m]
+        info = lu_factor(LU, piv)
+        if info == 0:
+            det = 1.0
+            for i in range(m):
+                det *= abs(LU[i, i])
+            if m == 1:
+                undamped = det >= sigma_min
+            else:
+                undamped = det >= sigma_min * (fro2 / (m - 1)) ** (0.5 * (m - 1))
+            if not undamped:
+                inv2 = 0.0
+                for j in range(m):
+                    for i in range(m):
+                        Mi[j, i] = 1.0 if i == j else 0.0
+                    lu_solve(LU, piv, Mi[j, :m])
+                    for i in range(m):
+                        inv2 += Mi[j, i] * Mi[j, i]
+                fro = math.sqrt(inv2)
+                if 1.0 / fro >= sigma_min:
+                    undamped = True
+                elif math.sqrt(m) / fro >= sigma_min:
+                    sv = Sc[2 * m, :m]
+                    svd_jacobi(A, Sc[:m, :m], sv, Sc[m : 2 * m, :m], m, m)
+                    smin = sv[0]
+                    for i in range(1, m):
+                        smin = min(smin, sv[i])
+                    undamped = smin >= sigma_min
+            if undamped:
+                for i in range(m):
+                    out[i] = b[i]
+                lu_solve(LU, piv, out[:m])
+                return False
+    lam2 = sigma_min * sigma_min
+    for i in range(m):
+        for j in range(m):
+            acc = 0.0
+            for k in range(n):
+                acc += A[i, k] * A[j, k]
+            Mm[i, j] = acc + (lam2 if i == j else 0.0)
+    LU = Mm[:m, :m]
+    lu_factor(LU, piv)
+    yv = Sc[2 * m + 1, :m]
+    for i in range(m):
+        yv[i] = b[i]
+    lu_solve(LU, piv, yv)
+    for k in range(n):
+        acc = 0.0
+        for i in range(m):
+            acc += A[i, k] * yv[i]
+        out[k] = acc
+    return True

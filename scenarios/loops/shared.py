@@ -27,6 +27,7 @@ class ClosedLoop:
     def __init__(self, sc, plant, wall_limit_s: float) -> None:
         self.sc, self.plant = sc, plant
         self.ctrl = sc.make_controller()
+        self.ctrl.label = sc.controller  # errors name the law as the scenario file does
         self.n = plant.dof
         self.nz = len(self.ctrl.states())
         self.mode = False
@@ -47,13 +48,14 @@ class ClosedLoop:
         J = p.jacobian(q)
         g = p.gravity_torques(q)
         self.plant_s += time.perf_counter() - t0
-        x, full = self.sc.task.pose(T)
-        Ja, rpy_sing = self.sc.task.jacobian(J, full[:3])
+        task = self.sc.task
+        x, full = task.pose(T)
+        Ja, rpy_sing = task.jacobian(J, full[:3])
         v = J[3:] @ qd
-        f, fdot = self.sc.plane.force(t, T[:3, 3], v, mode)
+        fc = self.sc.plane.contact_force(t, T[:3, 3], v, mode)  # [f; spring rate]
+        f = fc[:3]
         w_E = np.concatenate([np.zeros(3), f])
-        w_s = -w_E[self.sc.task.idx]
-        w_s_dot = -np.concatenate([np.zeros(3), fdot])[self.sc.task.idx]
+        w_s, w_s_dot = task.sensed(fc)
         u = ControlInput(t, q, qd, x, Ja @ qd, Ja, w_s, w_s_dot, mode, z)
         tau, zdot = self.ctrl.torque(u, g)
         if rpy_sing:
@@ -175,9 +177,16 @@ def run_shared(
         if "t =" not in reason:
             reason = f"{reason} at t = {progress['t']:.6g} s"
     except Exception as exc:  # an engine error must not escape: it is recorded
+        import traceback
+
+        from ..controllers import LawError
+
         status, reason = "error", f"{type(exc).__name__}: {exc} (at t = {progress['t']:.6g} s)"
-        if isinstance(exc, ValueError) and "non-finite" in str(exc):
+        if isinstance(exc, LawError):  # names the law, its file and line, and the time
+            reason = str(exc)
+        elif isinstance(exc, ValueError) and "non-finite" in str(exc):
             status = "diverged"
+        progress["traceback"] = traceback.format_exc()
     cpu_s, wall_s = time.process_time() - cpu0, time.perf_counter() - wall0
 
     n = sc.robot_model.dof
