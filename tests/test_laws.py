@@ -137,7 +137,7 @@ class PD(Controller):
     def law(self, u):
         e = self.task.error(self.setup.x_D, u.x)
         if u.t > 0.1:
-            return 1.0 / (u.t * 0.0), np.empty(0)
+            return 1 / int(u.t * 0), np.empty(0)
         return u.J.T @ (self.K["K"] @ e), np.empty(0)
 
 
@@ -181,7 +181,7 @@ def test_user_law_error_names_file_line_and_time(user_dir):
     sc = load_scenario(_scenario(user_dir, "mylaws:PD", {"K": [300.0, 300.0]}, 0.3))
     r = run_scenario(sc, "denoc")
     assert r.status == "error"
-    line = USER_LAWS.splitlines().index("            return 1.0 / (u.t * 0.0), np.empty(0)") + 1
+    line = USER_LAWS.splitlines().index("            return 1 / int(u.t * 0), np.empty(0)") + 1
     assert r.reason.startswith("law 'mylaws:PD' raised ZeroDivisionError: "), r.reason
     assert f"at mylaws.py:{line} (at t = 0.1" in r.reason, r.reason
     # no kernel: the compiled loop skips it, naming the law and what to add
