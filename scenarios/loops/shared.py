@@ -204,7 +204,7 @@ def run_shared(
         "lu_decompositions": progress["lu_decompositions"],
         "plant_s": loop.plant_s if loop is not None else 0.0,
     }
-    return build_result(
+    res = build_result(
         sc,
         label,
         engine_version,
@@ -216,3 +216,5 @@ def run_shared(
         timing,
         sc.integrator.method,
     )
+    res.traceback = progress.get("traceback", "")
+    return res
