@@ -5,8 +5,8 @@ References, none taken from the code under test:
 * the Python path (scenarios/loops/shared.py on the ``denoc`` backend, scipy's own solvers) for the
   eight library scenarios: the compiled loop is a port of that loop and of scipy's RK45 and
   Radau, on the same DeNOC kernels;
-* scipy's ``solve_ivp`` and closed-form solutions of linear ODEs for the integrators, the dense
-  output and the event location;
+* (the integrators, the dense output and the event location on their own, against scipy and
+  closed forms: tests/test_compiled_solvers.py);
 * numpy's SVD and least squares for the damped inverse (the one kernel both loops call).
 
 The Python-path runs are shared with tests/test_paper.py and tests/test_scenarios_backends.py
@@ -24,12 +24,9 @@ from test_paper import run_cached
 
 from reports.summary import deviations
 from scenarios import load_scenario, run_scenario
-from scenarios.compiled import Run, pack_linear
-from scenarios.compiled._layout import M_DOP853, M_RADAU, M_RK23, M_RK45
 
 RP = ["rp-stiffness", "rp-impedance", "rp-admittance", "rp-hybrid"]
 KUKA = ["kuka-stiffness", "kuka-impedance", "kuka-admittance", "kuka-hybrid"]
-SCIPY_NAME = {M_RK45: "RK45", M_RK23: "RK23", M_DOP853: "DOP853", M_RADAU: "Radau"}
 
 
 def _duration(name: str) -> float | None:
@@ -131,135 +128,8 @@ def test_cli_run_writes_the_csv(tmp_path):
     assert list(s["backend"]) == ["denoc-compiled"] and (s["status"] == "ok").all()
 
 
-# ------------------------------------------------------------------ integrators on test ODEs
-def _linear_run(A, y0, T, dt, method, rtol, atol, c=None, segs=None, **kw):
-    """The compiled loop on y' = A y, gap c . y - s(t) (s from ``segs``: far away if None)."""
-    ny = len(y0)
-    c = np.zeros(ny) if c is None else np.asarray(c, float)
-    segs = np.array([[0.0, 1e9, 0.0, 0.0]]) if segs is None else np.asarray(segs, float)
-    prob, y = pack_linear(
-        np.asarray(A, float),
-        np.zeros(ny),
-        np.zeros(ny),
-        c,
-        segs,
-        y0,
-        T,
-        dt,
-        method,
-        rtol,
-        atol,
-        **kw,
-    )
-    run = Run(prob, y)
-    code, _ = run.run()
-    return run, code
-
-
-def _scipy_run(A, y0, T, tout, method, rtol, atol):
-    """scipy's solver stepped as the Python path steps it: samples from each step's dense
-    output.  Returns (samples (k, ny), accepted steps)."""
-    import scipy.integrate as si
-
-    s = getattr(si, SCIPY_NAME[method])(lambda _t, y: A @ y, 0.0, y0, T, rtol=rtol, atol=atol)
-    out, k, steps = [np.array(y0, float)], 1, 0
-    while s.status == "running":
-        s.step()
-        steps += 1
-        sol = s.dense_output()
-        while k < len(tout) and tout[k] <= s.t + 1e-12:
-            out.append(sol(tout[k]))
-            k += 1
-    return np.array(out), steps
-
-
-def _expm_solution(A, y0, t):
-    lam, V = np.linalg.eig(A)
-    c = np.linalg.solve(V, y0)
-    return np.real(V @ (np.exp(np.outer(lam, t)) * c[:, None])).T
-
-
-@pytest.mark.parametrize("method", [M_RK45, M_RK23, M_DOP853, M_RADAU])
-def test_integrators_match_scipy_and_the_closed_form(method):
-    # damped oscillator x'' + 0.4 x' + 4 x = 0; exact y(t) = V exp(L t) V^-1 y0
-    A = np.array([[0.0, 1.0], [-4.0, -0.4]])
-    y0 = np.array([1.0, 0.0])
-    T, dt, rtol, atol = 5.0, 0.01, 1e-8, 1e-10
-    run, code = _linear_run(A, y0, T, dt, method, rtol, atol)
-    assert code == 0
-    tr = run.samples
-    assert len(tr) == 501
-    exact = _expm_solution(A, y0, tr[:, 0])
-    # global error of an rtol 1e-8 integration over about three periods
-    assert np.abs(tr[:, 1:] - exact).max() < 1e-6
-    ref, steps = _scipy_run(A, y0, T, tr[:, 0], method, rtol, atol)
-    # scipy's steps and interpolant: agreement to round-off
-    assert run.counters()["steps"] == steps
-    assert np.abs(tr[:, 1:] - ref).max() < 1e-12
-
-
-def test_stiff_method_on_a_stiff_linear_problem():
-    # eigenvalues -1 and -1e6 mixed by a rotation; closed form by the eigen-decomposition.  An
-    # explicit method would need ~1e6 steps on [0, 2] (stability bound h < 3.3e-6 s).
-    c, s = np.cos(0.3), np.sin(0.3)
-    R = np.array([[c, -s], [s, c]])
-    A = R @ np.diag([-1.0, -1e6]) @ R.T
-    y0 = np.array([1.0, 2.0])
-    run, code = _linear_run(A, y0, 2.0, 0.01, M_RADAU, 1e-8, 1e-10)
-    assert code == 0
-    tr = run.samples
-    exact = _expm_solution(A, y0, tr[:, 0])
-    assert np.abs(tr[:, 1:] - exact).max() < 1e-7
-    n = run.counters()
-    # stiff-stable: an explicit method would need >= 6e5 steps (h < 3.3e-6 s over 2 s)
-    assert n["steps"] < 1000
-    ref, steps = _scipy_run(A, y0, 2.0, tr[:, 0], M_RADAU, 1e-8, 1e-10)
-    # the finite-difference Jacobian (h ~ 1e-8 relative) differs from scipy's by round-off,
-    # which can move a step-size decision by one step; the solutions stay at the error level
-    assert abs(n["steps"] - steps) <= 3
-    assert np.abs(tr[:, 1:] - ref).max() < 1e-8
-
-
-@pytest.mark.parametrize("method", [M_RK45, M_RADAU])
-def test_event_location_on_a_known_crossing(method):
-    # x = sin t, v = cos t; a fixed plane at s = 0.5: contact from pi/6 to 5 pi/6, again at
-    # 13 pi/6 (the gap x - s changes sign there); a plane moving at -0.1 m/s from s = 1.0:
-    # contact when sin t = 1 - 0.1 t, solved by brentq on the closed form.
-    from scipy.optimize import brentq
-
-    A = np.array([[0.0, 1.0], [-1.0, 0.0]])
-    y0 = np.array([0.0, 1.0])
-    run, code = _linear_run(
-        A, y0, 7.0, 0.01, method, 1e-12, 1e-14, c=[1.0, 0.0], segs=[[0.0, 0.5, 0.0, 0.0]]
-    )
-    assert code == 0
-    ev = run.events
-    assert [w for _, w in ev] == ["contact onset", "contact loss", "contact onset"]
-    for (te, _), exact in zip(ev, [np.pi / 6, 5 * np.pi / 6, 13 * np.pi / 6], strict=True):
-        # bisection to 1e-12 s on an interpolant accurate to ~1e-12
-        assert abs(te - exact) < 1e-10
-    run, code = _linear_run(
-        A, y0, 2.0, 0.01, method, 1e-12, 1e-14, c=[1.0, 0.0], segs=[[0.0, 1.0, -0.1, 0.0]]
-    )
-    t1 = brentq(lambda t: np.sin(t) - (1.0 - 0.1 * t), 0.5, 1.6, xtol=1e-15)
-    assert abs(run.events[0][0] - t1) < 1e-10
-    # across the restart at the event the state still follows the closed form
-    tr = run.samples
-    assert np.abs(tr[:, 1] - np.sin(tr[:, 0])).max() < 1e-9
-
-
-def test_plane_breakpoints_restart_the_solver():
-    # a piecewise plane: at rest until 0.3 s, then -0.5 m/s; the solver restarts at 0.3 s
-    # (the initial-step selection runs again: one more evaluation pair than one segment)
-    A = np.array([[0.0, 1.0], [0.0, 0.0]])
-    y0 = np.array([0.0, 1.0])  # x = t
-    segs = [[0.0, 0.5, 0.0, 0.0], [0.3, 0.5, -0.5, 0.0]]
-    run, code = _linear_run(
-        A, y0, 1.0, 0.01, M_RK45, 1e-10, 1e-12, c=[1.0, 0.0], segs=segs, breakpoints=(0.3,)
-    )
-    assert code == 0
-    # x = t meets s = 0.5 - 0.5 (t - 0.3) at t = 0.65 / 1.5
-    assert abs(run.events[0][0] - 0.65 / 1.5) < 1e-11
+# (the integrators and the event driver on linear test systems, against closed forms and scipy:
+# tests/test_compiled_solvers.py)
 
 
 def _variant(tmp_path, name: str, mutate) -> str:
@@ -330,34 +200,6 @@ def test_runaway_is_diverged_with_time_and_reason():
     assert r.stats["sim_s"] < sc.duration
     assert len(r.trajectory) == len(ref.trajectory)
     assert np.all(np.isfinite(r.trajectory.drop(columns=["t"]).to_numpy()))
-
-
-def test_linear_runaway_and_chattering():
-    # y' = 50 y from 1: |y| passes the bound 1e3 at t = ln(1e3) / 50 = 0.138 s; the check is
-    # after each accepted step, so the stop is within one step (< 0.01 s here) after that
-    run, code = _linear_run(
-        [[50.0]], np.array([1.0]), 1.0, 0.01, M_RK45, 1e-8, 1e-10, max_rate=1e3, rate_rows=(0, 1)
-    )
-    status, reason = run.reason(code, False, math.inf)
-    assert status == "diverged" and "runaway" in reason
-    assert np.log(1e3) / 50 <= run.time < np.log(1e3) / 50 + 0.01
-    # x = sin(40 t) against a plane at 0: a crossing every pi/40 s, more than 5 by 0.2 s
-    A = np.array([[0.0, 40.0], [-40.0, 0.0]])
-    run, code = _linear_run(
-        A,
-        np.array([-1e-3, 1.0]),
-        1.0,
-        0.01,
-        M_RK45,
-        1e-8,
-        1e-10,
-        c=[1.0, 0.0],
-        segs=[[0.0, 0.0, 0.0, 0.0]],
-        max_events=5,
-    )
-    status, reason = run.reason(code, False, math.inf)
-    assert status == "diverged" and "more than 5 contact events" in reason
-    assert len(run.events) == 6
 
 
 def test_wall_limit_ends_the_run():

@@ -21,11 +21,13 @@ def test_kernels_are_cached_under_their_source_digest():
 
 def test_compiled_loop_is_keyed_on_the_kernels_too():
     import scenarios.compiled
-    from scenarios.compiled import _driver
+    from scenarios.compiled import _robot
+    from scenarios.kernels import KERNELS_DIR
 
     here = Path(scenarios.compiled.__file__).resolve().parent
-    digest = source_digest([KERNELS, here])
-    assert f"compiled-{digest}" in Path(_driver.drive._cache._cache_path).parts
+    digest = source_digest([KERNELS, KERNELS_DIR, here])
+    # the loop's one cached entry (the integrators and the driver compile into it)
+    assert f"compiled-{digest}" in Path(_robot.drive_robot._cache._cache_path).parts
 
 
 def test_an_edit_selects_a_fresh_directory_and_drops_the_stale_one(tmp_path, monkeypatch):

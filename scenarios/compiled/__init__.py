@@ -30,15 +30,18 @@ with keyed_cache(
     [Path(denoc.kernels.__file__).resolve().parent, KERNELS_DIR, Path(__file__).resolve().parent],
     Path(__file__).resolve().parent,
 ):
-    from . import _driver, _loop, _solvers  # noqa: F401  (decorated here: keyed cache)
+    # every module with a numba function, decorated here (keyed cache; the digest globs this
+    # directory, so a new module counts too).  The integrators and the driver (_common, _rk,
+    # _radau, _numjac, _dense, _driver) are generic: they compile into _robot.drive_robot, the
+    # one cached entry
+    from . import _common, _dense, _driver, _loop, _numjac, _radau, _rk, _robot  # noqa: F401
 
-from ._run import METHOD_MAP, Run, Unsupported, pack_linear, pack_scenario, run_compiled, warm_up
+from ._run import METHOD_MAP, Run, Unsupported, pack_scenario, run_compiled, warm_up
 
 __all__ = [
     "METHOD_MAP",
     "Run",
     "Unsupported",
-    "pack_linear",
     "pack_scenario",
     "run_compiled",
     "warm_up",

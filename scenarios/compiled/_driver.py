@@ -1,11 +1,12 @@
-"""The event-driven closed loop of scenarios/events.py ``drive``, in one numba function.
+"""The event-driven loop of scenarios/events.py ``drive``, in numba, on any system
+(``fun, gap, record, ctx``: scenarios/compiled/_common.py).
 
-Segments end at the plane's breakpoints and at the duration; in each the solver starts afresh
+Segments end at the plan's breakpoints and at its end time; in each the solver starts afresh
 (f, the initial step, for Radau the first Jacobian), as the Python path builds a new scipy
 solver.  After every accepted step: non-finite and runaway checks, the gap at the new point,
 and on a sign change of the gap the crossing located by bisection on the step's interpolant to
-scenarios.events.EVENT_TOL (the side it lands on is the new mode's); samples due up to there
-(SAMPLE_TOL) come from the same interpolant (both tolerances arrive packed in F); at a
+``plan.event_tol`` (scenarios.events.EVENT_TOL; the side it lands on is the new mode's);
+samples due up to there (``plan.sample_tol``, SAMPLE_TOL) come from the same interpolant; at a
 crossing the event is recorded and the solver restarts there in the new contact mode.
 
 ``drive`` returns after at most about ``budget`` right-hand side calls (at a step boundary) so
@@ -16,62 +17,15 @@ call goes on from where it stopped.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
+import numpy as np
 from numba import njit
 
-from ._layout import (
-    F_EVTOL,
-    F_FIRST,
-    F_MAXRATE,
-    F_MAXSTEP,
-    F_SMPTOL,
-    F_TEND,
-    I_CNT,
-    I_FIRST,
-    I_MAXEV,
-    I_METHOD,
-    I_NOUT,
-    I_NY,
-    I_RHI,
-    I_RLO,
-    JIT,
-    M_DOP853,
-    M_RADAU,
-    ST_NONFINITE_STATE,
-    ST_NONFINITE_TAU,
-    ST_OK,
-)
-from ._loop import gap, record, rhs
-from ._solvers import (
-    D_CONST,
-    SF_DH,
-    SF_DTOLD,
-    SF_HABS,
-    SF_RATE,
-    SF_STOPT,
-    SF_T,
-    SF_TB,
-    SI_DENSE,
-    SI_DOPX,
-    SI_KOUT,
-    SI_MODE,
-    SI_NEV,
-    SI_PHASE,
-    SI_REASON,
-    SI_SEG,
-    SI_STEPS,
-    STEP_TOO_SMALL,
-    WV_F,
-    WV_Y,
-    WV_YD,
-    WV_YOLD,
-    dense_eval,
-    dop853_dense,
-    radau_init,
-    radau_step,
-    rk_step,
-    select_initial_step,
-)
+from ._common import D_CONST, GENERIC, M_DOP853, M_RADAU, ORDER, STEP_TOO_SMALL, call
+from ._dense import dense_eval
+from ._radau import radau_init, radau_step
+from ._rk import dop853_dense, rk_step, select_initial_step
 
 PH_START = 0
 PH_NEWSEG = 1
@@ -80,174 +34,228 @@ PH_DONE = 3
 
 RET_DONE = 0
 RET_PAUSED = 1
-RET_DIVERGED = 2
-RET_ERROR = 3
+RET_STOPPED = 2  # state.reason says why, state.stop_t when
 
 R_NONE = 0
 R_FAILED = 1  # the step size collapsed
-R_NONFINITE_STATE = 2  # a right-hand side saw a non-finite state
+R_RHS = 2  # the system's right-hand side returned a status (state.rhs_status)
 R_NONFINITE_STEP = 3  # an accepted step is non-finite
-R_RUNAWAY = 4
-R_CHATTER = 5
-R_NONFINITE_TAU = 6
-R_SINGULAR = 7
+R_RUNAWAY = 4  # max |y[rate_lo:rate_hi]| > max_rate (state.rate)
+R_CHATTER = 5  # more than max_events events
 
-#: error-estimator order of each method (select_initial_step), by M_* code
-_ORDER = (4, 2, 7, 3)
+#: what the driver does with a run: ``ends`` the times the solver restarts at (breakpoints,
+#: then the end), ``tout`` the output times, the runaway check on ``y[rate_lo:rate_hi]``, the
+#: event location's bisection resolution and the sample tolerance (s)
+Plan = namedtuple(
+    "Plan",
+    [
+        "ends",
+        "tout",
+        "t_end",
+        "max_events",
+        "rate_lo",
+        "rate_hi",
+        "max_rate",
+        "event_tol",
+        "sample_tol",
+    ],
+)
 
 
-@njit(**JIT)
-def _rhs_failure(sf, si, st):
-    sf[SF_STOPT] = sf[SF_T]
-    if st == ST_NONFINITE_STATE:
-        si[SI_REASON] = R_NONFINITE_STATE
-        return RET_DIVERGED
-    if st == ST_NONFINITE_TAU:
-        si[SI_REASON] = R_NONFINITE_TAU
-        return RET_DIVERGED
-    si[SI_REASON] = R_SINGULAR
-    return RET_ERROR
+def plan(
+    ends,
+    tout,
+    max_events=1000,
+    rate_rows=(0, 0),
+    max_rate=math.inf,
+    event_tol=None,
+    sample_tol=None,
+) -> Plan:
+    """A Plan; the tolerances default to both loops' (scenarios.events), passed at run time
+    rather than compiled in (an edit there needs no recompile)."""
+    from ..events import EVENT_TOL, SAMPLE_TOL
+
+    ends = np.ascontiguousarray(ends, dtype=float)
+    return Plan(
+        ends,
+        np.ascontiguousarray(tout, dtype=float),
+        float(ends[-1]),
+        int(max_events),
+        int(rate_rows[0]),
+        int(rate_rows[1]),
+        float(max_rate),
+        float(EVENT_TOL if event_tol is None else event_tol),
+        float(SAMPLE_TOL if sample_tol is None else sample_tol),
+    )
 
 
-@njit(**JIT)
-def drive(prob, R, W, tab, rad, rows, ev_t, ev_k, budget):
-    """Run (or resume) the closed loop; returns RET_DONE, RET_PAUSED, RET_DIVERGED or
-    RET_ERROR (the reason in si[SI_REASON], its time in sf[SF_STOPT]).
+@njit(**GENERIC)
+def _rhs_failure(s, st):
+    s.stop_t = s.t
+    s.reason = R_RHS
+    s.rhs_status = st
+    return RET_STOPPED
 
-    rows (nout, ncol) receives the samples (si[SI_KOUT] of them so far), ev_t / ev_k the
-    events (time s; 0 onset, 1 loss; si[SI_NEV] of them).
+
+@njit(**GENERIC)
+def drive(fun, gapf, recf, ctx, opt, tab, rad, plan, ws, budget):
+    """Run (or resume) the loop; returns RET_DONE, RET_PAUSED or RET_STOPPED (the reason in
+    ``state.reason``, its time in ``state.stop_t``).
+
+    ws.rows (nout, ncol) receives the samples (``state.k_out`` of them so far), ws.ev_t /
+    ws.ev_k the events (time s; 0 onset, 1 loss; ``state.n_events`` of them).
     """
-    I, F, S, ENDS, TOUT = prob[0], prob[1], prob[2], prob[3], prob[4]
-    sf, si, vec = W[0], W[1], W[2]
-    ny = I[I_NY]
-    method = I[I_METHOD]
-    t_end = F[F_TEND]
-    nout = I[I_NOUT]
-    start = I[I_CNT]
-    y = vec[WV_Y]
-    yd = vec[WV_YD]
+    s = ws.state[0]
+    ny = opt.ny
+    method = opt.method
+    ENDS = plan.ends
+    TOUT = plan.tout
+    t_end = plan.t_end
+    nout = TOUT.shape[0]
+    rows = ws.rows
+    start = s.nfev
+    y = ws.y
+    yd = ws.yd
     while True:
-        ph = si[SI_PHASE]
+        ph = s.phase
         if ph == PH_DONE:
             return RET_DONE
         if ph == PH_START:
-            sf[SF_T] = 0.0
-            si[SI_MODE] = 0
-            si[SI_SEG] = 0
-            record(I, F, S, R, 0.0, y, False, rows[0])
-            si[SI_KOUT] = 1
-            si[SI_PHASE] = PH_NEWSEG
+            s.t = 0.0
+            s.mode = 0
+            s.seg = 0
+            recf(ctx, 0.0, y, False, rows[0])
+            s.k_out = 1
+            s.phase = PH_NEWSEG
             continue
         if ph == PH_NEWSEG:
-            t = sf[SF_T]
+            t = s.t
             if not t < t_end:
-                si[SI_PHASE] = PH_DONE
+                s.phase = PH_DONE
                 return RET_DONE
-            while ENDS[si[SI_SEG]] <= t:
-                si[SI_SEG] += 1
-            t_bound = ENDS[si[SI_SEG]]
-            sf[SF_TB] = t_bound
-            mode = si[SI_MODE] == 1
-            st = rhs(I, F, S, R, t, y, mode, vec[WV_F])
-            if st != ST_OK:
-                return _rhs_failure(sf, si, st)
-            if I[I_FIRST] == 1:
-                sf[SF_HABS] = min(F[F_FIRST], t_bound - t)
+            while ENDS[s.seg] <= t:
+                s.seg += 1
+            t_bound = ENDS[s.seg]
+            s.t_bound = t_bound
+            mode = s.mode == 1
+            st = call(fun, ctx, s, t, y, mode, ws.f)
+            if st != 0:
+                return _rhs_failure(s, st)
+            if not math.isnan(opt.first_step):
+                s.h_abs = min(opt.first_step, t_bound - t)
             else:
-                h0, st = select_initial_step(
-                    prob, R, W, t, t_bound, F[F_MAXSTEP], _ORDER[method], mode
-                )
-                if st != ST_OK:
-                    return _rhs_failure(sf, si, st)
-                sf[SF_HABS] = h0
+                h0, st = select_initial_step(fun, ctx, opt, ws, t, t_bound, ORDER[method], mode)
+                if st != 0:
+                    return _rhs_failure(s, st)
+                s.h_abs = h0
             if method == M_RADAU:
-                st = radau_init(prob, R, W)
-                if st != ST_OK:
-                    return _rhs_failure(sf, si, st)
-            si[SI_PHASE] = PH_STEP
+                st = radau_init(fun, ctx, opt, ws)
+                if st != 0:
+                    return _rhs_failure(s, st)
+            s.phase = PH_STEP
             continue
 
         # ---- one step of the running solver
-        if I[I_CNT] - start >= budget:
+        if s.nfev - start >= budget:
             return RET_PAUSED
-        t_old = sf[SF_T]
-        t_bound = sf[SF_TB]
+        t_old = s.t
+        t_bound = s.t_bound
         if t_old == t_bound:
             # scipy: a solver that starts at its bound finishes without stepping
-            si[SI_DENSE] = D_CONST
-            sf[SF_DTOLD] = t_old
-            sf[SF_DH] = 0.0
-            yold = vec[WV_YOLD]
+            s.dense = D_CONST
+            s.t_old = t_old
+            s.h = 0.0
+            yold = ws.y_old
             for i in range(ny):
                 yold[i] = y[i]
             st = 0
         elif method == M_RADAU:
-            st = radau_step(prob, R, W, rad)
+            st = radau_step(fun, ctx, opt, rad, ws)
         else:
-            st = rk_step(prob, R, W, tab, method)
+            st = rk_step(fun, ctx, opt, tab, ws)
         if st == STEP_TOO_SMALL:
-            si[SI_REASON] = R_FAILED
-            sf[SF_STOPT] = t_old
-            return RET_DIVERGED
+            s.reason = R_FAILED
+            s.stop_t = t_old
+            return RET_STOPPED
         if st < 0:
-            return _rhs_failure(sf, si, -st)
-        si[SI_STEPS] += 1
-        t_new = sf[SF_T]
+            return _rhs_failure(s, -st)
+        s.steps += 1
+        t_new = s.t
         for i in range(ny):
             if not math.isfinite(y[i]):
-                si[SI_REASON] = R_NONFINITE_STEP
-                sf[SF_STOPT] = t_new
-                return RET_DIVERGED
+                s.reason = R_NONFINITE_STEP
+                s.stop_t = t_new
+                return RET_STOPPED
         rate = 0.0
-        for i in range(I[I_RLO], I[I_RHI]):
+        for i in range(plan.rate_lo, plan.rate_hi):
             rate = max(rate, abs(y[i]))
-        if rate > F[F_MAXRATE]:
-            si[SI_REASON] = R_RUNAWAY
-            sf[SF_RATE] = rate
-            sf[SF_STOPT] = t_new
-            return RET_DIVERGED
-        mode = si[SI_MODE] == 1
-        g_new = gap(I, F, S, R, t_new, y)
+        if rate > plan.max_rate:
+            s.reason = R_RUNAWAY
+            s.rate = rate
+            s.stop_t = t_new
+            return RET_STOPPED
+        mode = s.mode == 1
+        g_new = gapf(ctx, t_new, y)
         crossed = (g_new > 0.0) if not mode else (g_new <= 0.0)
-        k_out = si[SI_KOUT]
-        sample_due = k_out < nout and TOUT[k_out] <= t_new + F[F_SMPTOL]
-        if method == M_DOP853 and (crossed or sample_due) and si[SI_DENSE] != D_CONST:
-            st = dop853_dense(prob, R, W, tab)
-            if st != ST_OK:
-                return _rhs_failure(sf, si, st)
+        k_out = s.k_out
+        sample_due = k_out < nout and TOUT[k_out] <= t_new + plan.sample_tol
+        if method == M_DOP853 and (crossed or sample_due) and s.dense != D_CONST:
+            st = dop853_dense(fun, ctx, opt, tab, ws)
+            if st != 0:
+                return _rhs_failure(s, st)
         t_stop = t_new
         if crossed:
             lo = t_old
             hi = t_new
-            while hi - lo > F[F_EVTOL]:
+            while hi - lo > plan.event_tol:
                 mid = 0.5 * (lo + hi)
-                dense_eval(prob, W, mid, yd)
-                gm = gap(I, F, S, R, mid, yd)
+                dense_eval(opt, ws, mid, yd)
+                gm = gapf(ctx, mid, yd)
                 if (gm > 0.0) != mode:
                     hi = mid
                 else:
                     lo = mid
             t_stop = hi
-        while k_out < nout and TOUT[k_out] <= t_stop + F[F_SMPTOL]:
-            dense_eval(prob, W, TOUT[k_out], yd)
-            record(I, F, S, R, TOUT[k_out], yd, mode, rows[k_out])
+        while k_out < nout and TOUT[k_out] <= t_stop + plan.sample_tol:
+            dense_eval(opt, ws, TOUT[k_out], yd)
+            recf(ctx, TOUT[k_out], yd, mode, rows[k_out])
             k_out += 1
-        si[SI_KOUT] = k_out
+        s.k_out = k_out
         if crossed:
-            nev = si[SI_NEV]
-            ev_t[nev] = t_stop
-            ev_k[nev] = 1 if mode else 0
-            si[SI_NEV] = nev + 1
-            if nev + 1 > I[I_MAXEV]:
-                si[SI_REASON] = R_CHATTER
-                sf[SF_STOPT] = t_stop
-                return RET_DIVERGED
-            dense_eval(prob, W, t_stop, yd)
+            nev = s.n_events
+            ws.ev_t[nev] = t_stop
+            ws.ev_k[nev] = 1 if mode else 0
+            s.n_events = nev + 1
+            if nev + 1 > plan.max_events:
+                s.reason = R_CHATTER
+                s.stop_t = t_stop
+                return RET_STOPPED
+            dense_eval(opt, ws, t_stop, yd)
             for i in range(ny):
                 y[i] = yd[i]
-            sf[SF_T] = t_stop
-            si[SI_MODE] = 0 if mode else 1
-            si[SI_PHASE] = PH_NEWSEG
+            s.t = t_stop
+            s.mode = 0 if mode else 1
+            s.phase = PH_NEWSEG
         elif t_new - t_bound >= 0:
-            si[SI_PHASE] = PH_NEWSEG
-        si[SI_DOPX] = 0
+            s.phase = PH_NEWSEG
+        s.dop_extra = 0
+
+
+def counters(ws) -> dict[str, int]:
+    """The run's counts, named as the Python path's stats."""
+    s = ws.state[0]
+    return {
+        "steps": int(s["steps"]),
+        "rhs_evals": int(s["nfev"]),
+        "jac_evals": int(s["njev"]),
+        "lu_decompositions": int(s["nlu"]),
+    }
+
+
+def events(ws) -> list[tuple[float, str]]:
+    """[(time s, "contact onset" / "contact loss")]."""
+    k = int(ws.state[0]["n_events"])
+    return [
+        (float(ws.ev_t[i]), "contact onset" if ws.ev_k[i] == 0 else "contact loss")
+        for i in range(k)
+    ]

@@ -9,17 +9,18 @@ scratch are packed into four arrays rather than a tuple of many.
   kernel (``I_LAWC``, ``I_LAWJ``: how the loop calls any law, see ``_loop.law_at``) and the
   trajectory column offsets (``I_C*``, from scenarios.result.columns).
 * ``F`` float64: scalar parameters (``F_*``; the plane's ``P`` (6,) at ``F_PLANE``), then at
-  the offsets ``I[I_OG]``, ``I[I_OV]``, ``I[I_OSEG]``, ``I[I_OA]``: the gains ``G`` (1 + ng, d,
-  d) row-major, K_vq first and then the law's gains in declaration order (task gains in the
+  the offsets ``I[I_OG]``, ``I[I_OV]``, ``I[I_OSEG]``: the gains ``G`` (1 + ng, d, d)
+  row-major, K_vq first and then the law's gains in declaration order (task gains in the
   top-left m x m, joint gains in the top-left n x n, d = ``I[I_D]`` = max(m, n, 1)); the
   vectors ``V`` (NV, d): x_D, xd_D, w_D; the plane motion segments (nseg, 4): t0 s, s0 m,
-  v0 m/s, a m/s^2 (scenarios.kernels.plane); for the linear test system its matrix A
-  (ny, ny), with V rows b0, b1 (y' = A y + b0 + b1 t) and c (the event gap c . y - s(t)).
+  v0 m/s, a m/s^2 (scenarios.kernels.plane).
 * ``S`` float64 (n + 1, NS): the DeNOC kernels' model-and-scratch array (denoc.kernels.layout).
 * ``R`` float64 (NR, w): the right-hand side's scratch rows (``R_*`` in ``_loop``).
 
-The driver's problem tuple is ``(I, F, S, ENDS, TOUT)``: ENDS the times the integrator restarts
-at (breakpoints, then the duration), TOUT (nout,) the uniform output times.
+A packed scenario is ``(I, F, S, ENDS, TOUT)``: ENDS the times the integrator restarts at
+(breakpoints, then the duration), TOUT (nout,) the uniform output times.  ``_run`` and
+``_robot`` turn it into the context ``(I, F, S, R)`` of the robot's right-hand side and the
+integrators' and the driver's own options (``_common.Options``, ``_driver.Plan``).
 """
 
 from __future__ import annotations
@@ -29,18 +30,12 @@ from ..kernels.law import IW_LEN
 
 __all__ = ["JIT"]
 
-# --- system kinds, methods ---------------------------------------------------------------------
-KIND_ROBOT = 0
-KIND_LINEAR = 1
-
-M_RK45 = 0
-M_RK23 = 1
-M_DOP853 = 2
-M_RADAU = 3
+# --- methods (the integrators' codes) ----------------------------------------------------------
+from ._common import M_DOP853, M_RADAU, M_RK23, M_RK45  # noqa: E402, F401
 
 # --- I ------------------------------------------------------------------------------------------
-I_KIND = 0
-I_N = 1  # robot dof (linear system: 0)
+# 0: unused
+I_N = 1  # robot dof
 I_M = 2  # task dimension
 I_NZ = 3  # controller states
 I_NY = 4  # ODE state size
@@ -56,10 +51,10 @@ I_FIRST = 13  # 1 if F[F_FIRST] is a user first step
 I_NCOL = 14
 I_IDX = 15  # 6: task rows (indices into [roll, pitch, yaw, x, y, z])
 I_D = 21  # gain matrix dimension d
-I_OG = 22  # offsets into F: gains, vectors, segments, linear A
+I_OG = 22  # offsets into F: gains, vectors, segments
 I_OV = 23
 I_OSEG = 24
-I_OA = 25
+# 25: unused
 I_CNT = 26  # right-hand side calls (written by numba)
 I_REC = 27  # 1 while a trajectory sample is recorded (written by numba)
 I_LAWC = 28  # the law kernel's C-wrapper address

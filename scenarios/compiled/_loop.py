@@ -51,7 +51,6 @@ from ._layout import (
     I_D,
     I_IDX,
     I_IW,
-    I_KIND,
     I_LAWC,
     I_LAWJ,
     I_M,
@@ -60,13 +59,10 @@ from ._layout import (
     I_NSEG,
     I_NY,
     I_NZ,
-    I_OA,
     I_OG,
     I_OSEG,
-    I_OV,
     I_REC,
     JIT,
-    KIND_LINEAR,
     NIP,
     ST_NONFINITE_STATE,
     ST_NONFINITE_TAU,
@@ -209,16 +205,6 @@ def rhs(I, F, S, R, t, y, mode, out):
     for i in range(ny):
         if not math.isfinite(y[i]):
             return ST_NONFINITE_STATE
-    if I[I_KIND] == KIND_LINEAR:
-        oa = I[I_OA]
-        ov = I[I_OV]
-        d = I[I_D]
-        for i in range(ny):
-            acc = 0.0
-            for j in range(ny):
-                acc += F[oa + i * ny + j] * y[j]
-            out[i] = acc + F[ov + i] + F[ov + d + i] * t
-        return ST_OK
     if evaluate(I, F, S, R, t, y, mode) != ST_OK:
         return ST_NONFINITE_STATE
     n = I[I_N]
@@ -241,12 +227,6 @@ def rhs(I, F, S, R, t, y, mode, out):
 @njit(**JIT)
 def gap(I, F, S, R, t, y):
     """Penetration d (m) of the end-effector into the plane at (t, y); > 0 in contact."""
-    if I[I_KIND] == KIND_LINEAR:
-        o = I[I_OV] + 2 * I[I_D]
-        acc = 0.0
-        for i in range(I[I_NY]):
-            acc += F[o + i] * y[i]
-        return acc - plane_position(I, F, t)
     n = I[I_N]
     same = True
     for j in range(n):
@@ -265,10 +245,6 @@ def record(I, F, S, R, t, y, mode, row):
     """One trajectory row at (t, y): the columns of scenarios.result.columns, at the offsets
     ``I[I_C*]`` the packing read from it."""
     row[0] = t
-    if I[I_KIND] == KIND_LINEAR:
-        for i in range(I[I_NY]):
-            row[1 + i] = y[i]
-        return ST_OK
     I[I_REC] = 1
     st = evaluate(I, F, S, R, t, y, mode)
     I[I_REC] = 0
