@@ -29,9 +29,12 @@ report: setup
 test: system-deps setup
 	$(BIN)/pytest -q
 
+# ruff, then the import contracts of .importlinter: denoc <- backends <- scenarios <- reports
+# and no import cycle inside any package
 lint: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/lint-imports
 
 bench: setup
 	$(BIN)/denoc-bench bench --json $(OUT)/bench.json

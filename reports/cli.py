@@ -13,14 +13,11 @@ import sys
 from rich.console import Console
 
 from .commands import COMMANDS
+from .errors import UserError
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
 
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
-
-
-class UserError(Exception):
-    """Bad input from the user: printed as one line, exit code 2."""
 
 
 #: commands whose module is not ``<name>_cmd``

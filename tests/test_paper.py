@@ -12,10 +12,10 @@ import functools
 import numpy as np
 import pytest
 
-from backends import available_backends
 from scenarios import load_scenario, run_scenario
+from scenarios.loops import available_labels
 
-BACKENDS = available_backends()
+BACKENDS = available_labels()
 
 
 @functools.cache

@@ -38,7 +38,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _parse_sizes(text: str | None) -> tuple[int, ...]:
     from reports.bench import CHAIN_SIZES
 
-    from ..cli import UserError
+    from ..errors import UserError
 
     if text is None:
         return CHAIN_SIZES
@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     from reports.bench import cases, growth_exponents, ratio, run_in_worker
     from scenarios.loops import BackendError, resolve_backends
 
-    from ..cli import UserError
+    from ..errors import UserError
     from ..io import write_json_atomic
 
     try:

@@ -36,7 +36,7 @@ def _backends(requested: list[str] | None) -> list[str]:
     (:func:`scenarios.loops.resolve_backends`, purpose "dynamics")."""
     from scenarios.loops import BackendError, resolve_backends
 
-    from ..cli import UserError
+    from ..errors import UserError
 
     if not requested:
         names = [b.engine for b in resolve_backends(purpose="dynamics") if b.engine != REFERENCE]
@@ -58,7 +58,7 @@ class _Refused(Exception):
 def _plant(name: str, model):
     from backends import BackendUnavailable, make_plant
 
-    from ..cli import UserError
+    from ..errors import UserError
 
     try:
         return make_plant(name, model)
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     import denoc
     from backends.tolerances import compare, sample_states
 
-    from ..cli import UserError
+    from ..errors import UserError
     from ..io import write_json_atomic
 
     if args.states < 1:

@@ -46,7 +46,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _format(args: argparse.Namespace) -> str:
-    from ..cli import UserError
+    from ..errors import UserError
 
     if args.format:
         return args.format
@@ -63,7 +63,7 @@ def export_text(
     model, fmt: str, *, principal_inertia: bool = False, drop_armature: bool = False
 ) -> str:
     """The file text of ``model`` in format ``fmt`` ("urdf" or "mjcf")."""
-    from ..cli import UserError
+    from ..errors import UserError
 
     if fmt == "urdf":
         from backends.urdf_writer import ArmatureNotRepresentable, to_urdf
@@ -90,7 +90,7 @@ def export_text(
 def run(args: argparse.Namespace) -> int:
     import denoc
 
-    from ..cli import UserError
+    from ..errors import UserError
     from ..io import write_text_atomic
 
     fmt = _format(args)

@@ -226,7 +226,7 @@ def render(plan: Plan, robot_lines: list[str], name: str) -> str:
 
 
 def _locks(items: list[str]) -> dict[str, float]:
-    from ..cli import UserError
+    from ..errors import UserError
 
     out: dict[str, float] = {}
     for item in items:
@@ -247,7 +247,7 @@ def run(args: argparse.Namespace) -> int:
     from denoc.errors import RobotFileError
     from scenarios import load_scenario
 
-    from ..cli import UserError
+    from ..errors import UserError
     from ..io import write_text_atomic
 
     # bad choices first, before a robot is loaded

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
 
-    from ..cli import UserError
+    from ..errors import UserError
     from ..executors import InProcessExecutor
     from ..matrix import (
         REFERENCE,
