@@ -103,14 +103,18 @@ def test_stats_and_backend_fields():
     assert r.stats["rhs_evals"] >= 6 * r.stats["steps"]  # RK45: 6 stages per step at least
 
 
-def test_registry_lists_the_backend():
-    from backends import BACKENDS, available_backends, make_plant
-    from backends.denoc_backend import DenocPlant
+def test_the_label_names_the_denoc_engine_in_the_compiled_loop():
+    from backends import BACKENDS
+    from scenarios.loops import available_labels, parse_label, resolve_backends
 
-    assert "denoc-compiled" in available_backends()
-    assert BACKENDS["denoc-compiled"].plant_of == "denoc"
-    plant = make_plant("denoc-compiled", load_scenario("rp-stiffness").robot_model)
-    assert isinstance(plant, DenocPlant)  # per-call quantities are the denoc kernels'
+    b = parse_label("denoc-compiled")
+    assert (b.engine, b.loop) == ("denoc", "compiled")
+    assert "denoc-compiled" in available_labels()
+    # an engine registry of engines only: the compiled loop is not a plant
+    assert "denoc-compiled" not in BACKENDS
+    assert "denoc-compiled" not in available_labels("dynamics")
+    with pytest.raises(ValueError, match="denoc-compiled"):
+        resolve_backends(["denoc-compiled"], purpose="dynamics")
 
 
 def test_cli_run_writes_the_csv(tmp_path):
