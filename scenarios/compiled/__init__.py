@@ -27,7 +27,12 @@ from ..kernels._jit import KERNELS_DIR  # (scenarios.kernels decorates its own f
 # own; the law kernels are called through an address, not inlined, so they are not in the key
 with keyed_cache(
     "compiled-",
-    [Path(denoc.kernels.__file__).resolve().parent, KERNELS_DIR, Path(__file__).resolve().parent],
+    [
+        Path(denoc.kernels.__file__).resolve().parent,
+        Path(denoc.kernels.__file__).resolve().parent.parent,  # denoc/geometry.py's rpy_into
+        KERNELS_DIR,
+        Path(__file__).resolve().parent,
+    ],
     Path(__file__).resolve().parent,
 ):
     # every module with a numba function, decorated here (keyed cache; the digest globs this

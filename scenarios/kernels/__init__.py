@@ -22,11 +22,17 @@ They are decorated with the numba disk cache keyed on this package's sources
 directory too (:data:`._jit.KERNELS_DIR`).
 """
 
+from pathlib import Path
+
+import denoc
 from denoc.kernels._cache import keyed_cache
 
 from ._jit import JIT, KERNELS_DIR
 
-with keyed_cache("loopkernels-", [KERNELS_DIR], KERNELS_DIR):
+_DENOC_DIR = Path(denoc.__file__).resolve().parent
+
+# keyed on denoc/*.py too: these inline denoc.geometry.rpy_into
+with keyed_cache("loopkernels-", [KERNELS_DIR, _DENOC_DIR], KERNELS_DIR):
     from . import control, law, linalg, plane, task  # noqa: F401
 
 __all__ = ["JIT", "KERNELS_DIR", "control", "law", "linalg", "plane", "task"]

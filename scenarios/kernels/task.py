@@ -13,6 +13,8 @@ import math
 import numpy as np
 from numba import njit
 
+from denoc.geometry import rpy_into
+
 from ._jit import JIT
 from .linalg import svd_jacobi
 
@@ -32,10 +34,9 @@ def wrap_row(row, e):
 
 @njit(**JIT)
 def rpy(T, out):
-    """out[0:3] = [roll, pitch, yaw] (rad) of T[:3, :3] = Rz(yaw) Ry(pitch) Rx(roll)."""
-    out[1] = math.atan2(-T[2, 0], math.hypot(T[0, 0], T[1, 0]))
-    out[0] = math.atan2(T[2, 1], T[2, 2])
-    out[2] = math.atan2(T[1, 0], T[0, 0])
+    """out[0:3] = [roll, pitch, yaw] (rad) of T[:3, :3] = Rz(yaw) Ry(pitch) Rx(roll): the one
+    roll-pitch-yaw of the package (denoc.geometry.rpy_into, reading only T[:3, :3])."""
+    rpy_into(T, out)
 
 
 @njit(**JIT)
