@@ -8,6 +8,8 @@ import math
 from rich.console import Console
 from rich.table import Table
 
+from ._args import add_ee_link
+
 HELP = (
     "compare M, h, g, Jacobian, end-effector pose and forward dynamics of every engine with "
     "DeNOC at random states"
@@ -18,7 +20,7 @@ REFERENCE = "denoc"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", metavar="ROBOT", help="built-in robot name, or a .toml or .urdf file")
-    p.add_argument("--ee-link", metavar="LINK", help="end-effector link of a URDF robot")
+    add_ee_link(p)
     p.add_argument(
         "--backend",
         action="append",

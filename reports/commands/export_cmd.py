@@ -11,6 +11,8 @@ from pathlib import Path
 
 from rich.console import Console
 
+from ._args import add_ee_link
+
 HELP = "export a robot (built-in name, .toml or .urdf) as a URDF or MJCF file"
 
 FORMATS = ("urdf", "mjcf")
@@ -26,12 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="output format (default: from the -o suffix, .urdf -> urdf, .xml/.mjcf -> mjcf)",
     )
     p.add_argument("-o", "--output", required=True, metavar="FILE", help="file to write")
-    p.add_argument(
-        "--ee-link",
-        metavar="LINK",
-        default=None,
-        help="end-effector link of a URDF robot (default: its only leaf link)",
-    )
+    add_ee_link(p)
     p.add_argument(
         "--drop-armature",
         action="store_true",

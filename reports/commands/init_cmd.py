@@ -30,18 +30,15 @@ from scenarios.starter import (
     plan_scenario,
 )
 
+from ._args import add_ee_link
+
 HELP = "write a runnable, commented scenario file for a robot (built-in name, .toml or .urdf)"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", metavar="ROBOT", help="built-in robot name, or a .toml or .urdf file")
     p.add_argument("-o", "--output", required=True, metavar="FILE", help="scenario file to write")
-    p.add_argument(
-        "--ee-link",
-        metavar="LINK",
-        default=None,
-        help="end-effector link of a URDF robot (default: its only leaf link)",
-    )
+    add_ee_link(p)
     p.add_argument(
         "--lock",
         action="append",
