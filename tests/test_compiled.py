@@ -317,3 +317,27 @@ def test_damped_inverse_decides_as_the_svd():
     x, damped = damped_solve(A, b, 1e-4)
     assert damped
     assert np.allclose(x, A.T @ np.linalg.solve(A @ A.T + 1e-8 * np.eye(3), b), rtol=1e-10)
+
+
+@pytest.mark.parametrize("name", ["rp-hybrid", "kuka-admittance"])
+def test_a_library_law_called_directly_equals_the_call_by_address(name):
+    """The loop calls a library law's kernel directly (inlined) and any other law through its
+    addresses (scenarios/compiled/_lawcall.py): forcing the address route on a library law must
+    give the same run, bit for bit (the same kernel, the same arithmetic, no fast-math)."""
+    from scenarios.compiled._lawcall import law_code
+    from scenarios.compiled._layout import I_LAWK
+    from scenarios.compiled._robot import Run
+    from scenarios.compiled._run import pack_scenario
+
+    sc = load_scenario(name, {"duration": 0.05})
+    assert law_code(sc.controller_cls.kernel) >= 0  # a library law: the direct route
+    runs = []
+    for force_address in (False, True):
+        prob, y0, *_ = pack_scenario(sc)
+        if force_address:
+            prob[0][I_LAWK] = -1
+        run = Run(prob, y0)
+        run.run()
+        runs.append(run)
+    assert runs[0].counters() == runs[1].counters()
+    assert np.array_equal(runs[0].samples, runs[1].samples)

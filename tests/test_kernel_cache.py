@@ -25,8 +25,10 @@ def test_compiled_loop_is_keyed_on_the_kernels_too():
     from scenarios.kernels import KERNELS_DIR
 
     here = Path(scenarios.compiled.__file__).resolve().parent
-    # denoc/*.py too: the task-space kernels inline denoc.geometry.rpy_into
-    digest = source_digest([KERNELS, KERNELS.parent, KERNELS_DIR, here])
+    laws = here.parent / "controllers"
+    # denoc/*.py too: the task-space kernels inline denoc.geometry.rpy_into; the library laws
+    # too: the loop calls (inlines) their kernels directly (scenarios/compiled/_lawcall.py)
+    digest = source_digest([KERNELS, KERNELS.parent, KERNELS_DIR, laws, here])
     # the loop's one cached entry (the integrators and the driver compile into it)
     assert f"compiled-{digest}" in Path(_robot.drive_robot._cache._cache_path).parts
 

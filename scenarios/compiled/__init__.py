@@ -23,14 +23,15 @@ from denoc.kernels._cache import keyed_cache
 
 from ..kernels._jit import KERNELS_DIR  # (scenarios.kernels decorates its own first)
 
-# keyed on the sources of every kernel the loop inlines (DeNOC's, scenarios/kernels) and its
-# own; the law kernels are called through an address, not inlined, so they are not in the key
+# keyed on the sources of every kernel the loop inlines (DeNOC's, scenarios/kernels, the
+# library laws of scenarios/controllers: _lawcall calls them directly) and its own
 with keyed_cache(
     "compiled-",
     [
         Path(denoc.kernels.__file__).resolve().parent,
         Path(denoc.kernels.__file__).resolve().parent.parent,  # denoc/geometry.py's rpy_into
         KERNELS_DIR,
+        Path(__file__).resolve().parent.parent / "controllers",
         Path(__file__).resolve().parent,
     ],
     Path(__file__).resolve().parent,
@@ -39,7 +40,7 @@ with keyed_cache(
     # directory, so a new module counts too).  The integrators and the driver (_common, _rk,
     # _radau, _numjac, _dense, _driver) are generic: they compile into _robot.drive_robot, the
     # one cached entry
-    from . import _common, _dense, _driver, _loop, _numjac, _radau, _rk, _robot  # noqa: F401
+    from . import _common, _dense, _driver, _lawcall, _loop, _numjac, _radau, _rk, _robot  # noqa: F401
 
 from ._run import METHOD_MAP, Run, Unsupported, pack_scenario, run_compiled, warm_up
 

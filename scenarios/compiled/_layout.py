@@ -4,9 +4,9 @@ Few, large arrays: every array argument of a numba call is passed as its whole s
 machine words) and the loop's right-hand side is called ~10^4 times, so the problem and the
 scratch are packed into four arrays rather than a tuple of many.
 
-* ``I`` int64 (NIP,): integer parameters (``I_*``), the right-hand-side counter ``I[I_CNT]``,
-  the law kernel's integer scratch ``I[I_IW:I_IW + IW_LEN]``, the two addresses of the law
-  kernel (``I_LAWC``, ``I_LAWJ``: how the loop calls any law, see ``_loop.law_at``) and the
+* ``I`` int64 (NIP,): integer parameters (``I_*``), the law kernel's integer scratch
+  ``I[I_IW:I_IW + IW_LEN]``, the law's library index and the two addresses of its kernel
+  (``I_LAWK``, ``I_LAWC``, ``I_LAWJ``: how the loop calls a law, see ``_lawcall``) and the
   trajectory column offsets (``I_C*``, from scenarios.result.columns).
 * ``F`` float64: scalar parameters (``F_*``; the plane's ``P`` (6,) at ``F_PLANE``), then at
   the offsets ``I[I_OG]``, ``I[I_OV]``, ``I[I_OSEG]``: the gains ``G`` (1 + ng, d, d)
@@ -54,8 +54,8 @@ I_D = 21  # gain matrix dimension d
 I_OG = 22  # offsets into F: gains, vectors, segments
 I_OV = 23
 I_OSEG = 24
-# 25: unused
-I_CNT = 26  # right-hand side calls (written by numba)
+I_LAWK = 25  # the law's library index (_lawcall.law_code), -1: called by its addresses
+# 26: unused
 I_REC = 27  # 1 while a trajectory sample is recorded (written by numba)
 I_LAWC = 28  # the law kernel's C-wrapper address
 I_LAWJ = 29  # the law kernel's numba-ABI address

@@ -7,21 +7,20 @@ Every part of the loop is the kernel the Python path calls too: the task space
 kernel, scenarios/controllers/*.py), the common torque (scenarios/kernels/control.py).  The
 plant is the DeNOC kernels (denoc/kernels), called on the same packed array ``S`` as the
 ``denoc`` backend.  The right-hand side writes into the scratch rows of ``R`` (layout below)
-and allocates nothing.  Arrays travel as ``(I, F, S, R)`` (see ``_layout``).
+and allocates nothing.  Arrays travel as ``(I, F, S, R, G, SEG)`` (see ``_layout``; G and SEG
+are views of F made once per run: numba's reshape costs ~20 ns a call, a tenth of the rest).
 
-The law is called through a first-class function value rebuilt on every call from the two
-addresses in ``I`` (:func:`law_at`): the loop is compiled once for every law, library or
-plug-in, and cached on disk like any other function; no Python object crosses into numba for
-it (numba's conversion of a dispatcher argument costs ~0.1 ms per call).
+The law is called by ``_lawcall.call_law``: a library law's kernel directly (compiled into
+this function), any other law's through its two addresses in ``I``; the loop is compiled once
+for every law, library or plug-in, and cached on disk like any other function; no Python object
+crosses into numba for it (numba's conversion of a dispatcher argument costs ~0.1 ms per call).
 """
 
 from __future__ import annotations
 
 import math
 
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
 
 from denoc.kernels.gravity import gravity_torques
 from denoc.kernels.jacobian import jacobian
@@ -31,7 +30,8 @@ from denoc.kernels.udu import forward_dynamics
 from ..kernels import plane as kplane
 from ..kernels import task as ktask
 from ..kernels.control import common_torque
-from ..kernels.law import LAW_SIG, NX, W_ROWS
+from ..kernels.law import NX, W_ROWS
+from ._lawcall import call_law
 from ._layout import (
     F_PLANE,
     F_SIGMA,
@@ -41,26 +41,21 @@ from ._layout import (
     I_CCT,
     I_CEE,
     I_CF,
-    I_CNT,
     I_CPL,
     I_CQ,
     I_CQD,
     I_CRPY,
     I_CTAU,
     I_CZ,
-    I_D,
     I_IDX,
     I_IW,
     I_LAWC,
     I_LAWJ,
+    I_LAWK,
     I_M,
     I_N,
-    I_NG,
-    I_NSEG,
     I_NY,
     I_NZ,
-    I_OG,
-    I_OSEG,
     I_REC,
     JIT,
     NIP,
@@ -90,51 +85,15 @@ NR = R_LW + W_ROWS
 MIN_WIDTH = 12
 assert R_G - R_X == NX
 
-_FT = types.FunctionType(LAW_SIG)
-
-
-@intrinsic
-def law_at(typingctx, c_addr, jit_addr):
-    """The law kernel as a first-class function (LAW_SIG) from its two addresses (int64): the
-    C wrapper and the numba-ABI entry (numba.experimental.function_type's
-    ``_get_wrapper_address`` / ``_get_jit_address``), which numba calls directly."""
-
-    def codegen(context, builder, sig, args):
-        fn = cgutils.create_struct_proxy(_FT)(context, builder)
-        vp = context.get_value_type(types.voidptr)
-        fn.c_addr = builder.inttoptr(args[0], vp)
-        fn.py_addr = cgutils.get_null_value(vp)
-        fn.jit_addr = builder.inttoptr(args[1], vp)
-        return fn._getvalue()
-
-    return _FT(types.int64, types.int64), codegen
-
-
-@njit(**JIT, inline="always")  # inlined: without reference counting a view cannot be returned
-def _segments(I, F):
-    """The plane motion's segments (nseg, 4), a view of F."""
-    o = I[I_OSEG]
-    k = I[I_NSEG]
-    return F[o : o + 4 * k].reshape((k, 4))
-
-
-@njit(**JIT, inline="always")
-def _gains(I, F):
-    """G (1 + ng, d, d), a view of F: K_vq, then the law's gains."""
-    d = I[I_D]
-    k = I[I_NG] + 1
-    o = I[I_OG]
-    return F[o : o + k * d * d].reshape((k, d, d))
-
 
 @njit(**JIT)
-def plane_position(I, F, t):
+def plane_position(SEG, t):
     """s(t) (m) of the plane (scenarios.kernels.plane.motion)."""
-    return kplane.motion(_segments(I, F), t)[0]
+    return kplane.motion(SEG, t)[0]
 
 
 @njit(**JIT)
-def evaluate(I, F, S, R, t, y, mode):
+def evaluate(I, F, S, R, G, SEG, t, y, mode):
     """Everything at (t, y) in contact mode ``mode`` (ClosedLoop.evaluate), into R.
 
     y = [q (n), qd (n), z (nz)] must be finite.  Returns ST_OK or ST_NONFINITE_STATE.
@@ -165,15 +124,14 @@ def evaluate(I, F, S, R, t, y, mode):
         for j in range(n):
             acc += R[R_J + 3 + k, j] * qd[j]
         R[R_VEL, k] = acc
-    kplane.force(
-        F[F_PLANE : F_PLANE + 6], _segments(I, F), t, T[:3, 3], R[R_VEL, :3], mode, R[R_FC, :6]
-    )
+    kplane.force(F[F_PLANE : F_PLANE + 6], SEG, t, T[:3, 3], R[R_VEL, :3], mode, R[R_FC, :6])
     ktask.sensed(R[R_FC, :6], rows, X[2], X[3])
     ktask.rates(Ja, qd, X[1])
-    G = _gains(I, F)
-    law = law_at(I[I_LAWC], I[I_LAWJ])
     tau = R[R_TAU, :n]
-    flags = law(
+    flags = call_law(
+        I[I_LAWK],
+        I[I_LAWC],
+        I[I_LAWJ],
         t,
         mode,
         y[:n],
@@ -198,14 +156,13 @@ def evaluate(I, F, S, R, t, y, mode):
 
 
 @njit(**JIT)
-def rhs(I, F, S, R, t, y, mode, out):
+def rhs(I, F, S, R, G, SEG, t, y, mode, out):
     """out (ny,) = y' at (t, y) in contact mode ``mode``.  Returns an ST_* status."""
-    I[I_CNT] += 1
     ny = I[I_NY]
     for i in range(ny):
         if not math.isfinite(y[i]):
             return ST_NONFINITE_STATE
-    if evaluate(I, F, S, R, t, y, mode) != ST_OK:
+    if evaluate(I, F, S, R, G, SEG, t, y, mode) != ST_OK:
         return ST_NONFINITE_STATE
     n = I[I_N]
     for j in range(n):
@@ -225,7 +182,7 @@ def rhs(I, F, S, R, t, y, mode, out):
 
 
 @njit(**JIT)
-def gap(I, F, S, R, t, y):
+def gap(I, F, S, R, SEG, t, y):
     """Penetration d (m) of the end-effector into the plane at (t, y); > 0 in contact."""
     n = I[I_N]
     same = True
@@ -237,16 +194,16 @@ def gap(I, F, S, R, t, y):
         ee_pose(S, R[R_T : R_T + 4, :4])
         for j in range(n):
             R[R_QL, j] = y[j]
-    return kplane.gap(F[F_PLANE : F_PLANE + 6], _segments(I, F), t, R[R_T : R_T + 3, 3])
+    return kplane.gap(F[F_PLANE : F_PLANE + 6], SEG, t, R[R_T : R_T + 3, 3])
 
 
 @njit(**JIT)
-def record(I, F, S, R, t, y, mode, row):
+def record(I, F, S, R, G, SEG, t, y, mode, row):
     """One trajectory row at (t, y): the columns of scenarios.result.columns, at the offsets
     ``I[I_C*]`` the packing read from it."""
     row[0] = t
     I[I_REC] = 1
-    st = evaluate(I, F, S, R, t, y, mode)
+    st = evaluate(I, F, S, R, G, SEG, t, y, mode)
     I[I_REC] = 0
     n = I[I_N]
     for j in range(n):
@@ -257,7 +214,7 @@ def record(I, F, S, R, t, y, mode, row):
         row[I[I_CEE] + j] = R[R_FULL, 3 + j]
         row[I[I_CRPY] + j] = R[R_FULL, j]
         row[I[I_CF] + j] = R[R_FC, j]
-    row[I[I_CPL]] = plane_position(I, F, t)
+    row[I[I_CPL]] = plane_position(SEG, t)
     row[I[I_CCT]] = 1.0 if mode else 0.0
     for j in range(I[I_NZ]):
         row[I[I_CZ] + j] = y[2 * n + j]

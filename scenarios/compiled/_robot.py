@@ -2,8 +2,9 @@
 the calls into ``_loop``, ``drive_robot`` (the cached function Python calls), and ``Run``, one
 run of a packed scenario (``_run.pack_scenario``) driven from Python.
 
-The context is ``ctx = (I, F, S, R)``, the packed scenario (``_layout``) and the right-hand
-side's scratch (:func:`scratch`); only ``_loop`` looks inside it.
+The context is ``ctx = (I, F, S, R, G, SEG)``, the packed scenario (``_layout``), the right-hand
+side's scratch (:func:`scratch`) and the gains and plane segments as views of F (:func:`views`);
+only ``_loop`` looks inside it.
 """
 
 from __future__ import annotations
@@ -34,9 +35,13 @@ from ._layout import (
     I_METHOD,
     I_N,
     I_NCOL,
+    I_NG,
     I_NOUT,
+    I_NSEG,
     I_NY,
     I_NZ,
+    I_OG,
+    I_OSEG,
     I_OV,
     I_RHI,
     I_RLO,
@@ -55,17 +60,17 @@ BUDGET = 5000
 # into their callers at numba's IR level: no extra call frame per right-hand side
 @register_jitable(_nrt=False, inline="always")
 def robot_rhs(ctx, t, y, mode, out):
-    return rhs(ctx[0], ctx[1], ctx[2], ctx[3], t, y, mode, out)
+    return rhs(ctx[0], ctx[1], ctx[2], ctx[3], ctx[4], ctx[5], t, y, mode, out)
 
 
 @register_jitable(_nrt=False, inline="always")
 def robot_gap(ctx, t, y):
-    return gap(ctx[0], ctx[1], ctx[2], ctx[3], t, y)
+    return gap(ctx[0], ctx[1], ctx[2], ctx[3], ctx[5], t, y)
 
 
 @register_jitable(_nrt=False, inline="always")
 def robot_record(ctx, t, y, mode, row):
-    return record(ctx[0], ctx[1], ctx[2], ctx[3], t, y, mode, row)
+    return record(ctx[0], ctx[1], ctx[2], ctx[3], ctx[4], ctx[5], t, y, mode, row)
 
 
 @njit(**TOP)
@@ -113,6 +118,18 @@ def scratch(prob: tuple) -> np.ndarray:
     return R
 
 
+def views(prob: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """(G (1 + ng, d, d), SEG (nseg, 4)): the gains and the plane's motion segments, views of F
+    (a write into F, e.g. a sweep's gains, shows in them)."""
+    I, F = prob[0], prob[1]
+    d, k, o = int(I[I_D]), int(I[I_NG]) + 1, int(I[I_OG])
+    G = F[o : o + k * d * d].reshape(k, d, d)
+    ns, os_ = int(I[I_NSEG]), int(I[I_OSEG])
+    SEG = F[os_ : os_ + 4 * ns].reshape(ns, 4)
+    assert G.base is not None and SEG.base is not None  # views, never copies
+    return G, SEG
+
+
 _TABLES: dict[int, tuple] = {}
 
 
@@ -136,7 +153,7 @@ class Run:
         self.robot_name = robot_name  # for the reasons, worded as denoc.Robot's errors
         I = prob[0]
         self.R = scratch(prob)
-        self.ctx = (I, prob[1], prob[2], self.R)
+        self.ctx = (I, prob[1], prob[2], self.R, *views(prob))
         self.opt = solver_options(prob)
         self.plan = run_plan(prob)
         self.ws = workspace(y0, I[I_NOUT], I[I_NCOL], I[I_MAXEV])

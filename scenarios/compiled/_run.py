@@ -10,6 +10,7 @@ import traceback
 import numpy as np
 
 from ..events import EVENT_TOL, SAMPLE_TOL
+from ._lawcall import law_code
 from ._layout import (
     COLUMN_KEYS,
     F_ATOL,
@@ -29,6 +30,7 @@ from ._layout import (
     I_IDX,
     I_LAWC,
     I_LAWJ,
+    I_LAWK,
     I_M,
     I_MAXEV,
     I_METHOD,
@@ -73,19 +75,28 @@ class Unsupported(ValueError):
     """The scenario cannot run compiled (a law without a kernel); the message says why."""
 
 
+#: kernel -> its addresses (looking them up costs ~0.3 ms; a kernel's build never changes)
+_ADDRESSES: dict[int, tuple[object, int, int]] = {}
+
+
 def law_addresses(kernel) -> tuple[int, int]:
     """(C-wrapper address, numba-ABI address) of a law kernel compiled for LAW_SIG (compiled
-    here if it is a lazy numba function); the loop calls it through them (``_loop.law_at``).
-    The caller keeps ``kernel`` alive while the addresses are in use."""
+    here if it is a lazy numba function); the loop calls it through them (``_lawcall.law_at``).
+    The kernel is kept alive here while its addresses may be in use."""
     from numba.core.dispatcher import Dispatcher
     from numba.experimental.function_type import _get_jit_address, _get_wrapper_address
 
     from ..kernels.law import LAW_SIG
 
+    hit = _ADDRESSES.get(id(kernel))
+    if hit is not None and hit[0] is kernel:
+        return hit[1], hit[2]
     if not isinstance(kernel, Dispatcher):
         raise TypeError(f"a law kernel must be a numba function (@law_kernel), got {kernel!r}")
     kernel.get_compile_result(LAW_SIG)  # compiles a lazy @njit for the signature
-    return int(_get_wrapper_address(kernel, LAW_SIG)), int(_get_jit_address(kernel, LAW_SIG))
+    c, j = int(_get_wrapper_address(kernel, LAW_SIG)), int(_get_jit_address(kernel, LAW_SIG))
+    _ADDRESSES[id(kernel)] = (kernel, c, j)
+    return c, j
 
 
 def _law_kernel(sc):
@@ -185,6 +196,7 @@ def pack_scenario(sc) -> tuple[tuple, np.ndarray, list[str], str, list[str]]:
     ip[I_M] = m
     ip[I_NZ] = nz
     ip[I_LAWC], ip[I_LAWJ] = law_addresses(kernel)
+    ip[I_LAWK] = law_code(kernel)
     ip[I_ANG] = 1 if sc.task.angular else 0
     ip[I_IDX : I_IDX + m] = sc.task.idx
     ip[I_MAXEV] = it.max_events

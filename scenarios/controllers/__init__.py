@@ -13,6 +13,7 @@ an importable module.  :func:`register` adds a law under a name for the current 
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 import importlib.util
@@ -47,6 +48,32 @@ def _discover() -> dict[str, type[Controller]]:
             ):
                 found.setdefault(obj.name, obj)
     return dict(sorted(found.items(), key=lambda kv: (kv[1].order, kv[0])))
+
+
+@functools.cache
+def library_kernels() -> tuple[tuple[str, object], ...]:
+    """(module name, kernel) of every law module in this package's own directory (not a
+    directory appended to ``__path__``) that has a kernel, by module name, found once per
+    process: the laws the compiled loop calls directly (scenarios/compiled/_lawcall.py).  Its
+    numba cache is keyed on this directory's sources, so the list and the compiled dispatch
+    always agree."""
+    home = str(Path(__file__).resolve().parent)
+    out = []
+    for info in sorted(pkgutil.iter_modules([home]), key=lambda i: i.name):
+        if info.name in _NOT_LAWS or info.name.startswith("_"):
+            continue
+        mod = importlib.import_module(f"{__name__}.{info.name}")
+        for obj in vars(mod).values():
+            if (
+                isinstance(obj, type)
+                and issubclass(obj, Controller)
+                and obj.__module__ == mod.__name__
+                and obj.name
+                and kernel_of(obj) is not None
+            ):
+                out.append((info.name, kernel_of(obj)))
+                break
+    return tuple(out)
 
 
 def registry() -> dict[str, type[Controller]]:
