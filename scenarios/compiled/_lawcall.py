@@ -20,7 +20,7 @@ branches of the laws on disk.
 
 from __future__ import annotations
 
-from numba import types
+from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic, overload, register_jitable
 
@@ -49,6 +49,12 @@ def law_at(typingctx, c_addr, jit_addr):
     return _FT(types.int64, types.int64), codegen
 
 
+@njit(_nrt=False)
+def _by_address(c_addr, jit_addr, t, contact, q, qd, z, X, Ja, K, rows, sigma_min, W, iw, tau, zdot):  # fmt: skip  # noqa: E501
+    """The indirect call, kept out of the caller's body (its frame stays small)."""
+    return law_at(c_addr, jit_addr)(t, contact, q, qd, z, X, Ja, K, rows, sigma_min, W, iw, tau, zdot)  # fmt: skip  # noqa: E501
+
+
 def call_law(code, c_addr, jit_addr, t, contact, q, qd, z, X, Ja, K, rows, sigma_min, W, iw, tau, zdot):  # fmt: skip  # noqa: E501
     """The law kernel's flags and outputs (module docstring); numba only."""
     raise NotImplementedError("call_law runs inside numba only")
@@ -72,10 +78,10 @@ def _call_law(code, c_addr, jit_addr, t, contact, q, qd, z, X, Ja, K, rows, sigm
     lines = [f"def impl(code, c_addr, jit_addr, {_ARGS}):"]
     for i in range(len(kernels)):
         lines += [f"    if code == {i}:", f"        return K{i}({_ARGS})"]
-    lines.append(f"    return law_at(c_addr, jit_addr)({_ARGS})")
+    lines.append(f"    return _by_address(c_addr, jit_addr, {_ARGS})")
     # the kernels' Python functions, compiled into the loop: a cached kernel's build is object
     # code, which LLVM can call but not inline
     scope = {f"K{i}": register_jitable(_nrt=False)(k.py_func) for i, k in enumerate(kernels)}
-    scope["law_at"] = law_at
+    scope["_by_address"] = _by_address
     exec("\n".join(lines), scope)  # noqa: S102  (source built above from the library's list)
     return scope["impl"]

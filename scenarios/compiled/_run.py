@@ -166,12 +166,30 @@ def _times(duration: float, dt_out: float, breakpoints) -> tuple[np.ndarray, np.
     return ends, np.arange(n_out) * dt_out
 
 
+#: id(model) -> (weak reference to the model, its packed S): denoc's pack() costs ~0.2 ms, a
+#: few percent of a short run, and a model (a frozen dataclass) does not change
+_PACKED: dict[int, tuple] = {}
+
+
+def _packed_model(model) -> np.ndarray:
+    import weakref
+
+    from denoc.kernels.layout import pack
+
+    hit = _PACKED.get(id(model))
+    if hit is not None and hit[0]() is model:
+        return hit[1]
+    S = np.ascontiguousarray(pack(model))
+    S.flags.writeable = False  # the template; runs get copies
+    key = id(model)
+    _PACKED[key] = (weakref.ref(model, lambda _r: _PACKED.pop(key, None)), S)
+    return S
+
+
 def pack_scenario(sc) -> tuple[tuple, np.ndarray, list[str], str, list[str]]:
     """(problem (I, F, S, ENDS, TOUT), y0, state column names, method run, warnings).
 
     The law kernel's addresses go into I; keep ``sc.controller_cls`` alive while it runs."""
-    from denoc.kernels.layout import pack
-
     from ..result import columns
 
     kernel = _law_kernel(sc)
@@ -224,7 +242,7 @@ def pack_scenario(sc) -> tuple[tuple, np.ndarray, list[str], str, list[str]]:
     ip[I_NOUT] = len(tout)
     _column_offsets(ip, columns(n, states), n, states)
     I, F = _assemble(ip, fp, G, V, segs)
-    S = np.ascontiguousarray(pack(model))
+    S = _packed_model(model).copy()  # the kernels write their scratch into S: a copy per run
     y0 = np.concatenate([sc.q0, sc.qd0, z0]).astype(float)
     return (I, F, S, ends, tout), y0, states, method_name, warns
 
