@@ -32,21 +32,32 @@ USER_PACKAGE = "denoc_bench_user"
 _NOT_LAWS = {"base", "kernel"}
 
 
-def _discover() -> dict[str, type[Controller]]:
-    """name -> class of every law module on ``__path__``, in ``order`` then name."""
-    found: dict[str, type[Controller]] = {}
-    for info in pkgutil.iter_modules(__path__):
+def _law_modules(paths) -> list[tuple[str, list[type[Controller]]]]:
+    """(module name, the laws it defines) of every law module on ``paths``, path by path, each
+    by module name (pkgutil's order: a library law comes before a same-named one further on)."""
+    out = []
+    for info in pkgutil.iter_modules(paths):
         if info.name in _NOT_LAWS or info.name.startswith("_"):
             continue
         mod = importlib.import_module(f"{__name__}.{info.name}")
-        for obj in vars(mod).values():
-            if (
-                isinstance(obj, type)
-                and issubclass(obj, Controller)
-                and obj.__module__ == mod.__name__
-                and obj.name
-            ):
-                found.setdefault(obj.name, obj)
+        laws = [
+            obj
+            for obj in vars(mod).values()
+            if isinstance(obj, type)
+            and issubclass(obj, Controller)
+            and obj.__module__ == mod.__name__
+            and obj.name
+        ]
+        out.append((info.name, laws))
+    return out
+
+
+def _discover() -> dict[str, type[Controller]]:
+    """name -> class of every law module on ``__path__``, in ``order`` then name."""
+    found: dict[str, type[Controller]] = {}
+    for _, laws in _law_modules(__path__):
+        for cls in laws:
+            found.setdefault(cls.name, cls)
     return dict(sorted(found.items(), key=lambda kv: (kv[1].order, kv[0])))
 
 
@@ -57,22 +68,11 @@ def library_kernels() -> tuple[tuple[str, object], ...]:
     process: the laws the compiled loop calls directly (scenarios/compiled/_lawcall.py).  Its
     numba cache is keyed on this directory's sources, so the list and the compiled dispatch
     always agree."""
-    home = str(Path(__file__).resolve().parent)
     out = []
-    for info in sorted(pkgutil.iter_modules([home]), key=lambda i: i.name):
-        if info.name in _NOT_LAWS or info.name.startswith("_"):
-            continue
-        mod = importlib.import_module(f"{__name__}.{info.name}")
-        for obj in vars(mod).values():
-            if (
-                isinstance(obj, type)
-                and issubclass(obj, Controller)
-                and obj.__module__ == mod.__name__
-                and obj.name
-                and kernel_of(obj) is not None
-            ):
-                out.append((info.name, kernel_of(obj)))
-                break
+    for name, laws in _law_modules([str(Path(__file__).resolve().parent)]):
+        kernels = [kernel_of(cls) for cls in laws if kernel_of(cls) is not None]
+        if kernels:
+            out.append((name, kernels[0]))
     return tuple(out)
 
 
