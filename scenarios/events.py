@@ -36,6 +36,15 @@ def segment_ends(breakpoints, duration: float) -> list[float]:
     return [b for b in breakpoints if 0.0 < b < duration] + [duration]
 
 
+def sample_times(rate_hz: float, duration: float) -> np.ndarray:
+    """The sample instants k / rate_hz (s) in [0, duration) of a sampled controller; empty for
+    a continuous one (rate_hz 0).  Each is computed from k, not accumulated."""
+    if rate_hz <= 0.0:
+        return np.zeros(0)
+    n = int(math.ceil(duration * rate_hz - 1e-9))
+    return np.arange(n) / rate_hz
+
+
 def output_times(duration: float, dt_out: float) -> np.ndarray:
     """The uniform sample times (s): 0, dt_out, ... up to the duration."""
     n_out = int(math.floor(duration / dt_out + 1e-9)) + 1

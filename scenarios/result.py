@@ -92,3 +92,27 @@ def build_result(
         warnings=warnings,
         events=events,
     )
+
+
+def skipped_result(sc, backend: str, reason: str, method: str) -> RunResult:
+    """The RunResult of a run a loop cannot do (status "skipped", no samples, zero timing)."""
+    import pandas as pd
+
+    try:
+        states = sc.make_controller().states()
+    except Exception:  # a law that cannot even be built: the other loops report it
+        states = []
+    traj = pd.DataFrame(
+        np.zeros((0, len(columns(sc.robot_model.dof, states)))),
+        columns=columns(sc.robot_model.dof, states),
+    )
+    timing = {
+        "cpu_s": 0.0,
+        "wall_s": 0.0,
+        "steps": 0,
+        "rhs_evals": 0,
+        "jac_evals": 0,
+        "lu_decompositions": 0,
+        "plant_s": math.nan,
+    }
+    return build_result(sc, backend, "", "skipped", reason, traj, [], [], timing, method)

@@ -21,6 +21,7 @@ from ._parse import Table, gain_matrix
 from .controllers import Controller, ControlSetup, load_controller
 from .environment import Plane, constant_acceleration, constant_velocity, piecewise
 from .errors import ScenarioError
+from .native_table import Control, Native, parse_control, parse_native
 from .robot_table import load_robot_spec
 from .task import TASK_NAMES, TaskSpace
 
@@ -78,6 +79,10 @@ class Scenario:
     ee_link: str | None = None
     #: URDF joints off the chain locked by the scenario, {name: value} (rad or m)
     locked_joints: dict[str, float] = field(default_factory=dict)
+    #: the controller's sample rate (``[control]``; rate_hz 0: continuous)
+    control: Control = field(default_factory=Control)
+    #: each engine's settings in the native loop (``[native]``, docs/native.md)
+    native: Native = field(default_factory=Native)
 
     def make_controller(self) -> Controller:
         return self.controller_cls(self.gains, self.setup)
@@ -278,6 +283,8 @@ def parse_scenario(data: dict, src: str, base_dir: Path | None = None) -> Scenar
     if dt_out > duration:
         raise ot.error("dt", f"must not exceed the duration {duration} s, got {dt_out}")
     ot.check_unknown()
+    control = parse_control(top)
+    native = parse_native(top, control, dt_out)
 
     pt = top.table("paper", required=False)
     paper = {}
@@ -326,4 +333,6 @@ def parse_scenario(data: dict, src: str, base_dir: Path | None = None) -> Scenar
         robot_file=robot_spec.file,
         ee_link=robot_spec.ee_link,
         locked_joints=dict(robot_spec.locked_joints),
+        control=control,
+        native=native,
     )

@@ -7,6 +7,12 @@ Radau, BDF, LSODA) stepped by :func:`scenarios.events.drive`, so that every engi
 integrator.  Contact onset and loss are located as events and the integration restarts there
 with the new contact mode, as Simulink's zero-crossing detection does; hybrid control switches
 its selection matrix with the contact mode.
+
+A sampled controller (``[control] rate_hz`` > 0, scenarios/native_table.py) is a sample event
+at each instant k / rate_hz: the integration restarts there (segment by segment, as at a
+breakpoint), the law is evaluated once at the new state, and its torque tau_law + g_hat(q_k)
+and state rates are held over the period (zero-order hold); K_vq qd stays continuous.  A
+contact event inside a period restarts the solver without a new sample.
 """
 
 from __future__ import annotations
@@ -17,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..controllers import ControlInput
-from ..events import Stop, drive, new_progress
+from ..events import SAMPLE_TOL, Stop, drive, new_progress, sample_times
 from ..result import RunResult, build_result, columns, flag_warnings
 
 
@@ -36,6 +42,16 @@ class ClosedLoop:
         self.flags: dict[str, float] = {}
         self._t_wall0 = time.perf_counter()
         self._wall_limit = wall_limit_s
+        #: the held (tau_law + g_hat (n,), state rates (nz,)) of a sampled controller; None:
+        #: continuous (or before the first sample)
+        self.held: tuple[np.ndarray, np.ndarray] | None = None
+
+    def sample(self, t: float, y: np.ndarray, mode: bool) -> None:
+        """Evaluate the law at (t, y) and hold its torque (less the continuous K_vq qd) and
+        state rates until the next sample."""
+        self.held = None
+        e = self.evaluate(t, y, mode)
+        self.held = (e["tau"] + self.ctrl.Kvq @ e["qd"], e["zdot"].copy())
 
     def evaluate(self, t: float, y: np.ndarray, mode: bool):
         """All quantities at (t, y) in contact mode ``mode``: a dict (docs in run_scenario)."""
@@ -57,7 +73,10 @@ class ClosedLoop:
         w_E = np.concatenate([np.zeros(3), f])
         w_s, w_s_dot = task.sensed(fc)
         u = ControlInput(t, q, qd, x, Ja @ qd, Ja, w_s, w_s_dot, mode, z)
-        tau, zdot = self.ctrl.torque(u, g)
+        if self.held is None:
+            tau, zdot = self.ctrl.torque(u, g)
+        else:  # sampled: the held torque, the joint damping continuous
+            tau, zdot = self.held[0] - self.ctrl.Kvq @ qd, self.held[1]
         if rpy_sing:
             u.flags.add("rpy_singular")
         for fl in u.flags:
@@ -151,8 +170,15 @@ def run_shared(
                 )
             )
 
+        t_samples = sample_times(sc.control.rate_hz, sc.duration)
+        next_sample = [0]
+
         def new_solver(t: float, y: np.ndarray, t_bound: float, mode: bool):
             loop.mode = mode
+            k = next_sample[0]
+            if k < len(t_samples) and t >= t_samples[k] - SAMPLE_TOL:  # a sample instant
+                loop.sample(t, y, mode)
+                next_sample[0] = k + 1
             kw: dict[str, Any] = {"rtol": it.rtol, "atol": it.atol, "max_step": it.max_step}
             if it.first_step is not None:
                 kw["first_step"] = min(it.first_step, t_bound - t)
@@ -167,7 +193,7 @@ def run_shared(
             plant.dof,
             sc.duration,
             sc.dt_out,
-            sc.plane.motion.breakpoints(),
+            sorted([*sc.plane.motion.breakpoints(), *t_samples[1:]]),
             it.max_events,
             it.max_joint_rate,
             progress,
