@@ -151,8 +151,12 @@ class PybulletPlant(Plant):
             raise
 
     # -- set-up --------------------------------------------------------------------------------
+    def _urdf_text(self) -> str:
+        """The URDF loaded (a subclass may add to it: the native loop's contact sphere)."""
+        return to_urdf(self.model, ee=True, principal_inertia=True)
+
     def _load(self) -> int:
-        text = to_urdf(self.model, ee=True, principal_inertia=True)
+        text = self._urdf_text()
         fd, path = tempfile.mkstemp(prefix="denoc_pybullet_", suffix=".urdf")
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as fh:

@@ -35,13 +35,15 @@ def test_labels_are_engine_for_shared_and_engine_loop_otherwise():
     assert labels["denoc-compiled"] == Backend("denoc-compiled", "denoc", "compiled")
     assert "pinocchio-compiled" not in labels  # the compiled loop runs on denoc only
     assert engine_loops()["denoc"] == ["shared", "compiled"]
-    assert engine_loops()["mujoco"] == ["shared"]
+    assert engine_loops()["mujoco"] == ["shared", "native"]  # each engine steps itself too
+    assert labels["pybullet-native"] == Backend("pybullet-native", "pybullet", "native")
     assert parse_label("nope") is None
 
 
 def test_resolve_for_runs_and_for_dynamics():
     run = [b.label for b in resolve_backends(purpose="run")]
-    assert set(run) == set(available_engines()) | {"denoc-compiled"}
+    native = {f"{e}-native" for e in ("mujoco", "pybullet") if e in available_engines()}
+    assert set(run) == set(available_engines()) | {"denoc-compiled"} | native
     dyn = [b.label for b in resolve_backends(purpose="dynamics")]
     assert dyn == available_engines()
     assert resolve_backends(["denoc-compiled", "denoc", "denoc-compiled"]) == [
@@ -104,7 +106,7 @@ def test_list_shows_the_loops_of_each_engine(tmp_path):
     assert res.returncode == 0, res.stderr
     by = {b["name"]: b for b in json.loads(out.read_text())["backends"]}
     assert by["denoc"]["labels"] == ["denoc", "denoc-compiled"]
-    assert by["pybullet"]["loops"] == ["shared"]
+    assert by["pybullet"]["loops"] == ["shared", "native"]
     assert "compiled" in res.stdout and "shared" in res.stdout
 
 

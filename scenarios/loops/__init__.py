@@ -6,7 +6,9 @@ Engines (``backends``: denoc, pinocchio, mujoco, pybullet, plug-ins) and loops a
 * ``shared``: scipy's ODE solvers with located contact events, on any engine's plant
   (:func:`scenarios.loops.shared.run_shared`);
 * ``compiled``: the whole closed loop in numba, on the denoc kernels
-  (:func:`scenarios.compiled.run_compiled`, docs/compiled.md).
+  (:func:`scenarios.compiled.run_compiled`, docs/compiled.md);
+* ``native``: the engine steps itself with its own integrator and contact, the controller
+  sampled (:func:`scenarios.loops.native.run_native`, docs/native.md).
 
 A *backend label* names one (engine, loop) pair: the engine's name for the shared loop
 (``pinocchio``) and ``ENGINE-LOOP`` otherwise (``denoc-compiled``).  :data:`LOOPS` is data: a new
@@ -78,6 +80,12 @@ LOOPS: dict[str, LoopSpec] = {
             warm_up_message="compiling the {labels} loop (numba; cached after the first time)",
             per_call_dynamics=False,
             speedup_reference=True,
+        ),
+        LoopSpec(
+            "native",
+            "the engine's own time stepping and contact, the controller sampled (docs/native.md)",
+            "scenarios.loops.native:run_native",
+            engines=("mujoco", "pybullet"),
         ),
     )
 }

@@ -46,15 +46,20 @@ class ClosedLoop:
         #: continuous (or before the first sample)
         self.held: tuple[np.ndarray, np.ndarray] | None = None
 
-    def sample(self, t: float, y: np.ndarray, mode: bool) -> None:
+    def sample(self, t: float, y: np.ndarray, mode: bool, fc: np.ndarray | None = None):
         """Evaluate the law at (t, y) and hold its torque (less the continuous K_vq qd) and
-        state rates until the next sample."""
+        state rates until the next sample; returns :meth:`evaluate`'s dict."""
         self.held = None
-        e = self.evaluate(t, y, mode)
+        e = self.evaluate(t, y, mode, fc)
         self.held = (e["tau"] + self.ctrl.Kvq @ e["qd"], e["zdot"].copy())
+        return e
 
-    def evaluate(self, t: float, y: np.ndarray, mode: bool):
-        """All quantities at (t, y) in contact mode ``mode``: a dict (docs in run_scenario)."""
+    def evaluate(self, t: float, y: np.ndarray, mode: bool, fc: np.ndarray | None = None):
+        """All quantities at (t, y) in contact mode ``mode``: a dict (docs in run_scenario).
+
+        ``fc`` (6,): the contact force on the end-effector and its rate, [f (N); df/dt (N/s)],
+        where the caller senses it itself (the native loop's engine contact); None: the
+        bench's plane of eq 18 at the plant's end-effector state."""
         n, p = self.n, self.plant
         # scipy's finite-difference Jacobians pass strided columns; engines want contiguous
         y = np.ascontiguousarray(y, dtype=float)
@@ -68,7 +73,8 @@ class ClosedLoop:
         x, full = task.pose(T)
         Ja, rpy_sing = task.jacobian(J, full[:3])
         v = J[3:] @ qd
-        fc = self.sc.plane.contact_force(t, T[:3, 3], v, mode)  # [f; spring rate]
+        if fc is None:
+            fc = self.sc.plane.contact_force(t, T[:3, 3], v, mode)  # [f; spring rate]
         f = fc[:3]
         w_E = np.concatenate([np.zeros(3), f])
         w_s, w_s_dot = task.sensed(fc)

@@ -1,0 +1,215 @@
+"""The native loop's driver: the engine steps, the controller samples, the outputs are read.
+
+Per engine step i, t_i = i dt (dt from ``[native.ENGINE]``):
+
+1. the engine brings its quantities to the current state (``observe``);
+2. q, qd, T, J, g and the contact force are read from it: ``engine`` contact, the engine's own
+   contact force (its rate for the hybrid law's derivative term: the backward difference of
+   the sensed force over the sample period, as a digital controller forms it); ``bench``
+   contact, the plane of eq 18 at the engine's end-effector point and velocity, in contact
+   while the penetration is positive (no event location: onset and loss at the step);
+3. at each sample instant (every round(1 / (rate_hz dt)) steps; every step for a continuous
+   scenario) the closed loop of the shared loop evaluates the law there
+   (:meth:`scenarios.loops.shared.ClosedLoop.sample`) and holds tau_law + g_hat; K_vq qd is
+   the engine's own joint damping (continuous, as on the shared loop's sampled controller);
+4. an output sample is recorded where t_i is the nearest step to an output time;
+5. the engine advances one step with the held torque (bench: and the force at the
+   end-effector point).
+
+A non-finite state, a runaway joint rate or the engine's own failure warning ends the run as
+``diverged`` with the time and the warning; nothing is retried.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ...events import Stop
+from ...result import RunResult, build_result, columns, flag_warnings
+from ..shared import ClosedLoop
+
+#: engine -> "module:class" of its simulation wrapper
+ENGINES = {
+    "mujoco": "scenarios.loops.native.mujoco_sim:MujocoSim",
+    "pybullet": "scenarios.loops.native.pybullet_sim:PybulletSim",
+}
+
+
+def _sim_class(engine: str):
+    import importlib
+
+    module, _, cls = ENGINES[engine].partition(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+def joint_damping(sc) -> np.ndarray:
+    """The diagonal of K_vq (n,), realised as the engine's joint damping; a non-diagonal K_vq
+    cannot be (ValueError)."""
+    K = np.asarray(sc.gains["K_vq"], dtype=float)
+    if np.any(K != np.diag(np.diag(K))):
+        raise ValueError(
+            "the native loop realises K_vq as the engine's joint damping, which is diagonal; "
+            "this scenario's K_vq has off-diagonal entries"
+        )
+    return np.diag(K).copy()
+
+
+def run_native(
+    scenario, engine: str, label: str, *, wall_limit_s: float | None = None
+) -> RunResult:
+    """Simulate ``scenario`` with ``engine`` stepping itself; never raises for engine errors
+    or divergence.  Stats as the shared loop's (``steps``: engine steps; ``rhs_evals``: law
+    samples; ``plant_s``: s inside engine calls), plus ``max_penetration`` (m, the largest
+    penetration of the end-effector point into the bench plane over the steps, 0 if none)."""
+    import pandas as pd
+
+    sc = scenario
+    settings = sc.native.of(engine)
+    wall_limit = wall_limit_s if wall_limit_s is not None else sc.integrator.wall_limit_s
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    status, reason, tb = "ok", "", ""
+    rows: list[np.ndarray] = []
+    events: list[tuple[float, str]] = []
+    loop = None
+    engine_version = ""
+    n = sc.robot_model.dof
+    t = 0.0
+    steps = samples = 0
+    max_pen = 0.0
+    engine_s = 0.0
+    try:
+        sim = _sim_class(engine)(sc, settings, joint_damping(sc))
+        engine_version = str(sim.engine_version)
+        loop = ClosedLoop(sc, sim, wall_limit)
+        dt = settings.dt
+        nsteps = int(round(sc.duration / dt))
+        per_sample = max(1, int(round(sc.control.period / dt))) if sc.control.sampled else 1
+        t_sample = per_sample * dt
+        out_every = sc.dt_out / dt
+        n_out = int(math.floor(sc.duration / sc.dt_out + 1e-9)) + 1
+        k_out = 0
+        engine_contact = settings.contact == "engine"
+        plane = sc.plane
+        mode = False
+        z = loop.ctrl.initial_state()
+        f_prev = np.zeros(3)
+        f_rate = np.zeros(3)
+        tau_rec = None
+        sim.set_state(np.array(sc.q0, dtype=float), np.array(sc.qd0, dtype=float))
+        for i in range(nsteps + 1):
+            t = i * dt
+            t0 = time.perf_counter()
+            sim.observe(t)
+            q, qd = sim.state()
+            T, J = sim.ee_pose(), sim.jacobian()
+            engine_s += time.perf_counter() - t0
+            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+                raise Stop("diverged", f"non-finite state at t = {t:.6g} s")
+            rate = float(np.max(np.abs(qd))) if n else 0.0
+            if rate > sc.integrator.max_joint_rate:
+                raise Stop(
+                    "diverged",
+                    f"runaway: joint rate {rate:.3g} > {sc.integrator.max_joint_rate:g} "
+                    f"at t = {t:.6g} s",
+                )
+            p, v = T[:3, 3], J[3:] @ qd
+            pen = plane.penetration(t, p)
+            max_pen = max(max_pen, pen)
+            if engine_contact:
+                f, now = sim.contact_force()
+            else:
+                now = pen > 0.0
+            if now != mode:
+                events.append((t, "contact onset" if now else "contact loss"))
+                if len(events) > sc.integrator.max_events:
+                    raise Stop(
+                        "diverged",
+                        f"more than {sc.integrator.max_events} contact events (chattering) "
+                        f"by t = {t:.6g} s",
+                    )
+                mode = now
+            sampling = i % per_sample == 0
+            recording = k_out < n_out and abs(i - k_out * out_every) < 0.5 + 1e-9
+            fc = None  # bench: the plane of eq 18 at the engine's state, inside the loop
+            if engine_contact:
+                if sampling:  # the sensed rate: backward difference over the period
+                    f_rate = (f - f_prev) / t_sample
+                    f_prev = f.copy()
+                fc = np.concatenate([f, f_rate])
+            y = np.concatenate([q, qd, z])
+            e = None
+            if sampling:
+                e = loop.sample(t, y, mode, fc)
+                samples += 1
+            elif recording:
+                e = loop.evaluate(t, y, mode, fc)
+            if tau_rec is None:
+                tau_rec = e["tau"]
+            if recording:
+                rows.append(
+                    np.concatenate(
+                        [
+                            [t],
+                            q,
+                            qd,
+                            tau_rec,
+                            e["full"][3:],
+                            e["full"][:3],
+                            e["f"],
+                            [plane.motion.position(t), 1.0 if mode else 0.0],
+                            z,
+                        ]
+                    )
+                )
+                k_out += 1
+            if i == nsteps:
+                break
+            if time.perf_counter() - wall0 > wall_limit:
+                raise Stop("error", f"wall-clock limit {wall_limit:g} s exceeded at t = {t:.6g} s")
+            held, zdot = loop.held
+            t0 = time.perf_counter()
+            f_ext = None
+            if not engine_contact:
+                f_ext = e["f"] if e is not None else plane.contact_force(t, p, v, mode)[:3]
+            warn = sim.step(t, held, f_ext)
+            engine_s += time.perf_counter() - t0
+            steps += 1
+            if warn:
+                raise Stop("diverged", f"{warn}; the step from t = {t:.6g} s failed")
+            z = z + dt * zdot
+            tau_rec = held - loop.ctrl.Kvq @ qd  # the left limit at the next step
+    except Stop as stop:
+        status, reason = stop.status, stop.reason
+    except Exception as exc:  # an engine error must not escape: it is recorded
+        import traceback
+
+        from ...controllers import LawError
+
+        status, reason = "error", f"{type(exc).__name__}: {exc} (at t = {t:.6g} s)"
+        if isinstance(exc, LawError):
+            reason = str(exc)
+        tb = traceback.format_exc()
+    cpu_s, wall_s = time.process_time() - cpu0, time.perf_counter() - wall0
+    states = loop.ctrl.states() if loop is not None else []
+    cols = columns(n, states)
+    traj = pd.DataFrame(np.array(rows) if rows else np.zeros((0, len(cols))), columns=cols)
+    warnings = flag_warnings(loop.flags, sc.setup.sigma_min) if loop is not None else []
+    timing = {
+        "cpu_s": cpu_s,
+        "wall_s": wall_s,
+        "steps": steps,
+        "rhs_evals": samples,
+        "jac_evals": 0,
+        "lu_decompositions": 0,
+        "plant_s": engine_s,
+    }
+    method = f"{engine} {settings.integrator}, dt {settings.dt:g} s, contact {settings.contact}"
+    res = build_result(
+        sc, label, engine_version, status, reason, traj, events, warnings, timing, method
+    )
+    res.stats["max_penetration"] = max_pen
+    res.traceback = tb
+    return res

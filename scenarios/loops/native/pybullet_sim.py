@@ -1,0 +1,167 @@
+"""PyBullet stepping itself: ``stepSimulation`` with its time step and sub-steps.
+
+The robot is the ``pybullet`` plant's (:class:`backends.pybullet_backend.PybulletPlant`: the
+generated URDF, every PyBullet default that changes the equation of motion switched off,
+velocity motors disabled), in its own DIRECT client, with:
+
+* ``setTimeStep(dt)`` and ``numSubSteps`` from ``[native.pybullet]``; torque control
+  (``TORQUE_CONTROL``, given again at every step: a command lasts one step);
+* joint damping = the robot file's + the diagonal of K_vq, as ``changeDynamics(jointDamping)``,
+  which Bullet applies explicitly (-c qd before each step): there is no implicit joint damping
+  in PyBullet, so the KUKA scenarios' K_vq diverges (recorded as such);
+* contact ``bench``: ``applyExternalForce`` of eq 18's force at the end-effector point
+  (world frame), each step;
+* contact ``engine``: a collision sphere of radius :data:`SPHERE_RADIUS` on the end-effector
+  link and a static plane body (``GEOM_PLANE``), its surface at s(t) + r, teleported each step
+  (``resetBasePositionAndOrientation``: PyBullet has no kinematic body velocity, so the
+  contact's damping sees the end-effector's velocity alone); ``contactStiffness`` = K_E and
+  ``contactDamping`` = c_E on the sphere (Bullet turns them into the contact's ERP and CFM:
+  a spring-damper solved implicitly), frictionless; the sensed force is ``getContactPoints``'
+  normalForce along contactNormalOnB.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from backends.pybullet_backend import PybulletPlant, p
+
+#: radius (m) of the contact sphere on the end-effector link (engine contact)
+SPHERE_RADIUS = 1e-3
+
+
+class _Robot(PybulletPlant):
+    """The pybullet plant, its end-effector link given a collision sphere when asked."""
+
+    def __init__(self, model, sphere: bool) -> None:
+        self._sphere = sphere
+        super().__init__(model)
+
+    def _urdf_text(self) -> str:
+        text = super()._urdf_text()
+        if not self._sphere:
+            return text
+        # the last link is the end-effector's; a collision sphere at its origin
+        head, sep, tail = text.rpartition("    </inertial>\n  </link>")
+        coll = (
+            "    </inertial>\n    <collision><geometry>"
+            f'<sphere radius="{SPHERE_RADIUS!r}"/></geometry></collision>\n  </link>'
+        )
+        return head + coll + tail if sep else text
+
+
+class PybulletSim:
+    """The robot in PyBullet for the native loop (methods as :class:`MujocoSim`'s)."""
+
+    def __init__(self, sc, settings, damping: np.ndarray) -> None:
+        model = sc.robot_model
+        self.dof = model.dof
+        self.plane = sc.plane
+        self.engine_contact = settings.contact == "engine"
+        self.robot = _Robot(model, self.engine_contact)
+        self.engine_version = self.robot.engine_version
+        c, b = self.robot.client, self.robot.body
+        self.c, self.b, self.ee = c, b, self.robot.ee_index
+        self._joints = list(range(self.dof))
+        self._zeros = [0.0] * self.dof
+        p.setTimeStep(settings.dt, physicsClientId=c)
+        p.setPhysicsEngineParameter(numSubSteps=settings.substeps, physicsClientId=c)
+        for i, cv in enumerate(damping):
+            p.changeDynamics(
+                b, i, jointDamping=float(model.joints[i].damping) + float(cv), physicsClientId=c
+            )
+        if self.engine_contact:
+            shape = p.createCollisionShape(
+                p.GEOM_PLANE,
+                planeNormal=[float(x) for x in -self.plane.normal],
+                physicsClientId=c,
+            )
+            self.plane_body = p.createMultiBody(0.0, shape, physicsClientId=c)
+            for body, link in ((b, self.ee), (self.plane_body, -1)):
+                p.changeDynamics(
+                    body,
+                    link,
+                    contactStiffness=float(self.plane.stiffness),
+                    contactDamping=float(self.plane.damping),
+                    lateralFriction=0.0,
+                    spinningFriction=0.0,
+                    rollingFriction=0.0,
+                    restitution=0.0,
+                    physicsClientId=c,
+                )
+            self.move_plane(0.0)
+        self._q = np.zeros(self.dof)
+        self._qd = np.zeros(self.dof)
+
+    def set_state(self, q, qd) -> None:
+        for i in self._joints:
+            p.resetJointState(self.b, i, float(q[i]), float(qd[i]), physicsClientId=self.c)
+
+    def move_plane(self, t: float) -> None:
+        s = self.plane.motion.position(t)
+        pos = [float(x) for x in (s + SPHERE_RADIUS) * self.plane.normal]
+        p.resetBasePositionAndOrientation(
+            self.plane_body, pos, [0, 0, 0, 1], physicsClientId=self.c
+        )
+
+    def observe(self, t: float) -> None:
+        st = p.getJointStates(self.b, self._joints, physicsClientId=self.c)
+        self._q = np.array([s[0] for s in st], dtype=float)
+        self._qd = np.array([s[1] for s in st], dtype=float)
+        ls = p.getLinkState(self.b, self.ee, computeForwardKinematics=True, physicsClientId=self.c)
+        T = np.eye(4)
+        T[:3, :3] = np.reshape(p.getMatrixFromQuaternion(ls[1]), (3, 3))
+        T[:3, 3] = ls[0]
+        self._T = T
+        ql = self._q.tolist()
+        lin, ang = p.calculateJacobian(
+            self.b, self.ee, [0.0, 0.0, 0.0], ql, self._zeros, self._zeros, physicsClientId=self.c
+        )
+        self._J = np.vstack([np.asarray(ang, dtype=float), np.asarray(lin, dtype=float)])
+        if self.engine_contact:
+            self.move_plane(t)
+
+    def state(self):
+        return self._q.copy(), self._qd.copy()
+
+    def ee_pose(self, q=None) -> np.ndarray:
+        return self._T.copy()
+
+    def jacobian(self, q=None) -> np.ndarray:
+        return self._J.copy()
+
+    def gravity_torques(self, q=None) -> np.ndarray:
+        """g (n,): ``calculateInverseDynamics(q, 0, 0)`` (state-free)."""
+        return self.robot.gravity_torques(self._q)
+
+    def contact_force(self) -> tuple[np.ndarray, bool]:
+        """The force (3,) N on the end-effector from PyBullet's contact points of the last
+        step, and whether there are any with a positive normal force."""
+        f = np.zeros(3)
+        active = False
+        for cp in p.getContactPoints(self.b, self.plane_body, physicsClientId=self.c):
+            fn = float(cp[9])
+            if fn > 0.0:
+                active = True
+            f += fn * np.asarray(cp[7], dtype=float)  # contactNormalOnB points from B to A
+        return f, active
+
+    def step(self, t: float, tau: np.ndarray, f_ext) -> str:
+        c, b = self.c, self.b
+        p.setJointMotorControlArray(
+            b, self._joints, p.TORQUE_CONTROL, forces=[float(x) for x in tau], physicsClientId=c
+        )
+        if f_ext is not None and np.any(f_ext != 0.0):
+            p.applyExternalForce(
+                b,
+                self.ee,
+                [float(x) for x in f_ext],
+                [float(x) for x in self._T[:3, 3]],
+                p.WORLD_FRAME,
+                physicsClientId=c,
+            )
+        p.stepSimulation(physicsClientId=c)
+        return ""
+
+    def close(self) -> None:
+        self.robot.close()

@@ -1,0 +1,176 @@
+"""The loop ``native`` (each engine steps itself) against the shared loop's exact-rate
+reference: free swing at the integrator's order, bench and engine contact steady forces,
+divergence recorded (docs/native.md)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from scenarios import load_scenario, run_scenario
+from scenarios.loops import available_labels
+
+NATIVE = [lab for lab in ("mujoco-native", "pybullet-native") if lab in available_labels()]
+ZEROS = {2: [0.0, 0.0], 6: [0.0] * 6}
+QD0 = {2: [1.0, 0.2], 6: [0.5, -0.4, 0.3, 0.8, -0.6, 1.0]}
+
+
+def _swing(name: str, engine: str, dt: float, integrator: str | None):
+    """Free swing: every gain 0 (tau = g_hat(q_k) held over each step), the plane 10 m away,
+    a start rate; the controller sampled at each engine step on both loops, so that the
+    reference (DOP853 at rtol 1e-12 restarted at each sample) is the exact ZOH motion and the
+    difference is the engine's integrator alone."""
+    n = 2 if name.startswith("rp") else 6
+    nat: dict = {"dt": dt}
+    if integrator is not None:
+        nat["integrator"] = integrator
+    return load_scenario(
+        name,
+        {
+            "duration": 0.2,
+            "initial": {"qd": QD0[n]},
+            "plane": {"position": 10.0},
+            "controller": {"gains": {"K_p": ZEROS[n], "K_F": ZEROS[n], "K_vq": [0.0] * n}},
+            "integrator": {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14},
+            "output": {"dt": 4e-3},
+            "control": {"rate_hz": 1.0 / dt},
+            "native": {engine: nat},
+        },
+    )
+
+
+def _q_err(name: str, label: str, dt: float, integrator: str | None) -> float:
+    engine = label.removesuffix("-native")
+    sc = _swing(name, engine, dt, integrator)
+    ref, r = run_scenario(sc, "denoc"), run_scenario(sc, label)
+    assert ref.status == "ok", ref.reason
+    assert r.status == "ok", r.reason
+    assert len(r.trajectory) == len(ref.trajectory)
+    cols = [f"q{i + 1}" for i in range(sc.robot_model.dof)]
+    assert np.allclose(r.trajectory["t"], ref.trajectory["t"], rtol=0, atol=1e-12)
+    return float(np.max(np.abs(r.trajectory[cols].to_numpy() - ref.trajectory[cols].to_numpy())))
+
+
+# (label, integrator, expected order, dts, bound at the finest dt (rad, m))
+ORDERS = [
+    ("mujoco-native", "Euler", 1.0, (4e-3, 2e-3, 1e-3, 5e-4), 5e-4),
+    ("mujoco-native", "implicitfast", 1.0, (4e-3, 2e-3, 1e-3, 5e-4), 5e-4),
+    # RK4: 4e-3 .. 1e-3 (at 5e-4 the RP's error reaches round-off, 3e-14)
+    ("mujoco-native", "RK4", 4.0, (4e-3, 2e-3, 1e-3), 1e-11),
+    ("pybullet-native", None, 1.0, (4e-3, 2e-3, 1e-3, 5e-4), 5e-4),
+]
+
+
+@pytest.mark.parametrize("name", ["rp-stiffness", "kuka-stiffness"])
+@pytest.mark.parametrize(("label", "integrator", "order", "dts", "bound"), ORDERS)
+def test_free_swing_error_falls_at_the_integrators_order(
+    name, label, integrator, order, dts, bound
+):
+    if label not in NATIVE:
+        pytest.skip(f"{label} is not available here")
+    errs = [_q_err(name, label, dt, integrator) for dt in dts]
+    slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+    # the fitted slope of log error on log dt within 0.15 of the order (measured: 1.00 and
+    # 4.0 on both robots, docs/native.md)
+    assert abs(slope - order) <= 0.15, f"{label} {integrator}: slope {slope:.3f}, errors {errs}"
+    # and small in absolute terms at the finest step: the same motion
+    assert errs[-1] <= bound, errs
+
+
+def _contact(label: str, contact: str, dt: float):
+    engine = label.removesuffix("-native")
+    sc = load_scenario("rp-stiffness", {"native": {engine: {"dt": dt, "contact": contact}}})
+    return sc, run_scenario(sc, label)
+
+
+@pytest.fixture(scope="module")
+def rp_reference():
+    r = run_scenario(load_scenario("rp-stiffness"), "denoc")
+    assert r.status == "ok", r.reason
+    return r
+
+
+def _force_rate(ref) -> float:
+    """|df/dt| (N/s) of the reference's contact force over its last 50 ms."""
+    tr = ref.trajectory
+    f = np.hypot(tr["f_x"], tr["f_y"]).to_numpy()
+    t = tr["t"].to_numpy()
+    k = t >= t[-1] - 0.05
+    return abs(np.polyfit(t[k], f[k], 1)[0])
+
+
+@pytest.mark.parametrize("label", NATIVE)
+def test_bench_contact_steady_force_within_a_step_of_lag(label, rp_reference):
+    # The bound derived from dt: the native loop samples the law at each step and holds it
+    # (the reference is continuous), and its integrator is first order; each lags the force by
+    # at most one step, so |f_native(T) - f_ref(T)| <= |df/dt| dt, df/dt the reference's slope
+    # at the end (a few N/s as the plane keeps pushing).
+    rate = _force_rate(rp_reference)
+    errs = {}
+    for dt in (2e-4, 1e-4):
+        sc, r = _contact(label, "bench", dt)
+        assert r.status == "ok", r.reason
+        errs[dt] = abs(r.stats["final_force"] - rp_reference.stats["final_force"])
+        assert errs[dt] <= rate * dt, f"dt {dt}: {errs[dt]:.3g} N > {rate * dt:.3g} N"
+        # the onset at the first step in contact: within one step of the located event
+        assert 0.0 <= r.stats["contact_t"] - rp_reference.stats["contact_t"] <= dt + 1e-12
+    # and it is the step that sets it: halving dt halves the error (first order)
+    assert 0.3 <= errs[1e-4] / errs[2e-4] <= 0.7, errs
+
+
+# the engine contact's measured steady-force error on rp-stiffness at the default dt 1e-4 s
+# (docs/native.md), N; the bound is twice the measurement (tolerance_profile.toml's margin)
+ENGINE_FORCE_BOUND = {"mujoco-native": 1e-3, "pybullet-native": 0.04}
+# and of its contact onset, s (measured 1e-5 and 3.1e-4: Bullet reports the contact late)
+ENGINE_ONSET_BOUND = {"mujoco-native": 1e-4, "pybullet-native": 7e-4}
+
+
+@pytest.mark.parametrize("label", NATIVE)
+def test_engine_contact_steady_force_within_the_measured_bound(label, rp_reference):
+    sc, r = _contact(label, "engine", 1e-4)
+    assert r.status == "ok", r.reason
+    err = abs(r.stats["final_force"] - rp_reference.stats["final_force"])
+    assert err <= ENGINE_FORCE_BOUND[label], f"{err:.3g} N"
+    # the force the engine reports acts on the end-effector along -n (a sign or axis error
+    # flips or rotates it)
+    tr = r.trajectory
+    fin = tr.iloc[-1]
+    assert fin["f_x"] < -20.0 and abs(fin["f_y"]) < 1e-6 * abs(fin["f_x"])
+    assert abs(r.stats["contact_t"] - rp_reference.stats["contact_t"]) <= ENGINE_ONSET_BOUND[label]
+
+
+def test_mujoco_contact_mapping_uses_mujocos_own_diagonal():
+    # the solref mapping's a_hat is MuJoCo's efc_diagA of the contact row, and the static
+    # force of a penetration r is K_E r to 1 % (the virtual-mass term a1 / R at a0 != 0)
+    import mujoco
+
+    from scenarios.loops.native._driver import joint_damping
+    from scenarios.loops.native.mujoco_sim import SPHERE_RADIUS, MujocoSim
+
+    sc = load_scenario("rp-stiffness")
+    sim = MujocoSim(sc, sc.native.of("mujoco"), joint_damping(sc))
+    sim.set_state(sc.q0, np.zeros(2))
+    sim.observe(0.0)
+    p = sim.ee_pose()[:3, 3]
+    r = 1e-4
+    sim.d.mocap_pos[sim._mocap] = (p[0] - r + SPHERE_RADIUS) * sc.plane.normal
+    mujoco.mj_forward(sim.m, sim.d)
+    assert sim.d.ncon == 1
+    assert sim.d.efc_diagA[0] == pytest.approx(sim.a_hat, rel=1e-12)
+    f, active = sim.contact_force()
+    assert active
+    assert f[0] == pytest.approx(-sc.plane.stiffness * r, rel=1e-2)
+
+
+@pytest.mark.parametrize("label", NATIVE)
+def test_a_diverging_native_run_says_so_and_when(label):
+    # the KUKA impedance law's task-space damping sampled at 10 kHz on a 1e-5 kg m^2 wrist:
+    # unstable in any explicit step; recorded, not retried
+    r = run_scenario(load_scenario("kuka-impedance"), label)
+    assert r.status == "diverged"
+    assert "at t =" in r.reason
+    t = float(r.reason.split("at t = ")[1].split()[0])
+    assert 0.0 < t < 0.01
+    assert math.isfinite(r.stats["cpu_s"])
