@@ -16,6 +16,11 @@ The most specific entry wins (pair, then scenario, then backend, then default); 
 level names is not gated.  A run whose status is not ``ok`` fails the gate, and so does a missing
 deviation (NaN: no reference run to compare with); a ``skipped`` run (a loop that cannot run the
 scenario, with its reason) is neither a pass nor a failure: it is listed.
+
+A table may also name the status a run is *measured* to end with, ``status = "diverged"``
+(the native loop on a scenario its engine cannot step, docs/native.md): that run then passes
+its status check only with exactly that status (and has no deviations to check); ending ``ok``
+or otherwise fails it, so the profile is re-measured rather than silently outgrown.
 """
 
 from __future__ import annotations
@@ -54,6 +59,20 @@ class Profile:
     scenario: dict[str, dict[str, float]]
     pair: dict[tuple[str, str], dict[str, float]]
     sources: list[str]
+    #: level -> the status a run is measured to end with (see the module doc), by the same
+    #: keys as the bounds: "default", backend name, scenario name, (scenario, backend)
+    status: dict = None  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if self.status is None:
+            self.status = {}
+
+    def expected_status(self, scenario: str, backend: str) -> str:
+        """The status the run should end with ("ok" unless a level names another)."""
+        for key in ((scenario, backend), ("scenario", scenario), ("backend", backend)):
+            if key in self.status:
+                return self.status[key]
+        return "ok"
 
     def bounds(self, scenario: str, backend: str) -> dict[str, float]:
         """quantity -> bound for one (scenario, backend), most specific level winning."""
@@ -78,7 +97,21 @@ class Profile:
             scenario=merge(self.scenario, other.scenario),
             pair=merge(self.pair, other.pair),
             sources=self.sources + other.sources,
+            status={**self.status, **other.status},
         )
+
+
+def _status(src: str, where: str, table, into: dict, key) -> None:
+    """Move a table's ``status`` entry into ``into[key]``, checked."""
+    from .record import STATUSES
+
+    if not isinstance(table, dict) or "status" not in table:
+        return
+    v = table.pop("status")
+    if v not in STATUSES or v == "skipped":
+        allowed = [x for x in STATUSES if x != "skipped"]
+        raise ToleranceError(src, f"{where}.status", f"must be one of {allowed}, got {v!r}")
+    into[key] = v
 
 
 def _quantities(src: str, where: str, table, known: list[str]) -> dict[str, float]:
@@ -110,7 +143,10 @@ def parse_profile(data: dict, source: str | Path = "<profile>") -> Profile:
     bt = data.get("backend", {})
     if not isinstance(bt, dict):
         raise ToleranceError(src, "backend", "must be a table of [backend.NAME] tables")
+    status: dict = {}
     for name, tab in bt.items():
+        tab = dict(tab) if isinstance(tab, dict) else tab
+        _status(src, f"backend.{name}", tab, status, ("backend", name))
         backend[name] = _quantities(src, f"backend.{name}", tab, known)
     scenario, pair = {}, {}
     st = data.get("scenario", {})
@@ -121,12 +157,15 @@ def parse_profile(data: dict, source: str | Path = "<profile>") -> Profile:
             raise ToleranceError(src, f"scenario.{name}", f"must be a table, got {tab!r}")
         tab = dict(tab)
         sub = tab.pop("backend", {})
+        _status(src, f"scenario.{name}", tab, status, ("scenario", name))
         scenario[name] = _quantities(src, f"scenario.{name}", tab, known)
         if not isinstance(sub, dict):
             raise ToleranceError(src, f"scenario.{name}.backend", "must be a table of tables")
         for b, btab in sub.items():
+            btab = dict(btab) if isinstance(btab, dict) else btab
+            _status(src, f"scenario.{name}.backend.{b}", btab, status, (name, b))
             pair[(name, b)] = _quantities(src, f"scenario.{name}.backend.{b}", btab, known)
-    return Profile(default, backend, scenario, pair, [src])
+    return Profile(default, backend, scenario, pair, [src], status)
 
 
 def load_profile(path: str | Path | None = None) -> Profile:
@@ -190,6 +229,16 @@ def evaluate(summary, profile: Profile) -> list[Check]:
         if status == "skipped":
             msg = f"skipped: {reason}".rstrip(": ")
             checks.append(Check(sc, be, "status", status, None, None, msg))
+            continue
+        expected = profile.expected_status(sc, be)
+        if expected != "ok":  # measured to end so (the native loop's divergences)
+            passed = status == expected
+            msg = (
+                f"{status} as measured (profile): {reason}".rstrip(": ")
+                if passed
+                else f"status {status}, the profile expects {expected}: re-measure it"
+            )
+            checks.append(Check(sc, be, "status", status, None, passed, msg))
             continue
         checks.append(
             Check(

@@ -431,6 +431,7 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
     import plotly
     import plotly.offline
 
+    from .html_native import native_section
     from .matrix import load_trajectory
     from .speed import speed_section
 
@@ -521,6 +522,7 @@ values (rad or m), ee end-effector position (m), f contact force (N). Tolerance 
 {speed_section(out, summary, backends, colors)}
 <h2>Paper versus ours</h2>
 {paper_table(summary, backends, trajectories)}
+{native_section(summary, trajectories, colors, fmt)}
 <h2>Failures and warnings</h2>
 {failures_list(records)}
 <h2>Trajectories</h2>

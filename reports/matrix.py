@@ -341,11 +341,14 @@ def summary_frame(out: Path, records: list[RunRecord] | None = None):
     records = load_records(out) if records is None else records
     rows = []
     refs: dict[str, object] = {}
+    ref_recs: dict[str, RunRecord] = {}
     for rec in records:
         if rec.backend == REFERENCE and rec.ok:
             refs[rec.dir] = load_trajectory(out, rec)
+            ref_recs[rec.dir] = rec
     for rec in records:
-        rows.append(summary_row(rec, load_trajectory(out, rec), refs.get(rec.dir)))
+        traj = load_trajectory(out, rec)
+        rows.append(summary_row(rec, traj, refs.get(rec.dir), ref_recs.get(rec.dir)))
     cols = list(SUMMARY_COLUMNS)
     df = pd.DataFrame(rows)
     extra = [c for c in df.columns if c not in cols]

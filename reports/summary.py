@@ -4,6 +4,13 @@ The deviations ``dev_*`` compare a run's uniform samples with the denoc backend'
 same scenario (the reference): joint positions q (rad or m, max over joints), end-effector
 position (norm, m) and contact force (norm, N); max and rms over the common samples.  They are
 NaN when there is no reference (or it is the reference itself: then 0).
+
+After them (issue 11; docs/native.md): ``contact_t_err`` (s, the run's first contact onset
+less the reference's), ``max_penetration`` (m, the end-effector point's deepest penetration of
+the plane: over the output samples, over every engine step on the native loop),
+``force_err_final`` (N, the final contact force less the reference's) and ``cpu_per_sim_s``
+(CPU seconds per simulated second).  The reference of a native run is the same denoc run: the
+scenario, and so its control rate, is the same.
 """
 
 from __future__ import annotations
@@ -44,6 +51,10 @@ SUMMARY_COLUMNS = [
     "paper_cpu_simmechanics_s",
     "method",
     "warnings",
+    "contact_t_err",
+    "max_penetration",
+    "force_err_final",
+    "cpu_per_sim_s",
 ]
 
 _DEV = ("dev_q_max", "dev_q_rms", "dev_ee_max", "dev_ee_rms", "dev_f_max", "dev_f_rms")
@@ -77,11 +88,12 @@ def deviations(traj, ref) -> dict[str, float]:
     return out
 
 
-def summary_row(record, trajectory, reference_trajectory) -> dict:
+def summary_row(record, trajectory, reference_trajectory, reference=None) -> dict:
     """The summary row (keys :data:`SUMMARY_COLUMNS`) of a :class:`reports.record.RunRecord`.
 
     ``trajectory``: the run's trajectory DataFrame (None when it left none);
-    ``reference_trajectory``: the denoc run's trajectory of the same scenario, or None.
+    ``reference_trajectory``: the denoc run's trajectory of the same scenario, or None;
+    ``reference``: that run's record (for the onset and final-force errors), or None.
     The paper's numbers come from the record (the scenario file's ``[paper]`` table).
     """
     s = record.stats
@@ -121,7 +133,18 @@ def summary_row(record, trajectory, reference_trajectory) -> dict:
         row[k] = math.nan if v is None else v
     row["method"] = s.get("method", "")
     row["warnings"] = "; ".join(record.warnings)
+    rs = reference.stats if reference is not None else {}
+    row["contact_t_err"] = _num(s.get("contact_t")) - _num(rs.get("contact_t"))
+    row["max_penetration"] = _num(s.get("max_penetration"))
+    row["force_err_final"] = _num(s.get("final_force")) - _num(rs.get("final_force"))
+    sim_s = _num(s.get("sim_s"))
+    row["cpu_per_sim_s"] = _num(s.get("cpu_s")) / sim_s if sim_s > 0 else math.nan
     return row
+
+
+def _num(x) -> float:
+    """A stat as a float (None, missing: NaN)."""
+    return math.nan if x is None else float(x)
 
 
 def summary_csv(rows: list[dict]) -> str:

@@ -66,9 +66,14 @@ def build_result(
     ``timing`` holds the loop's own stats (cpu_s, wall_s, the counters, plant_s); the stats
     derived from the trajectory and the events are added here: sim_s, contact_t (first onset,
     NaN if none), contact_events, peak_force and final_force (N, norm of the contact force over
-    the samples / at the last; NaN without samples), and method.
+    the samples / at the last; NaN without samples), max_penetration (m), and method.
     """
     fn = np.hypot.reduce(traj[["f_x", "f_y", "f_z"]].to_numpy(), axis=1) if len(traj) else []
+    pen = (
+        traj[["ee_x", "ee_y", "ee_z"]].to_numpy() @ sc.plane.normal - traj["plane_pos"].to_numpy()
+        if len(traj)
+        else []
+    )
     onsets = [te for te, what in events if what == "contact onset"]
     stats = {
         "sim_s": float(traj["t"].iloc[-1]) if len(traj) else 0.0,
@@ -77,6 +82,9 @@ def build_result(
         "contact_events": len(events),
         "peak_force": float(np.max(fn)) if len(fn) else math.nan,
         "final_force": float(fn[-1]) if len(fn) else math.nan,
+        # the end-effector point's deepest penetration of the plane over the samples (m, 0
+        # without contact); the native loop replaces it with the maximum over its steps
+        "max_penetration": max(0.0, float(np.max(pen))) if len(pen) else math.nan,
         "method": method,
     }
     return RunResult(

@@ -5,6 +5,7 @@ divergence recorded (docs/native.md)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -174,3 +175,113 @@ def test_a_diverging_native_run_says_so_and_when(label):
     t = float(r.reason.split("at t = ")[1].split()[0])
     assert 0.0 < t < 0.01
     assert math.isfinite(r.stats["cpu_s"])
+
+
+# ------------------------------------------------------------------ the gate sees regressions
+def _gate_failures(label: str, rp_reference) -> list[str]:
+    from reports.gate import load_profile
+    from reports.summary import deviations
+
+    r = run_scenario(load_scenario("rp-stiffness"), label)
+    if r.status != "ok":
+        return [f"status {r.status}"]
+    d = deviations(r.trajectory, rp_reference.trajectory)
+    bounds = load_profile().bounds("rp-stiffness", label)
+    return [q for q, b in bounds.items() if not d[q] <= b]
+
+
+def test_the_profile_passes_the_right_mujoco_run(rp_reference):
+    assert _gate_failures("mujoco-native", rp_reference) == []
+
+
+def test_a_wrong_contact_mapping_fails_the_gate(monkeypatch, rp_reference):
+    import scenarios.loops.native.mujoco_sim as ms
+
+    right = ms.solref_of
+    monkeypatch.setattr(ms, "solref_of", lambda K, c, a, d=ms.IMPEDANCE: right(2.0 * K, c, a, d))
+    assert _gate_failures("mujoco-native", rp_reference)
+
+
+def test_a_wrong_force_sign_fails_the_gate(monkeypatch, rp_reference):
+    import scenarios.loops.native.mujoco_sim as ms
+
+    right = ms.MujocoSim.contact_force
+
+    def flipped(self):
+        f, active = right(self)
+        return -f, active
+
+    monkeypatch.setattr(ms.MujocoSim, "contact_force", flipped)
+    assert _gate_failures("mujoco-native", rp_reference)
+
+
+@pytest.mark.parametrize("label", NATIVE)
+def test_a_torque_on_the_wrong_joint_fails_the_gate(monkeypatch, label, rp_reference):
+    import importlib
+
+    engine = label.removesuffix("-native")
+    mod = importlib.import_module(f"scenarios.loops.native.{engine}_sim")
+    cls = next(v for k, v in vars(mod).items() if k.endswith("Sim"))
+    right = cls.step
+    monkeypatch.setattr(cls, "step", lambda self, t, tau, f: right(self, t, tau[::-1].copy(), f))
+    assert _gate_failures(label, rp_reference)
+
+
+def test_a_measured_status_passes_only_when_it_recurs():
+    import pandas as pd
+
+    from reports.gate import ToleranceError, evaluate, load_profile, parse_profile
+
+    prof = load_profile()
+    assert prof.expected_status("kuka-hybrid", "mujoco-native") == "diverged"
+    assert prof.expected_status("kuka-hybrid", "mujoco") == "ok"
+
+    def status_check(status, backend="mujoco-native"):
+        row = {"scenario": "kuka-hybrid", "backend": backend, "status": status, "reason": "r"}
+        return next(c for c in evaluate(pd.DataFrame([row]), prof) if c.quantity == "status")
+
+    assert status_check("diverged").passed is True
+    assert status_check("ok").passed is False  # outgrown: re-measure
+    assert status_check("error").passed is False
+    assert status_check("diverged", "mujoco").passed is False  # only where measured
+    with pytest.raises(ToleranceError, match=r"backend\.x\.status: must be one of"):
+        parse_profile({"backend": {"x": {"status": "fine"}}}, "p.toml")
+
+
+def test_native_labels_run_through_the_cli_into_summary_and_report(tmp_path):
+    import pandas as pd
+    from cli_helpers import cli
+
+    from reports.summary import SUMMARY_COLUMNS
+
+    src = (Path(__file__).parents[1] / "scenarios/library/rp-stiffness.toml").read_text()
+    scen = tmp_path / "rp-short.toml"
+    scen.write_text(
+        src.replace('name = "rp-stiffness"', 'name = "rp-short"').replace(
+            "duration = 1.0", "duration = 0.45"
+        )
+    )
+    out = tmp_path / "out"
+    args = ["matrix", "--scenario", str(scen), "--out", str(out), "--gate"]
+    res = cli(*args, "--backend", "mujoco-native", "--backend", "pybullet-native")
+    assert res.returncode == 0, res.stdout + res.stderr
+    df = pd.read_csv(out / "summary.csv")
+    # the new columns come after the existing ones, in the issue's order
+    assert list(df.columns[-4:]) == [
+        "contact_t_err",
+        "max_penetration",
+        "force_err_final",
+        "cpu_per_sim_s",
+    ]
+    assert list(df.columns) == SUMMARY_COLUMNS
+    nat = df[df["backend"].str.endswith("-native")].set_index("backend")
+    assert set(nat.index) == set(NATIVE)
+    assert (nat["status"] == "ok").all()
+    ref = df[df["backend"] == "denoc"].iloc[0]
+    for _, row in nat.iterrows():
+        assert row["contact_t_err"] == pytest.approx(row["contact_t"] - ref["contact_t"])
+        assert row["force_err_final"] == pytest.approx(row["final_force"] - ref["final_force"])
+        assert row["cpu_per_sim_s"] == pytest.approx(row["cpu_s"] / row["sim_s"])
+        assert 0.0 < row["max_penetration"] < 1e-3  # m: 25 N on 9e5 N/m is 3e-5 m
+    html = (out / "report.html").read_text()
+    assert "Each engine&#x27;s own simulator" in html or "Each engine's own simulator" in html

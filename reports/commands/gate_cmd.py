@@ -52,6 +52,10 @@ def report_gate(summary, profile, con: Console) -> int:
     elif not bad:
         n = sum(1 for c in checks if c.quantity != "status")
         extra = f"; {len(skip)} skipped" if skip else ""
+        measured = [c for c in checks if c.quantity == "status" and c.passed and c.value != "ok"]
+        if measured:  # diverged as the profile measured (the native loop)
+            n_runs -= len(measured)
+            extra += f"; {len(measured)} {measured[0].value} as the profile measured"
         con.print(
             f"gate: PASS: {n_runs} runs ok, {n} deviations within tolerance{extra}", markup=False
         )

@@ -97,7 +97,7 @@ def run_native(
         z = loop.ctrl.initial_state()
         f_prev = np.zeros(3)
         f_rate = np.zeros(3)
-        tau_rec = None
+        held_prev = None  # the torque held over the step that led here
         sim.set_state(np.array(sc.q0, dtype=float), np.array(sc.qd0, dtype=float))
         for i in range(nsteps + 1):
             t = i * dt
@@ -146,8 +146,9 @@ def run_native(
                 samples += 1
             elif recording:
                 e = loop.evaluate(t, y, mode, fc)
-            if tau_rec is None:
-                tau_rec = e["tau"]
+            # the applied torque at t_i: its left limit, the held torque of the step that led
+            # here less the engine's joint damping at the current qd (at t = 0: the first sample)
+            tau_rec = e["tau"] if held_prev is None else held_prev - loop.ctrl.Kvq @ qd
             if recording:
                 rows.append(
                     np.concatenate(
@@ -180,7 +181,7 @@ def run_native(
             if warn:
                 raise Stop("diverged", f"{warn}; the step from t = {t:.6g} s failed")
             z = z + dt * zdot
-            tau_rec = held - loop.ctrl.Kvq @ qd  # the left limit at the next step
+            held_prev = held
     except Stop as stop:
         status, reason = stop.status, stop.reason
     except Exception as exc:  # an engine error must not escape: it is recorded
@@ -210,6 +211,7 @@ def run_native(
     res = build_result(
         sc, label, engine_version, status, reason, traj, events, warnings, timing, method
     )
-    res.stats["max_penetration"] = max_pen
+    if steps:  # over every engine step, not only the output samples
+        res.stats["max_penetration"] = max(max_pen, res.stats["max_penetration"])
     res.traceback = tb
     return res
