@@ -165,6 +165,32 @@ def test_mujoco_contact_mapping_uses_mujocos_own_diagonal():
     assert f[0] == pytest.approx(-sc.plane.stiffness * r, rel=1e-2)
 
 
+def test_mujoco_direct_solref_is_scaled_by_the_impedance_as_mapped():
+    # the mapping's premise, read back from MuJoCo: in the direct mode K = k_s / d^2 and
+    # B = b_s / d (efc_KBIP), and R = (1 - d) / d A_hat (efc_R), with a plane damping this time
+    import mujoco
+
+    from scenarios.loops.native._driver import joint_damping
+    from scenarios.loops.native.mujoco_sim import IMPEDANCE, SPHERE_RADIUS, MujocoSim
+
+    sc = load_scenario("rp-stiffness", {"plane": {"damping": 300.0}})
+    sim = MujocoSim(sc, sc.native.of("mujoco"), joint_damping(sc))
+    sim.set_state(sc.q0, np.zeros(2))
+    sim.observe(0.0)
+    p = sim.ee_pose()[:3, 3]
+    sim.d.mocap_pos[sim._mocap] = (p[0] - 1e-4 + SPHERE_RADIUS) * sc.plane.normal
+    mujoco.mj_forward(sim.m, sim.d)
+    k_s, b_s = -sim.m.geom_solref[sim.sphere_geom]
+    d = IMPEDANCE
+    assert k_s == pytest.approx(sc.plane.stiffness * (1 - d) * sim.a_hat, rel=1e-12)
+    assert b_s == pytest.approx(300.0 * (1 - d) * sim.a_hat, rel=1e-12)
+    K, B, imp = sim.d.efc_KBIP[0][:3]
+    assert K == pytest.approx(k_s / d**2, rel=1e-9)
+    assert B == pytest.approx(b_s / d, rel=1e-9)
+    assert imp == pytest.approx(d, rel=1e-12)
+    assert sim.d.efc_R[0] == pytest.approx((1 - d) / d * sim.a_hat, rel=1e-9)
+
+
 @pytest.mark.parametrize("label", NATIVE)
 def test_a_diverging_native_run_says_so_and_when(label):
     # the KUKA impedance law's task-space damping sampled at 10 kHz on a 1e-5 kg m^2 wrist:
@@ -285,3 +311,24 @@ def test_native_labels_run_through_the_cli_into_summary_and_report(tmp_path):
         assert 0.0 < row["max_penetration"] < 1e-3  # m: 25 N on 9e5 N/m is 3e-5 m
     html = (out / "report.html").read_text()
     assert "Each engine&#x27;s own simulator" in html or "Each engine's own simulator" in html
+
+
+@pytest.mark.parametrize("label", NATIVE)
+def test_a_sampled_scenario_has_an_exact_rate_reference(label):
+    # rp-stiffness with the law sampled at 500 Hz (every 20 engine steps), bench contact: the
+    # native run is compared with the shared loop sampled at the same rate, which leaves only
+    # the engine's own stepping; against the continuous run the 500 Hz hold itself shows
+    from reports.summary import deviations
+
+    sampled = {"control": {"rate_hz": 500.0}}
+    ref = run_scenario(load_scenario("rp-stiffness", sampled), "denoc")
+    cont = run_scenario(load_scenario("rp-stiffness"), "denoc")
+    sc = load_scenario("rp-stiffness", {**sampled, "native": {"contact": "bench"}})
+    r = run_scenario(sc, label)
+    assert r.status == "ok" and ref.status == "ok", (r.reason, ref.reason)
+    assert r.stats["rhs_evals"] == 500 + 1  # law samples: t = 0, 2 ms, ..., 1 s
+    to_ref = deviations(r.trajectory, ref.trajectory)["dev_ee_max"]
+    to_cont = deviations(r.trajectory, cont.trajectory)["dev_ee_max"]
+    # measured 1.1e-6 m (MuJoCo) and 2.1e-6 m (PyBullet) against 1.5e-5 and 1.4e-5 m
+    assert to_ref <= 5e-6, to_ref
+    assert to_ref <= 0.2 * to_cont, (to_ref, to_cont)
