@@ -37,7 +37,15 @@ def backend(request):
 def test_every_backend_is_tested():
     # the paper checks are meant for all four engines and the compiled loop; a missing one
     # must be seen, not skipped
-    assert set(BACKENDS) == {"denoc", "denoc-compiled", "pinocchio", "mujoco", "pybullet"}
+    assert set(BACKENDS) == {
+        "denoc",
+        "denoc-compiled",
+        "pinocchio",
+        "mujoco",
+        "pybullet",
+        "mujoco-native",  # each engine stepping itself (docs/native.md): held to the paper too
+        "pybullet-native",
+    }
 
 
 def test_rp_stiffness(backend):
