@@ -34,6 +34,12 @@ NATIVE_INTEGRATORS: dict[str, tuple[str, ...]] = {
     "drake": ("runge_kutta3", "radau3", "implicit_euler", "discrete"),
 }
 CONTACT_MODES = ("engine", "bench")
+#: the settings each engine has besides dt and contact (another is an unknown field)
+ENGINE_KEYS = {
+    "mujoco": ("integrator",),
+    "pybullet": ("substeps",),
+    "drake": ("integrator", "accuracy"),
+}
 #: the default engine time step (s) of each engine (docs/native.md says why)
 DEFAULT_DT = {"mujoco": 1e-4, "pybullet": 1e-4, "drake": 1e-4}
 #: the default target accuracy of Drake's error-controlled integrators
@@ -111,9 +117,16 @@ def parse_native(top: Table, control: Control, dt_out: float) -> Native:
             _steps_per(et, "dt", dt_out, dt, "output.dt")
             if control.sampled:
                 _steps_per(et, "dt", control.period, dt, "the control period 1 / control.rate_hz")
-        integ = et.string("integrator", integrators[0], choices=integrators)
-        acc = et.number("accuracy", DEFAULT_ACCURACY, positive=True)
-        sub = et.number("substeps", 1, positive=True)
+        keys = ENGINE_KEYS[eng]
+        integ = integrators[0]
+        if "integrator" in keys:
+            integ = et.string("integrator", integrators[0], choices=integrators)
+        acc = (
+            et.number("accuracy", DEFAULT_ACCURACY, positive=True)
+            if "accuracy" in keys
+            else (DEFAULT_ACCURACY)
+        )
+        sub = et.number("substeps", 1, positive=True) if "substeps" in keys else 1
         if sub != int(sub):
             raise et.error("substeps", f"must be a whole number, got {sub!r}")
         c = et.string("contact", contact, choices=CONTACT_MODES)

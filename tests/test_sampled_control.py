@@ -149,6 +149,7 @@ def test_continuous_is_not_the_zoh_solution(tmp_path):
         ),
         ("[native.pybullet]\nsubsteps = 1.5\n", "native.pybullet.substeps: must be a whole"),
         ("[native.bullet]\ndt = 1e-4\n", "native.bullet: unknown field"),
+        ("[native.mujoco]\nsubsteps = 2\n", "native.mujoco.substeps: unknown field"),
     ],
 )
 def test_control_and_native_tables_refuse_bad_input(tmp_path, table, problem):

@@ -124,6 +124,9 @@ class MujocoSim:
         self._jacr = np.zeros((3, self.dof))
         self._g = np.zeros(self.dof)
         self._f6 = np.zeros(6)
+        self._T = np.eye(4)
+        self._J = np.zeros((6, self.dof))
+        self._warn_ids = [(w, int(getattr(mujoco.mjtWarning, w))) for w in _FATAL]
         self._warn = {w: 0 for w in _FATAL}
         if self.engine_contact:
             ee = self.m.site_bodyid[self.site]
@@ -155,19 +158,23 @@ class MujocoSim:
             mujoco.mj_kinematics(self.m, self.d)
             mujoco.mj_comPos(self.m, self.d)
         mujoco.mj_jacSite(self.m, self.d, self._jacp, self._jacr, self.site)
+        # read once per step: the closed loop and the driver share these (not to be mutated)
+        self._T[:3, :3] = self.d.site_xmat[self.site].reshape(3, 3)
+        self._T[:3, 3] = self.d.site_xpos[self.site]
+        self._J[:3] = self._jacr
+        self._J[3:] = self._jacp
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         return self.d.qpos.copy(), self.d.qvel.copy()
 
     def ee_pose(self, q=None) -> np.ndarray:
-        T = np.eye(4)
-        T[:3, :3] = self.d.site_xmat[self.site].reshape(3, 3)
-        T[:3, 3] = self.d.site_xpos[self.site]
-        return T
+        """(4, 4) the end-effector site's pose as of the last :meth:`observe` (read-only)."""
+        return self._T
 
     def jacobian(self, q=None) -> np.ndarray:
-        """(6, n) ``mj_jacSite`` at the end-effector site, angular rows first."""
-        return np.vstack([self._jacr, self._jacp])
+        """(6, n) ``mj_jacSite`` at the end-effector site, angular rows first, as of the last
+        :meth:`observe` (read-only)."""
+        return self._J
 
     def gravity_torques(self, q=None) -> np.ndarray:
         """g (n,): ``mj_rne`` at qd = 0 on a scratch MjData at the current q."""
@@ -213,8 +220,8 @@ class MujocoSim:
         return self._new_warning()
 
     def _new_warning(self) -> str:
-        for name in _FATAL:
-            w = self.d.warning[int(getattr(mujoco.mjtWarning, name))]
+        for name, i in self._warn_ids:
+            w = self.d.warning[i]
             if int(w.number) > self._warn[name]:
                 self._warn[name] = int(w.number)
                 return f"MuJoCo {name} (at t = {self.d.time:.6g} s, index {int(w.lastinfo)})"

@@ -125,10 +125,12 @@ class PybulletSim:
         return self._q.copy(), self._qd.copy()
 
     def ee_pose(self, q=None) -> np.ndarray:
-        return self._T.copy()
+        """(4, 4) as of the last :meth:`observe` (read-only)."""
+        return self._T
 
     def jacobian(self, q=None) -> np.ndarray:
-        return self._J.copy()
+        """(6, n) angular rows first, as of the last :meth:`observe` (read-only)."""
+        return self._J
 
     def gravity_torques(self, q=None) -> np.ndarray:
         """g (n,): ``calculateInverseDynamics(q, 0, 0)`` (state-free)."""
