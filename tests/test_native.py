@@ -332,3 +332,20 @@ def test_a_sampled_scenario_has_an_exact_rate_reference(label):
     # measured 1.1e-6 m (MuJoCo) and 2.1e-6 m (PyBullet) against 1.5e-5 and 1.4e-5 m
     assert to_ref <= 5e-6, to_ref
     assert to_ref <= 0.2 * to_cont, (to_ref, to_cont)
+
+
+def test_mujocos_own_warning_ends_the_run_with_its_text(capfd):
+    # with the runaway check out of the way, MuJoCo's bad-qacc warning is what stops the run
+    # (MuJoCo resets its state after it: the run must not step on); its text goes to the
+    # reason, nothing to the terminal
+    if "mujoco-native" not in NATIVE:
+        pytest.skip("mujoco-native is not available here")
+    import mujoco
+
+    before = mujoco.get_mju_user_warning()
+    sc = load_scenario("kuka-impedance", {"integrator": {"max_joint_rate": 1e300}})
+    r = run_scenario(sc, "mujoco-native")
+    assert r.status == "diverged"
+    assert "mjWARN_BADQACC" in r.reason and "QACC" in r.reason and "from t = " in r.reason
+    assert capfd.readouterr().err == ""
+    assert mujoco.get_mju_user_warning() is before

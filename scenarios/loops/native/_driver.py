@@ -80,6 +80,7 @@ def run_native(
     steps = samples = 0
     max_pen = 0.0
     engine_s = 0.0
+    sim = None
     try:
         sim = _sim_class(engine)(sc, settings, joint_damping(sc))
         engine_version = str(sim.engine_version)
@@ -193,6 +194,9 @@ def run_native(
         if isinstance(exc, LawError):
             reason = str(exc)
         tb = traceback.format_exc()
+    finally:
+        if sim is not None:
+            sim.close()
     cpu_s, wall_s = time.process_time() - cpu0, time.perf_counter() - wall0
     states = loop.ctrl.states() if loop is not None else []
     cols = columns(n, states)

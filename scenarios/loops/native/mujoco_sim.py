@@ -128,6 +128,11 @@ class MujocoSim:
         self._J = np.zeros((6, self.dof))
         self._warn_ids = [(w, int(getattr(mujoco.mjtWarning, w))) for w in _FATAL]
         self._warn = {w: 0 for w in _FATAL}
+        # MuJoCo's warning text goes to the run's reason, not to the terminal (only reports/
+        # prints); the handler is process-wide, so it is put back by close()
+        self.warning_text: list[str] = []
+        self._old_handler = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(self.warning_text.append)
         if self.engine_contact:
             ee = self.m.site_bodyid[self.site]
             self.sphere_geom = mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_GEOM, "ee_sphere")
@@ -224,5 +229,10 @@ class MujocoSim:
             w = self.d.warning[i]
             if int(w.number) > self._warn[name]:
                 self._warn[name] = int(w.number)
-                return f"MuJoCo {name} (at t = {self.d.time:.6g} s, index {int(w.lastinfo)})"
+                text = self.warning_text[-1].strip() if self.warning_text else ""
+                return f"MuJoCo {name}, index {int(w.lastinfo)}" + (f": {text}" if text else "")
         return ""
+
+    def close(self) -> None:
+        """Put MuJoCo's previous warning handler back."""
+        mujoco.set_mju_user_warning(self._old_handler)
