@@ -3,8 +3,8 @@
 Per scenario with a native run: the contact force and the end-effector position of every
 native backend over the reference (denoc, shared loop, the same scenario and control rate), a
 deviation table (the summary's dev_* maxima, contact_t_err, max_penetration,
-force_err_final) and the CPU seconds per simulated second beside the shared loop's denoc and
-denoc-compiled (docs/native.md).
+force_err_final) and the CPU seconds per simulated second beside the shared loop's denoc, the
+same engines on the shared loop and denoc-compiled (docs/native.md).
 """
 
 from __future__ import annotations
@@ -122,7 +122,9 @@ def native_section(summary, trajectories: dict, colors: dict[str, str], fmt: Cal
         nat = sub[sub["backend"].map(_is_native)]
         if nat.empty:
             continue
-        peers = sub[sub["backend"].isin(PEERS)]
+        # beside the reference, denoc-compiled and each native engine on the shared loop
+        engines = [str(b).removesuffix("-native") for b in nat["backend"]]
+        peers = sub[sub["backend"].isin([*PEERS, *engines])]
         parts.append(f"<h3>{esc(scen)}</h3>")
         parts.append(_table(_concat(peers, nat), fmt))
         runs = [

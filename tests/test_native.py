@@ -122,8 +122,8 @@ def test_bench_contact_steady_force_within_a_step_of_lag(label, rp_reference):
 
 
 # the engine contact's measured steady-force error on rp-stiffness at the default dt 1e-4 s
-# (docs/native.md), N; the bound is twice the measurement (tolerance_profile.toml's margin)
-ENGINE_FORCE_BOUND = {"mujoco-native": 1e-3, "pybullet-native": 0.04}
+# (docs/native.md): 4.5e-4 N and 4.3e-3 N; the bounds are about twice that
+ENGINE_FORCE_BOUND = {"mujoco-native": 1e-3, "pybullet-native": 1e-2}
 # and of its contact onset, s (measured 1e-5 and 3.1e-4: Bullet reports the contact late)
 ENGINE_ONSET_BOUND = {"mujoco-native": 1e-4, "pybullet-native": 7e-4}
 

@@ -28,6 +28,9 @@ from backends.pybullet_backend import PybulletPlant, p
 
 #: radius (m) of the contact sphere on the end-effector link (engine contact)
 SPHERE_RADIUS = 1e-3
+#: the plane body's contact stiffness (N/m): Bullet's own default for "rigid" (BT_LARGE_FLOAT),
+#: so that the series combination with the sphere's K_E is K_E to 1e-12
+PLANE_STIFFNESS = 1e18
 
 
 class _Robot(PybulletPlant):
@@ -77,12 +80,18 @@ class PybulletSim:
                 physicsClientId=c,
             )
             self.plane_body = p.createMultiBody(0.0, shape, physicsClientId=c)
-            for body, link in ((b, self.ee), (self.plane_body, -1)):
+            # Bullet combines two bodies' contact springs in series, 1 / (1/k0 + 1/k1), and
+            # their dampers in parallel, c0 + c1 (btManifoldResult): K_E and c_E on the
+            # sphere, an infinitely stiff, undamped plane
+            for body, link, k, damp in (
+                (b, self.ee, float(self.plane.stiffness), float(self.plane.damping)),
+                (self.plane_body, -1, PLANE_STIFFNESS, 0.0),
+            ):
                 p.changeDynamics(
                     body,
                     link,
-                    contactStiffness=float(self.plane.stiffness),
-                    contactDamping=float(self.plane.damping),
+                    contactStiffness=k,
+                    contactDamping=damp,
                     lateralFriction=0.0,
                     spinningFriction=0.0,
                     rollingFriction=0.0,
