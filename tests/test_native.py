@@ -228,6 +228,24 @@ def test_a_wrong_contact_mapping_fails_the_gate(monkeypatch, rp_reference):
     assert _gate_failures("mujoco-native", rp_reference)
 
 
+def test_the_profile_passes_the_right_pybullet_run(rp_reference):
+    if "pybullet-native" not in NATIVE:
+        pytest.skip("pybullet-native is not available here")
+    assert _gate_failures("pybullet-native", rp_reference) == []
+
+
+def test_pybullets_series_spring_mistake_fails_the_gate(monkeypatch, rp_reference):
+    # K_E on the plane body too: Bullet puts the two springs in series, K_E / 2 (the first
+    # version of pybullet_sim.py did this)
+    if "pybullet-native" not in NATIVE:
+        pytest.skip("pybullet-native is not available here")
+    import scenarios.loops.native.pybullet_sim as ps
+
+    sc = load_scenario("rp-stiffness")
+    monkeypatch.setattr(ps, "PLANE_STIFFNESS", sc.plane.stiffness)
+    assert _gate_failures("pybullet-native", rp_reference)
+
+
 def test_a_wrong_force_sign_fails_the_gate(monkeypatch, rp_reference):
     import scenarios.loops.native.mujoco_sim as ms
 
