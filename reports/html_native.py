@@ -32,12 +32,28 @@ COLUMNS = (
     ("force_err_final", "final f - ref (N)"),
     ("cpu_per_sim_s", "CPU s / sim s"),
 )
-#: the runs the CPU column is set beside
-PEERS = (REFERENCE, "denoc-compiled")
 
 
-def _is_native(label: str) -> bool:
-    return str(label).endswith("-native")
+def _spec(loop):
+    from scenarios.loops import LOOPS
+
+    return LOOPS.get(str(loop))
+
+
+def _own_stepping(loop) -> bool:
+    spec = _spec(loop)
+    return spec is not None and spec.own_stepping
+
+
+def _peer(row: dict, engines: set[str]) -> bool:
+    """A run the native runs are set beside: the reference, a speed-up reference loop's
+    (denoc-compiled), or one of their engines on the default (shared) loop."""
+    from scenarios.loops import DEFAULT_LOOP
+
+    spec = _spec(row.get("loop"))
+    if row.get("backend") == REFERENCE or (spec is not None and spec.speedup_reference):
+        return True
+    return row.get("loop") == DEFAULT_LOOP and row.get("engine") in engines
 
 
 def _figure(name: str, runs: list[tuple[str, object]], colors: dict[str, str]) -> str:
@@ -107,7 +123,7 @@ def native_section(summary, trajectories: dict, colors: dict[str, str], fmt: Cal
     """The section's HTML ("" when the summary has no native run).  ``trajectories``:
     (scenario, backend) -> DataFrame of the ok runs; ``fmt(value, digits)`` the report's
     number format (reports.html passes its own: this module does not import it)."""
-    if "backend" not in summary or not summary["backend"].map(_is_native).any():
+    if "loop" not in summary or not summary["loop"].map(_own_stepping).any():
         return ""
     parts = [
         "<h2>Each engine's own simulator</h2>",
@@ -119,12 +135,11 @@ def native_section(summary, trajectories: dict, colors: dict[str, str], fmt: Cal
     ]
     for scen in dict.fromkeys(summary["scenario"].astype(str)):
         sub = summary[summary["scenario"].astype(str) == scen]
-        nat = sub[sub["backend"].map(_is_native)]
+        nat = sub[sub["loop"].map(_own_stepping)]
         if nat.empty:
             continue
-        # beside the reference, denoc-compiled and each native engine on the shared loop
-        engines = [str(b).removesuffix("-native") for b in nat["backend"]]
-        peers = sub[sub["backend"].isin([*PEERS, *engines])]
+        engines = set(nat["engine"].astype(str))
+        peers = sub[[_peer(r, engines) for r in sub.to_dict("records")]]
         parts.append(f"<h3>{esc(scen)}</h3>")
         parts.append(_table(_concat(peers, nat), fmt))
         runs = [

@@ -43,6 +43,8 @@ class LoopSpec:
     bench time and compare plants call by call; only the shared loop, whose labels are the
     engines themselves: a loop that reuses an engine's plant in another integrator has none).
     ``speedup_reference``: the report quotes the other runs' CPU time over this loop's runs.
+    ``own_stepping``: the engine steps itself (its integrator, its contact): the report's
+    section "Each engine's own simulator" shows these runs.
     """
 
     name: str
@@ -53,6 +55,7 @@ class LoopSpec:
     warm_up_message: str = ""
     per_call_dynamics: bool = False
     speedup_reference: bool = False
+    own_stepping: bool = False
 
     def supports(self, engine: str) -> bool:
         return self.engines is None or engine in self.engines
@@ -86,6 +89,7 @@ LOOPS: dict[str, LoopSpec] = {
             "the engine's own time stepping and contact, the controller sampled (docs/native.md)",
             "scenarios.loops.native:run_native",
             engines=("mujoco", "pybullet"),
+            own_stepping=True,
         ),
     )
 }
