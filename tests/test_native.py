@@ -367,3 +367,13 @@ def test_mujocos_own_warning_ends_the_run_with_its_text(capfd):
     assert "mjWARN_BADQACC" in r.reason and "QACC" in r.reason and "from t = " in r.reason
     assert capfd.readouterr().err == ""
     assert mujoco.get_mju_user_warning() is before
+
+
+@pytest.mark.parametrize("label", NATIVE)
+def test_a_control_period_off_the_engine_steps_is_refused_with_the_field(label):
+    # 300 Hz on the default 1e-4 s step: 33.3 steps per sample; the run says which field to set
+    # rather than sampling at 303 Hz against a 300 Hz reference
+    engine = label.removesuffix("-native")
+    r = run_scenario(load_scenario("rp-stiffness", {"control": {"rate_hz": 300.0}}), label)
+    assert r.status == "error"
+    assert f"native.{engine}.dt" in r.reason and "control.rate_hz" in r.reason

@@ -88,6 +88,13 @@ def run_native(
         dt = settings.dt
         nsteps = int(round(sc.duration / dt))
         per_sample = max(1, int(round(sc.control.period / dt))) if sc.control.sampled else 1
+        if sc.control.sampled and abs(per_sample * dt - sc.control.period) > 1e-9 * dt:
+            raise Stop(
+                "error",
+                f"the control period 1 / control.rate_hz = {sc.control.period:g} s is not a "
+                f"whole number of {engine} steps (dt {dt:g} s): give native.{engine}.dt "
+                "dividing it (the samples must fall on engine steps)",
+            )
         t_sample = per_sample * dt
         out_every = sc.dt_out / dt
         n_out = int(math.floor(sc.duration / sc.dt_out + 1e-9)) + 1
