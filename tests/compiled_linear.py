@@ -71,6 +71,11 @@ def linear_gap(ctx, t, y):
 
 
 @register_jitable(_nrt=False)
+def linear_start(ctx, t, y, mode):
+    return 0
+
+
+@register_jitable(_nrt=False)
 def linear_record(ctx, t, y, mode, row):
     row[0] = t
     for i in range(y.shape[0]):
@@ -82,7 +87,19 @@ with keyed_cache("linear-", [COMPILED_DIR, KERNELS_DIR], Path(__file__).resolve(
 
     @njit(**TOP)
     def drive_linear(ctx, opt, tab, rad, plan, ws, budget):
-        return drive(linear_rhs, linear_gap, linear_record, ctx, opt, tab, rad, plan, ws, budget)
+        return drive(
+            linear_rhs,
+            linear_gap,
+            linear_record,
+            linear_start,
+            ctx,
+            opt,
+            tab,
+            rad,
+            plan,
+            ws,
+            budget,
+        )
 
 
 class LinearRun:

@@ -94,8 +94,9 @@ def _zoh_exact(t_out: np.ndarray, period: float) -> np.ndarray:
     return out
 
 
-def test_sampled_stiffness_matches_the_exact_zoh_solution(tmp_path):
-    r = run_scenario(load_scenario(_scenario(tmp_path, RATE)), "denoc")
+@pytest.mark.parametrize("backend", ["denoc", "denoc-compiled"])
+def test_sampled_stiffness_matches_the_exact_zoh_solution(tmp_path, backend):
+    r = run_scenario(load_scenario(_scenario(tmp_path, RATE)), backend)
     assert r.status == "ok", r.reason
     t = r.trajectory["t"].to_numpy()
     z = r.trajectory["ee_z"].to_numpy()
@@ -161,9 +162,34 @@ def test_control_and_native_tables_refuse_bad_input(tmp_path, table, problem):
     assert str(path) in str(exc.value)
 
 
-def test_compiled_loop_skips_a_sampled_scenario_with_the_reason(tmp_path):
-    # until the compiled loop has a sampled controller: skipped, never run continuous silently
-    r = run_scenario(load_scenario(_scenario(tmp_path, RATE)), "denoc-compiled")
-    assert r.status == "skipped"
-    assert "rate_hz = 100 Hz" in r.reason and "'denoc'" in r.reason
-    assert len(r.trajectory) == 0
+@pytest.mark.parametrize(
+    ("name", "rate"), [("rp-stiffness", 500.0), ("rp-hybrid", 1000.0), ("kuka-admittance", 1000.0)]
+)
+def test_compiled_loop_samples_as_the_shared_loop(name, rate):
+    """The compiled loop's sampled controller (scenarios/compiled/_loop.py ``start``) against the
+    shared loop's on library scenarios with contact: the same samples, holds and events."""
+    from test_compiled import TOL  # the compiled-vs-shared bounds, measured and written there
+
+    from reports.summary import deviations
+
+    over = {"control": {"rate_hz": rate}}
+    if name.startswith("kuka"):
+        over["duration"] = 0.3
+    sc = load_scenario(name, over)
+    ref = run_scenario(sc, "denoc")
+    got = run_scenario(sc, "denoc-compiled")
+    assert ref.status == got.status == "ok", (ref.reason, got.reason)
+    tol = TOL["rp" if name.startswith("rp") else "kuka"]
+    d = deviations(got.trajectory, ref.trajectory)
+    assert d["dev_q_max"] <= tol["q"], d
+    assert d["dev_ee_max"] <= tol["ee"], d
+    assert d["dev_f_max"] <= tol["f"], d
+    assert [w for _, w in got.events] == [w for _, w in ref.events] and got.events
+    for (ta, _), (tb, _) in zip(got.events, ref.events, strict=True):
+        assert abs(ta - tb) <= tol["t"]
+    # the sampling is not blind: the continuous run's force differs by far more than the bounds
+    cont = run_scenario(load_scenario(name, {k: v for k, v in over.items() if k != "control"}),
+                        "denoc-compiled")  # fmt: skip
+    f = ["f_x", "f_y", "f_z"]
+    df = np.abs(cont.trajectory[f].to_numpy() - got.trajectory[f].to_numpy()).max()
+    assert df > 1000 * tol["f"]

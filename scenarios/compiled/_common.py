@@ -1,14 +1,17 @@
 """What the compiled integrators and the event driver share: their options, their workspace,
 the method and result codes, the counted right-hand-side call.
 
-Nothing here knows the robot.  A *system* is three numba-callable functions and an opaque
+Nothing here knows the robot.  A *system* is four numba-callable functions and an opaque
 context ``ctx`` (any numba value: a tuple of arrays, ...), which the integrators pass through
 untouched:
 
 * ``fun(ctx, t, y, mode, out) -> int64``: ``out (ny,) = y'(t, y)`` in contact mode ``mode``
   (bool); 0, or a status of the system's own that stops the run (kept in ``state.rhs_status``);
 * ``gap(ctx, t, y) -> float``: the event function (> 0 in contact);
-* ``record(ctx, t, y, mode, row)``: one output row at (t, y).
+* ``record(ctx, t, y, mode, row)``: one output row at (t, y);
+* ``start(ctx, t, y, mode) -> int64``: called where an integration segment starts (t = 0, a
+  breakpoint, a contact event), before the first ``fun``: the robot takes a sampled
+  controller's sample there; 0, or a status that stops the run.
 
 The functions are passed as arguments of an inner call, and must be numba *overloads*
 (``numba.extending.register_jitable``), not ``@njit`` dispatchers: numba lowers a dispatcher

@@ -98,7 +98,7 @@ def _rhs_failure(s, st):
 
 
 @njit(**GENERIC)
-def drive(fun, gapf, recf, ctx, opt, tab, rad, plan, ws, budget):
+def drive(fun, gapf, recf, startf, ctx, opt, tab, rad, plan, ws, budget):
     """Run (or resume) the loop; returns RET_DONE, RET_PAUSED or RET_STOPPED (the reason in
     ``state.reason``, its time in ``state.stop_t``).
 
@@ -138,6 +138,9 @@ def drive(fun, gapf, recf, ctx, opt, tab, rad, plan, ws, budget):
             t_bound = ENDS[s.seg]
             s.t_bound = t_bound
             mode = s.mode == 1
+            st = startf(ctx, t, y, mode)
+            if st != 0:
+                return _rhs_failure(s, st)
             st = call(fun, ctx, s, t, y, mode, ws.f)
             if st != 0:
                 return _rhs_failure(s, st)

@@ -55,7 +55,7 @@ I_OG = 22  # offsets into F: gains, vectors, segments
 I_OV = 23
 I_OSEG = 24
 I_LAWK = 25  # the law's library index (_lawcall.law_code), -1: called by its addresses
-# 26: unused
+I_NSMP = 26  # a sampled controller's number of samples (scenarios.events.sample_times)
 I_REC = 27  # 1 while a trajectory sample is recorded (written by numba)
 I_LAWC = 28  # the law kernel's C-wrapper address
 I_LAWJ = 29  # the law kernel's numba-ABI address
@@ -96,7 +96,8 @@ F_PLANE = 6  # 6: the plane's P: normal (3), stiffness N/m, damping N s/m, tange
 F_MAXRATE = 12
 F_EVTOL = 13  # scenarios.events.EVENT_TOL (s), packed: one definition, and no stale cache
 F_SMPTOL = 14  # scenarios.events.SAMPLE_TOL (s)
-NFP = 15
+F_RATE = 15  # the controller's sample rate (Hz, [control] rate_hz); 0: continuous
+NFP = 16
 
 # --- vectors (rows of V) -------------------------------------------------------------------------
 V_XD = 0

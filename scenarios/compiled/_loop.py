@@ -34,7 +34,9 @@ from ..kernels.law import NX, W_ROWS
 from ._lawcall import call_law
 from ._layout import (
     F_PLANE,
+    F_RATE,
     F_SIGMA,
+    F_SMPTOL,
     FL_DAMPED,
     FL_RPY,
     I_ANG,
@@ -54,6 +56,7 @@ from ._layout import (
     I_LAWK,
     I_M,
     I_N,
+    I_NSMP,
     I_NY,
     I_NZ,
     I_REC,
@@ -80,7 +83,10 @@ R_ZD = 29  # controller-state rates (nz)
 R_FL = 30  # first times of the warning flags (NFL), NaN if never
 R_QL = 31  # the q of the pose in R_T (n); gap() reuses that pose at the same q
 R_SC = 32  # 10: scratch of the RPY-singular Jacobian (3 x 3 SVD)
-R_LW = 42  # W_ROWS: the law kernel's scratch W
+R_HOLD = 42  # a sampled controller's held tau_law + g_hat(q_k) (n)
+R_HOLDZ = 43  # ... and its held state rates (nz)
+R_SMP = 44  # [index of the next sample, 1.0 while a hold is active]
+R_LW = 45  # W_ROWS: the law kernel's scratch W
 NR = R_LW + W_ROWS
 MIN_WIDTH = 12
 assert R_G - R_X == NX
@@ -128,28 +134,39 @@ def evaluate(I, F, S, R, G, SEG, t, y, mode):
     ktask.sensed(R[R_FC, :6], rows, X[2], X[3])
     ktask.rates(Ja, qd, X[1])
     tau = R[R_TAU, :n]
-    flags = call_law(
-        I[I_LAWK],
-        I[I_LAWC],
-        I[I_LAWJ],
-        t,
-        mode,
-        y[:n],
-        qd,
-        y[2 * n : 2 * n + nz],
-        X,
-        Ja,
-        G[1:],
-        rows,
-        F[F_SIGMA],
-        R[R_LW : R_LW + W_ROWS],
-        I[I_IW:NIP],
-        tau,
-        R[R_ZD, :nz],
-    )
-    if (flags & 1) != 0 and math.isnan(R[R_FL, FL_DAMPED]):
-        R[R_FL, FL_DAMPED] = t
-    common_torque(tau, R[R_G, :n], G[0], qd, tau)
+    if R[R_SMP, 1] == 1.0:
+        # sampled (scenarios/loops/shared.py): the held torque, the joint damping continuous
+        Kvq = G[0]
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += Kvq[i, j] * qd[j]
+            tau[i] = R[R_HOLD, i] - acc
+        for k in range(nz):
+            R[R_ZD, k] = R[R_HOLDZ, k]
+    else:
+        flags = call_law(
+            I[I_LAWK],
+            I[I_LAWC],
+            I[I_LAWJ],
+            t,
+            mode,
+            y[:n],
+            qd,
+            y[2 * n : 2 * n + nz],
+            X,
+            Ja,
+            G[1:],
+            rows,
+            F[F_SIGMA],
+            R[R_LW : R_LW + W_ROWS],
+            I[I_IW:NIP],
+            tau,
+            R[R_ZD, :nz],
+        )
+        if (flags & 1) != 0 and math.isnan(R[R_FL, FL_DAMPED]):
+            R[R_FL, FL_DAMPED] = t
+        common_torque(tau, R[R_G, :n], G[0], qd, tau)
     if rpy_sing and math.isnan(R[R_FL, FL_RPY]):
         R[R_FL, FL_RPY] = t
     return ST_OK
@@ -178,6 +195,34 @@ def rhs(I, F, S, R, G, SEG, t, y, mode, out):
         out[j] = y[n + j]
     for k in range(I[I_NZ]):
         out[2 * n + k] = R[R_ZD, k]
+    return ST_OK
+
+
+@njit(**JIT)
+def start(I, F, S, R, G, SEG, t, y, mode):
+    """At the start of an integration segment (t, y): a sampled controller's sample, when one
+    is due (the shared loop's ``new_solver``): the law evaluated once at (t, y) and its torque
+    tau_law + g_hat(q_k) and state rates held until the next.  Returns an ST_* status."""
+    rate = F[F_RATE]
+    k = int(R[R_SMP, 0])
+    if rate <= 0.0 or k >= I[I_NSMP] or t < k / rate - F[F_SMPTOL]:
+        return ST_OK
+    R[R_SMP, 1] = 0.0
+    st = evaluate(I, F, S, R, G, SEG, t, y, mode)
+    if st != ST_OK:
+        return st
+    n = I[I_N]
+    qd = y[n : 2 * n]
+    Kvq = G[0]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += Kvq[i, j] * qd[j]
+        R[R_HOLD, i] = R[R_TAU, i] + acc
+    for k2 in range(I[I_NZ]):
+        R[R_HOLDZ, k2] = R[R_ZD, k2]
+    R[R_SMP, 0] = k + 1
+    R[R_SMP, 1] = 1.0
     return ST_OK
 
 

@@ -50,13 +50,13 @@ from ._layout import (
     NFL,
     NV,
 )
-from ._loop import gap, record, rhs
+from ._loop import gap, record, rhs, start
 
 #: right-hand side calls between two looks at the wall clock
 BUDGET = 5000
 
 
-# The system's three functions, as numba overloads (not dispatchers: see _common), inlined
+# The system's four functions, as numba overloads (not dispatchers: see _common), inlined
 # into their callers at numba's IR level: no extra call frame per right-hand side
 @register_jitable(_nrt=False, inline="always")
 def robot_rhs(ctx, t, y, mode, out):
@@ -73,10 +73,17 @@ def robot_record(ctx, t, y, mode, row):
     return record(ctx[0], ctx[1], ctx[2], ctx[3], ctx[4], ctx[5], t, y, mode, row)
 
 
+@register_jitable(_nrt=False, inline="always")
+def robot_start(ctx, t, y, mode):
+    return start(ctx[0], ctx[1], ctx[2], ctx[3], ctx[4], ctx[5], t, y, mode)
+
+
 @njit(**TOP)
 def drive_robot(ctx, opt, tab, rad, plan, ws, budget):
     """_driver.drive on the robot (see there); cached on disk: it takes no function argument."""
-    return drive(robot_rhs, robot_gap, robot_record, ctx, opt, tab, rad, plan, ws, budget)
+    return drive(
+        robot_rhs, robot_gap, robot_record, robot_start, ctx, opt, tab, rad, plan, ws, budget
+    )
 
 
 # --------------------------------------------------------------------------------- Python side

@@ -9,7 +9,7 @@ import traceback
 
 import numpy as np
 
-from ..events import EVENT_TOL, SAMPLE_TOL
+from ..events import EVENT_TOL, SAMPLE_TOL, sample_times
 from ._lawcall import law_code
 from ._layout import (
     COLUMN_KEYS,
@@ -19,6 +19,7 @@ from ._layout import (
     F_MAXRATE,
     F_MAXSTEP,
     F_PLANE,
+    F_RATE,
     F_RTOL,
     F_SIGMA,
     F_SMPTOL,
@@ -39,6 +40,7 @@ from ._layout import (
     I_NG,
     I_NOUT,
     I_NSEG,
+    I_NSMP,
     I_NY,
     I_NZ,
     I_OG,
@@ -238,7 +240,13 @@ def pack_scenario(sc) -> tuple[tuple, np.ndarray, list[str], str, list[str]]:
     V[V_XDD, :m] = sc.setup.xd_D
     V[V_WD, :m] = sc.setup.w_D
     segs = sc.plane.motion.packed
-    ends, tout = _times(sc.duration, sc.dt_out, sc.plane.motion.breakpoints())
+    # a sampled controller's instants end segments too (its sample at each: _loop.start)
+    samples = sample_times(sc.control.rate_hz, sc.duration)
+    fp[F_RATE] = sc.control.rate_hz
+    ip[I_NSMP] = len(samples)
+    ends, tout = _times(
+        sc.duration, sc.dt_out, sorted([*sc.plane.motion.breakpoints(), *samples[1:]])
+    )
     ip[I_NOUT] = len(tout)
     _column_offsets(ip, columns(n, states), n, states)
     I, F = _assemble(ip, fp, G, V, segs)

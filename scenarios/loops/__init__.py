@@ -99,16 +99,7 @@ def _run_compiled(
     scenario, engine: str, label: str, *, wall_limit_s: float | None = None
 ) -> RunResult:
     from .. import compiled
-    from ..result import skipped_result
 
-    if scenario.control.sampled and not getattr(compiled, "SAMPLED_CONTROL", False):
-        return skipped_result(
-            scenario,
-            label,
-            f"the compiled loop has no sampled controller yet (control.rate_hz = "
-            f"{scenario.control.rate_hz:g} Hz); run it on the shared loop ('{engine}')",
-            scenario.integrator.method,
-        )
     res = compiled.run_compiled(scenario, wall_limit_s=wall_limit_s)
     res.backend = label
     return res
