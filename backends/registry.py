@@ -1,7 +1,7 @@
 """Registry of engines: each adapter is optional and imports its engine only when used.
 
-The registry holds *engines* only (denoc, pinocchio, mujoco, pybullet, and any plug-in): a plant
-per engine.  How a scenario is integrated on an engine (the shared scipy loop, the compiled
+The registry holds *engines* only (denoc, pinocchio, mujoco, pybullet, drake, and any plug-in):
+a plant per engine.  How a scenario is integrated on an engine (the shared scipy loop, the compiled
 loop, ...) is the other axis, :mod:`scenarios.loops`.
 
 Third-party engines plug in without editing this package: a distribution that implements
@@ -91,6 +91,7 @@ BACKENDS: dict[str, EngineSpec] = {
             "pybullet",
             "pybullet",
         ),
+        EngineSpec("drake", "backends.drake_backend", "DrakePlant", "pydrake", "drake", "drake"),
     )
 }
 

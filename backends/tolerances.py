@@ -75,6 +75,16 @@ _PB = (
 )
 _PB_FD = "pybullet: solve of its M (backends/pybullet_backend.py); measured <= 4e-14 relative"
 
+_DR = (
+    "drake: CalcMassMatrix, CalcBiasTerm, CalcGravityGeneralizedForces, its spatial-velocity "
+    "Jacobian, double precision on the same data; measured <= 5e-15 relative in the test set, "
+    "8e-15 on 100-joint random robots"
+)
+_DR_FD = (
+    "drake: articulated-body forward dynamics of the continuous plant; measured <= 7e-15 "
+    "relative in the test set, 1.5e-14 on 100-joint random robots"
+)
+
 TOLERANCES: dict[str, dict[str, Tolerance]] = {
     "pinocchio": {
         "mass_matrix": Tolerance(1e-13, _ATOL, _PIN),
@@ -99,6 +109,14 @@ TOLERANCES: dict[str, dict[str, Tolerance]] = {
         "jacobian": Tolerance(1e-13, _ATOL, _PB),
         "ee_pose": Tolerance(1e-13, _ATOL, _PB),
         "forward_dynamics": Tolerance(1e-12, _ATOL, _PB_FD),
+    },
+    "drake": {
+        "mass_matrix": Tolerance(1e-13, _ATOL, _DR),
+        "bias_forces": Tolerance(1e-13, _ATOL, _DR),
+        "gravity_torques": Tolerance(1e-13, _ATOL, _DR),
+        "jacobian": Tolerance(1e-13, _ATOL, _DR),
+        "ee_pose": Tolerance(1e-13, _ATOL, _DR),
+        "forward_dynamics": Tolerance(1e-12, _ATOL, _DR_FD),
     },
 }
 

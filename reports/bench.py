@@ -32,6 +32,9 @@ MAX_CHAIN = {
     "pinocchio": 400,  # Data allocates memory cubic in n: ~4 GB at 400, out of memory at 1000
     "mujoco": 1000,  # cost grows about as n^3: ~43 ms per forward call at 1000
     "pybullet": 121,  # backends.pybullet_backend.MAX_JOINTS: state read-back fails beyond it
+    # Finalize() grows about as n^2 (0.14 s at 1000, 23 s at 10000) and CalcMassMatrix as n^3
+    # (12 ms at 1000, 1.8 s at 10000): 10000 would cost minutes for one case
+    "drake": 1000,
 }
 # A dense (n, n) mass matrix above this size is not a per-call benchmark any more (80 GB at 1e5).
 MAX_MASS_MATRIX_N = 10000

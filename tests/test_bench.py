@@ -84,7 +84,7 @@ def test_speed_section_plots_the_scaling_study(tmp_path):
     assert "Scaling study" in html and "1.00" in html
 
 
-@pytest.mark.parametrize("backend", ["denoc", "pinocchio", "mujoco", "pybullet"])
+@pytest.mark.parametrize("backend", ["denoc", "pinocchio", "mujoco", "pybullet", "drake"])
 def test_native_calls_compute_the_plant_quantities(backend):
     # the bench times Plant.native_calls: they must do the work of the quantity they are timed
     # for, so their results are checked against the plant's (same engine, same state)
@@ -105,13 +105,14 @@ def test_native_calls_compute_the_plant_quantities(backend):
 
     close(calls["forward_dynamics"](), plant.forward_dynamics(q, qd, tau))
     close(np.triu(np.asarray(calls["mass_matrix"]())), np.triu(plant.mass_matrix(q)))
-    # the engines' inverse dynamics at qdd = 0 includes gravity (the same work either way)
+    # the inverse dynamics at qdd = 0 of Pinocchio, MuJoCo and PyBullet includes gravity (the
+    # same work either way); Drake's CalcBiasTerm and denoc's are C(q, qd) qd alone
     want_h = plant.bias_forces(q, qd)
-    if backend != "denoc":
+    if backend not in ("denoc", "drake"):
         want_h = want_h + plant.gravity_torques(q)
     close(calls["bias_forces"](), want_h)
     J = calls["jacobian"]()
-    if backend != "denoc":  # the engines put the linear rows first
+    if backend not in ("denoc", "drake"):  # these engines put the linear rows first
         J = np.vstack(J) if isinstance(J, tuple) else np.asarray(J)
         J = np.vstack([J[3:], J[:3]])
     close(J, plant.jacobian(q))

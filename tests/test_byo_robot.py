@@ -308,7 +308,7 @@ def test_init_scenario_several_leaves_names_the_flag(tmp_path, capsys, workdir):
 
 # ------------------------------------------------------------------------- the runs
 #: named, not discovered: an engine or loop that is missing fails here instead of being skipped
-BACKENDS = ("denoc", "pinocchio", "mujoco", "pybullet", "denoc-compiled")
+BACKENDS = ("denoc", "pinocchio", "mujoco", "pybullet", "drake", "denoc-compiled")
 PROFILE = load_profile()  # the gate's defaults: reports/tolerance_profile.toml
 
 

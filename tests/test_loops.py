@@ -24,7 +24,7 @@ from scenarios.loops import (
 
 
 def test_the_registry_holds_engines_only():
-    assert list(BACKENDS) == ["denoc", "pinocchio", "mujoco", "pybullet"]
+    assert list(BACKENDS) == ["denoc", "pinocchio", "mujoco", "pybullet", "drake"]
     with pytest.raises(KeyError, match="unknown engine 'denoc-compiled'"):
         make_plant("denoc-compiled", None)
 

@@ -35,9 +35,16 @@ def backend(request):
 
 
 def test_every_backend_is_tested():
-    # the paper checks are meant for all four engines and the compiled loop; a missing one
+    # the paper checks are meant for all five engines and the compiled loop; a missing one
     # must be seen, not skipped
-    assert set(BACKENDS) == {"denoc", "denoc-compiled", "pinocchio", "mujoco", "pybullet"}
+    assert set(BACKENDS) == {
+        "denoc",
+        "denoc-compiled",
+        "pinocchio",
+        "mujoco",
+        "pybullet",
+        "drake",
+    }
 
 
 def test_rp_stiffness(backend):

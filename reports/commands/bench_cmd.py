@@ -145,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
                 f"{e['n_range'][0]}-{e['n_range'][1]}",
             )
         con.print(t)
-    for peer in ("pinocchio", "mujoco"):
+    for peer in ("pinocchio", "mujoco", "drake"):
         rr = ratio(records, "denoc", peer, "kuka_kr5_arc", 6, "forward_dynamics")
         if rr == rr:
             con.print(
