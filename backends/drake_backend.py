@@ -153,11 +153,36 @@ class DrakePlant(Plant):
         self._acc_port = p.get_generalized_acceleration_output_port()
         self._tau_port.FixValue(self.context, np.zeros(self.dof))
         self._zero3 = np.zeros(3)
+        # the state last written into the context (the context's defaults, q = qd = 0)
+        self._q = np.zeros(self.dof)
+        self._qd = np.zeros(self.dof)
+
+    def _positions(self, q) -> None:
+        """Write q (n,) into the context, unless it holds exactly these values already.
+
+        Writing invalidates every position-dependent cache entry of Drake (kinematics, M, ...)
+        even for equal values; skipping an equal write lets the closed loop's calls at one
+        state (ee pose, Jacobian, g, forward dynamics) share one kinematics pass, as a Drake
+        user setting the state once and querying several times gets.  Drake's own cache
+        invalidation keeps every answer that of the state written last (tested).
+        """
+        q = self._vec(q, "q")
+        if not np.array_equal(q, self._q):
+            self.drake_plant.SetPositions(self.context, q)
+            self._q = q.copy()
+
+    def _velocities(self, qd) -> None:
+        """Write qd (n,) into the context unless it holds these values (see _positions)."""
+        qd = self._vec(qd, "qd")
+        if not np.array_equal(qd, self._qd):
+            self.drake_plant.SetVelocities(self.context, qd)
+            self._qd = qd.copy()
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
         """qdd (n,) from ``M qdd + h + g + damping qd = tau`` (Drake's continuous dynamics)."""
-        q, qd, tau = self._vec(q, "q"), self._vec(qd, "qd"), self._vec(tau, "tau")
-        self.drake_plant.SetPositionsAndVelocities(self.context, np.concatenate([q, qd]))
+        self._positions(q)
+        self._velocities(qd)
+        tau = self._vec(tau, "tau")
         self._tau_port.FixValue(self.context, tau)
         return np.array(self._acc_port.Eval(self.context))
 
@@ -165,8 +190,10 @@ class DrakePlant(Plant):
         """Setting the state (which invalidates Drake's caches, so no call is a cache hit),
         then: the generalized-acceleration port with ``tau`` fixed on the applied-force port;
         ``CalcMassMatrix``; ``CalcBiasTerm``; ``CalcJacobianSpatialVelocity`` at the ``ee``
-        frame in world (see Plant.native_calls)."""
-        p, ctx, ee, world = self.drake_plant, self.context, self.ee_frame, self._world
+        frame in world (see Plant.native_calls).  On a context of their own, so that they
+        never disturb the state the plant methods know to be in theirs."""
+        p, ee, world = self.drake_plant, self.ee_frame, self._world
+        ctx = p.CreateDefaultContext()
         q, qd, tau = self._state_copies(q, qd, tau)
         x = np.concatenate([q, qd])
         port, acc, zero3, kv = self._tau_port, self._acc_port, self._zero3, JacobianWrtVariable.kV
@@ -190,8 +217,21 @@ class DrakePlant(Plant):
 
         return {"forward_dynamics": fd, "mass_matrix": mass, "bias_forces": bias, "jacobian": jac}
 
-    def _positions(self, q) -> None:
-        self.drake_plant.SetPositions(self.context, self._vec(q, "q"))
+    def plant_calls(self, q, qd, tau) -> dict:
+        """Plant.plant_calls, each call first forgetting the state written last: the bench
+        repeats one state, and without this every call after the first would skip the state
+        write and reuse Drake's kinematics cache, timing less than a call at a new state."""
+        calls = super().plant_calls(q, qd, tau)
+
+        def fresh(fn):
+            def call():
+                self._q = np.full(self.dof, np.nan)  # no q equals it: the next call writes
+                self._qd = np.full(self.dof, np.nan)
+                return fn()
+
+            return call
+
+        return {k: fresh(fn) for k, fn in calls.items()}
 
     def mass_matrix(self, q) -> np.ndarray:
         """(n, n), armature (reflected rotor inertia) included."""
@@ -200,8 +240,8 @@ class DrakePlant(Plant):
 
     def bias_forces(self, q, qd) -> np.ndarray:
         """h (n,) = ``CalcBiasTerm`` = C(q, qd) qd: no gravity, no damping."""
-        q, qd = self._vec(q, "q"), self._vec(qd, "qd")
-        self.drake_plant.SetPositionsAndVelocities(self.context, np.concatenate([q, qd]))
+        self._positions(q)
+        self._velocities(qd)
         return np.array(self.drake_plant.CalcBiasTerm(self.context))
 
     def gravity_torques(self, q) -> np.ndarray:

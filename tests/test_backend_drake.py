@@ -189,8 +189,9 @@ def test_armature_only_on_the_diagonal(damped, rng):
 
 
 def test_calls_do_not_depend_on_order(damped, rng):
-    """One context serves every call: a query after another at a different state answers for
-    its own state (Drake's caches are invalidated by setting the state)."""
+    """A query after others at a different state answers for its own state: the plant writes
+    q and qd only when they differ from what its context holds, Drake's caches are invalidated
+    by each write, and the bench's native calls use a context of their own."""
     model, plant, _ = damped
     q1, qd1 = random_state(model, rng)
     q2, qd2 = random_state(model, rng)
@@ -200,6 +201,11 @@ def test_calls_do_not_depend_on_order(damped, rng):
     plant.forward_dynamics(q2, qd2, 2 * tau)
     plant.bias_forces(q2, qd2)
     plant.jacobian(q2)
+    for call in plant.native_calls(q2, qd2, tau).values():  # the bench's calls, too
+        call()
+    for call in plant.plant_calls(q2, qd2, tau).values():
+        call()
+    plant.ee_pose(q2)
     np.testing.assert_array_equal(plant.forward_dynamics(q1, qd1, tau), a1)
     np.testing.assert_array_equal(plant.mass_matrix(q1), M1)
     np.testing.assert_array_equal(plant.gravity_torques(q1), g1)
