@@ -147,11 +147,13 @@ class DrakePlant(Plant):
                 f"drake: robot '{model.name}': Drake numbered the joints {order}, not in chain "
                 "order"
             )
-        self.context = p.CreateDefaultContext()
+        # private: the plant knows which state it holds (see _positions); a caller writing
+        # into it would make the plant skip a write it needs
+        self._context = p.CreateDefaultContext()
         self._world = p.world_frame()
         self._tau_port = p.get_applied_generalized_force_input_port()
         self._acc_port = p.get_generalized_acceleration_output_port()
-        self._tau_port.FixValue(self.context, np.zeros(self.dof))
+        self._tau_port.FixValue(self._context, np.zeros(self.dof))
         self._zero3 = np.zeros(3)
         # the state last written into the context (the context's defaults, q = qd = 0)
         self._q = np.zeros(self.dof)
@@ -168,14 +170,14 @@ class DrakePlant(Plant):
         """
         q = self._vec(q, "q")
         if not np.array_equal(q, self._q):
-            self.drake_plant.SetPositions(self.context, q)
+            self.drake_plant.SetPositions(self._context, q)
             self._q = q.copy()
 
     def _velocities(self, qd) -> None:
         """Write qd (n,) into the context unless it holds these values (see _positions)."""
         qd = self._vec(qd, "qd")
         if not np.array_equal(qd, self._qd):
-            self.drake_plant.SetVelocities(self.context, qd)
+            self.drake_plant.SetVelocities(self._context, qd)
             self._qd = qd.copy()
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
@@ -183,8 +185,8 @@ class DrakePlant(Plant):
         self._positions(q)
         self._velocities(qd)
         tau = self._vec(tau, "tau")
-        self._tau_port.FixValue(self.context, tau)
-        return np.array(self._acc_port.Eval(self.context))
+        self._tau_port.FixValue(self._context, tau)
+        return np.array(self._acc_port.Eval(self._context))
 
     def native_calls(self, q, qd, tau) -> dict:
         """Setting the state (which invalidates Drake's caches, so no call is a cache hit),
@@ -236,24 +238,24 @@ class DrakePlant(Plant):
     def mass_matrix(self, q) -> np.ndarray:
         """(n, n), armature (reflected rotor inertia) included."""
         self._positions(q)
-        return np.array(self.drake_plant.CalcMassMatrix(self.context))
+        return np.array(self.drake_plant.CalcMassMatrix(self._context))
 
     def bias_forces(self, q, qd) -> np.ndarray:
         """h (n,) = ``CalcBiasTerm`` = C(q, qd) qd: no gravity, no damping."""
         self._positions(q)
         self._velocities(qd)
-        return np.array(self.drake_plant.CalcBiasTerm(self.context))
+        return np.array(self.drake_plant.CalcBiasTerm(self._context))
 
     def gravity_torques(self, q) -> np.ndarray:
         """g (n,) = -``CalcGravityGeneralizedForces`` (Drake's is the force of gravity on the
         right-hand side; denoc's g is on the left)."""
         self._positions(q)
-        return -np.array(self.drake_plant.CalcGravityGeneralizedForces(self.context))
+        return -np.array(self.drake_plant.CalcGravityGeneralizedForces(self._context))
 
     def ee_pose(self, q) -> np.ndarray:
         """(4, 4) end-effector frame in the base (world) frame."""
         self._positions(q)
-        return np.array(self.ee_frame.CalcPoseInWorld(self.context).GetAsMatrix4())
+        return np.array(self.ee_frame.CalcPoseInWorld(self._context).GetAsMatrix4())
 
     def jacobian(self, q) -> np.ndarray:
         """(6, n) at the end-effector point in base axes, angular rows first (Drake's spatial
@@ -261,7 +263,7 @@ class DrakePlant(Plant):
         self._positions(q)
         return np.array(
             self.drake_plant.CalcJacobianSpatialVelocity(
-                self.context,
+                self._context,
                 JacobianWrtVariable.kV,
                 self.ee_frame,
                 self._zero3,

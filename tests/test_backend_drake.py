@@ -134,7 +134,8 @@ def test_sign_conventions_of_drakes_own_calls(damped, rng):
     rest though gravity acts), and CalcGravityGeneralizedForces is the force *of* gravity, the
     negative of eq 45's g."""
     model, plant, ref = damped
-    p, ctx = plant.drake_plant, plant.context
+    p = plant.drake_plant
+    ctx = p.CreateDefaultContext()  # not the plant's: it knows what its own context holds
     q, qd = random_state(model, rng)
     p.SetPositionsAndVelocities(ctx, np.concatenate([q, np.zeros(model.dof)]))
     np.testing.assert_array_equal(p.CalcBiasTerm(ctx), np.zeros(model.dof))
@@ -211,6 +212,12 @@ def test_calls_do_not_depend_on_order(damped, rng):
     np.testing.assert_array_equal(plant.gravity_torques(q1), g1)
     M1[0, 0] = -1.0  # a returned array is the caller's
     assert plant.mass_matrix(q1)[0, 0] > 0
+    # the same q with another qd, and the same state with another tau: against a fresh plant
+    fresh = make_plant("drake", model)
+    np.testing.assert_array_equal(plant.bias_forces(q1, qd2), fresh.bias_forces(q1, qd2))
+    np.testing.assert_array_equal(
+        plant.forward_dynamics(q1, qd2, 3 * tau), fresh.forward_dynamics(q1, qd2, 3 * tau)
+    )
 
 
 @pytest.mark.parametrize(
