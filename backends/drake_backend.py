@@ -155,9 +155,8 @@ class DrakePlant(Plant):
         self._acc_port = p.get_generalized_acceleration_output_port()
         self._tau_port.FixValue(self._context, np.zeros(self.dof))
         self._zero3 = np.zeros(3)
-        # the state last written into the context (the context's defaults, q = qd = 0)
-        self._q = np.zeros(self.dof)
-        self._qd = np.zeros(self.dof)
+        # the bytes of the state last written into the context (its defaults, q = qd = 0)
+        self._q = self._qd = np.zeros(self.dof).tobytes()
 
     def _positions(self, q) -> None:
         """Write q (n,) into the context, unless it holds exactly these values already.
@@ -169,16 +168,18 @@ class DrakePlant(Plant):
         invalidation keeps every answer that of the state written last (tested).
         """
         q = self._vec(q, "q")
-        if not np.array_equal(q, self._q):
+        key = q.tobytes()  # exact comparison, cheaper than np.array_equal per call
+        if key != self._q:
             self.drake_plant.SetPositions(self._context, q)
-            self._q = q.copy()
+            self._q = key
 
     def _velocities(self, qd) -> None:
         """Write qd (n,) into the context unless it holds these values (see _positions)."""
         qd = self._vec(qd, "qd")
-        if not np.array_equal(qd, self._qd):
+        key = qd.tobytes()
+        if key != self._qd:
             self.drake_plant.SetVelocities(self._context, qd)
-            self._qd = qd.copy()
+            self._qd = key
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
         """qdd (n,) from ``M qdd + h + g + damping qd = tau`` (Drake's continuous dynamics)."""
@@ -227,8 +228,7 @@ class DrakePlant(Plant):
 
         def fresh(fn):
             def call():
-                self._q = np.full(self.dof, np.nan)  # no q equals it: the next call writes
-                self._qd = np.full(self.dof, np.nan)
+                self._q = self._qd = b""  # no state has these bytes: the next call writes
                 return fn()
 
             return call
