@@ -323,3 +323,46 @@ def test_check_passes_on_seeded_random_robots(tmp_path, n, seed):
     records = _check(tmp_path, str(path), "--ee-link", model.ee_link)
     assert len(records) == len(QUANTITIES)
     assert all(r["passed"] for r in records), records
+
+
+# -- without the engine ------------------------------------------------------------------------
+HIDE_PYDRAKE = """
+import sys
+
+class HidePydrake:  # as if the drake wheel were not installed
+    def find_spec(self, name, path=None, target=None):
+        if name == "pydrake" or name.startswith("pydrake."):
+            raise ModuleNotFoundError(f"No module named {name!r}")
+        return None
+
+sys.meta_path.insert(0, HidePydrake())
+from reports.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_missing_pydrake_names_the_extra():
+    """Without pydrake, drake is listed as unavailable and asking for it is one line naming the
+    extra to install (exit 2), while the other engines still work."""
+    import subprocess
+    import sys
+
+    from cli_helpers import ROOT
+
+    def run(*args):
+        return subprocess.run(
+            [sys.executable, "-c", HIDE_PYDRAKE, *args],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+
+    res = run("check", "rp", "--backend", "drake", "--states", "2")
+    assert res.returncode == 2, res.stdout + res.stderr
+    err = res.stderr.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert "pydrake" in err and "pip install 'denoc-bench[drake]'" in err
+    res = run("check", "rp", "--states", "2")  # every available engine: drake is not among them
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "pinocchio" in res.stdout and "drake" not in res.stdout
