@@ -14,11 +14,13 @@ from __future__ import annotations
 import dataclasses
 import importlib.metadata
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from cli_helpers import cli
+from cli_helpers import ROOT, cli
 from conftest import DenseReference, random_state
 from pydrake.multibody.tree import (
     JacobianWrtVariable,
@@ -344,11 +346,6 @@ sys.exit(main(sys.argv[1:]))
 def test_missing_pydrake_names_the_extra():
     """Without pydrake, drake is listed as unavailable and asking for it is one line naming the
     extra to install (exit 2), while the other engines still work."""
-    import subprocess
-    import sys
-
-    from cli_helpers import ROOT
-
     def run(*args):
         return subprocess.run(
             [sys.executable, "-c", HIDE_PYDRAKE, *args],
