@@ -346,6 +346,7 @@ sys.exit(main(sys.argv[1:]))
 def test_missing_pydrake_names_the_extra():
     """Without pydrake, drake is listed as unavailable and asking for it is one line naming the
     extra to install (exit 2), while the other engines still work."""
+
     def run(*args):
         return subprocess.run(
             [sys.executable, "-c", HIDE_PYDRAKE, *args],
