@@ -1,8 +1,9 @@
 """Every registered engine against DeNOC: M, h, g, J, ee pose and forward dynamics.
 
 The reference is an independent implementation (DeNOC's O(n) recursions in denoc/kernels);
-the engines are Pinocchio (CRBA/RNEA/ABA), MuJoCo (CRB/RNE/LDL) and PyBullet (Featherstone),
-each built from the same RobotModel by its adapter.  Robots: the paper's RP and KUKA KR5 Arc,
+the engines are Pinocchio (CRBA/RNEA/ABA), MuJoCo (CRB/RNE/LDL), PyBullet (Featherstone) and
+Drake (MultibodyPlant: CalcMassMatrix, CalcBiasTerm, articulated-body forward dynamics), each
+built from the same RobotModel by its adapter.  Robots: the paper's RP and KUKA KR5 Arc,
 the UR5 and the Panda from example-robot-data URDFs, and 12 seeded random robots of 2 to 30
 joints with revolute and prismatic joints, armature and damping, each at 50 random states.
 The tolerances and the comparison are backends/tolerances.py (shared with
