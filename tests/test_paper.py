@@ -35,7 +35,7 @@ def backend(request):
 
 
 def test_every_backend_is_tested():
-    # the paper checks are meant for all four engines and the compiled loop; a missing one
+    # the paper checks are meant for all five engines and the compiled loop; a missing one
     # must be seen, not skipped
     assert set(BACKENDS) == {
         "denoc",
@@ -43,6 +43,7 @@ def test_every_backend_is_tested():
         "pinocchio",
         "mujoco",
         "pybullet",
+        "drake",
         "mujoco-native",  # each engine stepping itself (docs/native.md): held to the paper too
         "pybullet-native",
     }
