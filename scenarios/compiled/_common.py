@@ -209,3 +209,14 @@ def call(fun, ctx, s, t, y, mode, out):
     """fun(ctx, t, y, mode, out), counted in ``s.nfev``; returns its status."""
     s.nfev += 1
     return fun(ctx, t, y, mode, out)
+
+
+@njit(**GENERIC, inline="always")
+def clip_step(t, t_bound, h_abs):
+    """(t_new, h, h_abs) of a trial step of size h_abs from t, ending at t_bound at the latest
+    (scipy's ``_step_impl``: ``t_new = t + h``, clipped, and ``h = t_new - t`` re-read)."""
+    t_new = t + h_abs
+    if t_new - t_bound > 0:
+        t_new = t_bound
+    h = t_new - t
+    return t_new, h, abs(h)

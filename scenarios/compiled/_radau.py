@@ -33,6 +33,7 @@ from ._common import (
     STEP_OK,
     STEP_TOO_SMALL,
     call,
+    clip_step,
     rms_scaled,
 )
 from ._dense import dense_eval
@@ -263,12 +264,7 @@ def radau_step(fun, ctx, opt, rad, ws):
     while not accepted:
         if h_abs < min_step:
             return STEP_TOO_SMALL
-        h = h_abs
-        t_new = t + h
-        if t_new - t_bound > 0:
-            t_new = t_bound
-        h = t_new - t
-        h_abs = abs(h)
+        t_new, h, h_abs = clip_step(t, t_bound, h_abs)
         if s.sol_valid == 0:
             for r in range(3):
                 for i in range(ny):

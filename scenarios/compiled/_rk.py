@@ -31,6 +31,7 @@ from ._common import (
     STEP_OK,
     STEP_TOO_SMALL,
     call,
+    clip_step,
     rms_scaled,
 )
 
@@ -163,12 +164,7 @@ def rk_step(fun, ctx, opt, tab, ws):
     while not accepted:
         if h_abs < min_step:
             return STEP_TOO_SMALL
-        h = h_abs
-        t_new = t + h
-        if t_new - t_bound > 0:
-            t_new = t_bound
-        h = t_new - t
-        h_abs = abs(h)
+        t_new, h, h_abs = clip_step(t, t_bound, h_abs)
         for i in range(ny):
             K[0, i] = f[i]
         for k in range(1, ns):
