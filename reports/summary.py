@@ -19,6 +19,27 @@ import math
 
 import numpy as np
 
+#: the run's own stats, copied from its record (sweep.csv carries them too)
+STAT_COLUMNS = (
+    "sim_s",
+    "cpu_s",
+    "wall_s",
+    "steps",
+    "rhs_evals",
+    "plant_s",
+    "contact_t",
+    "peak_force",
+    "final_force",
+)
+_DEV = ("dev_q_max", "dev_q_rms", "dev_ee_max", "dev_ee_rms", "dev_f_max", "dev_f_rms")
+_PAPER = (
+    "paper_contact_t",
+    "paper_peak_force",
+    "paper_final_force",
+    "paper_cpu_denoc_s",
+    "paper_cpu_simmechanics_s",
+)
+
 SUMMARY_COLUMNS = [
     "scenario",
     "robot",
@@ -29,26 +50,9 @@ SUMMARY_COLUMNS = [
     "engine_version",
     "status",
     "reason",
-    "sim_s",
-    "cpu_s",
-    "wall_s",
-    "steps",
-    "rhs_evals",
-    "plant_s",
-    "contact_t",
-    "peak_force",
-    "final_force",
-    "dev_q_max",
-    "dev_q_rms",
-    "dev_ee_max",
-    "dev_ee_rms",
-    "dev_f_max",
-    "dev_f_rms",
-    "paper_contact_t",
-    "paper_peak_force",
-    "paper_final_force",
-    "paper_cpu_denoc_s",
-    "paper_cpu_simmechanics_s",
+    *STAT_COLUMNS,
+    *_DEV,
+    *_PAPER,
     "method",
     "warnings",
     "contact_t_err",
@@ -56,8 +60,6 @@ SUMMARY_COLUMNS = [
     "force_err_final",
     "cpu_per_sim_s",
 ]
-
-_DEV = ("dev_q_max", "dev_q_rms", "dev_ee_max", "dev_ee_rms", "dev_f_max", "dev_f_rms")
 
 
 def deviations(traj, ref) -> dict[str, float]:
@@ -108,27 +110,11 @@ def summary_row(record, trajectory, reference_trajectory, reference=None) -> dic
         "status": record.status,
         "reason": record.reason,
     }
-    for k in (
-        "sim_s",
-        "cpu_s",
-        "wall_s",
-        "steps",
-        "rhs_evals",
-        "plant_s",
-        "contact_t",
-        "peak_force",
-        "final_force",
-    ):
+    for k in STAT_COLUMNS:
         row[k] = s.get(k, math.nan)
     row.update(deviations(trajectory, reference_trajectory))
     paper = record.paper or {}
-    for k in (
-        "paper_contact_t",
-        "paper_peak_force",
-        "paper_final_force",
-        "paper_cpu_denoc_s",
-        "paper_cpu_simmechanics_s",
-    ):
+    for k in _PAPER:
         v = paper.get(k)
         row[k] = math.nan if v is None else v
     row["method"] = s.get("method", "")
