@@ -7,7 +7,11 @@ Figures (matplotlib, Agg backend) go to ``DIR/figures/``, after Udai & Saha (201
 * ``fig8_rp_admittance_hybrid.png``: the same for admittance and hybrid control
   ((c) for admittance only, as in the paper);
 * ``fig10_kuka_stiffness.png``: KUKA KR5 Arc, (a) contact force, (b) joint torques;
-* ``fig11_kuka_stiffness_pose.png``: KUKA KR5 Arc, (a) end-effector position, (b) orientation.
+* ``fig11_kuka_stiffness_pose.png``: KUKA KR5 Arc, (a) end-effector position, (b) orientation;
+* ``robot_<name>.png``: any other robot, every law's run: (a) contact force, (b) end-effector
+  displacement per axis, (c) plane position, then one panel per joint torque.
+
+Legends sit below the panels, never over the data; a caption names a run a figure omits.
 
 Each figure plots the reference backend's (denoc) run and marks the paper's reported contact
 time, peak and final force where the paper gives them.
@@ -105,15 +109,15 @@ def _find(records: list, family: str, controller: str):
     return None
 
 
-def _joint_types(robot: str, n: int) -> list[str]:
-    """Joint types of a built-in robot ('revolute' for all when it cannot be loaded)."""
+def _joint_types(rec, n: int) -> list[str]:
+    """Joint types of the record's robot ('revolute' for all when it cannot be loaded)."""
     try:
-        import denoc
+        from scenarios import load_scenario
 
-        types = [j.type for j in denoc.load_robot(robot).model.joints]
+        types = [j.type for j in load_scenario(rec.source or rec.scenario).robot_model.joints]
         if len(types) == n:
             return types
-    except Exception:  # a robot file that moved since the run: only the unit label suffers
+    except Exception:  # a scenario file that moved since the run: only the unit label suffers
         pass
     return ["revolute"] * n
 
@@ -138,20 +142,55 @@ def _mark_paper(ax, paper: dict, color) -> None:
         ax.axhline(fin, color=color, lw=0.6, ls="--", alpha=0.5)
 
 
+def _legend_below(fig, axes) -> None:
+    """One legend for the figure, below the panels (never over the data)."""
+    seen: dict[str, object] = {}
+    for ax in np.ravel(axes):
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            seen.setdefault(lab, h)
+    if seen:
+        fig.legend(
+            list(seen.values()),
+            list(seen.keys()),
+            loc="outside lower center",
+            ncol=min(6, len(seen)),
+            fontsize=7,
+            frameon=False,
+        )
+
+
+def _caption(fig, text: str) -> None:
+    fig.suptitle(text, fontsize=9)
+
+
+AXIS_STYLES = {"x": "-", "y": "--", "z": ":"}
+
+
+def _omitted(records, family: str, controllers, shown) -> str:
+    """'; not shown: ...' naming each law of ``controllers`` without an ok denoc run."""
+    missing = [c for c in controllers if c not in shown]
+    if not missing:
+        return ""
+    return "; not shown (no ok denoc run): " + ", ".join(missing)
+
+
 def _rp_figure(out: Path, records, controllers, torque_for, fname, title, load):
     import matplotlib.pyplot as plt
+
+    from .palette import law_color
 
     found = [(c, _find(records, "rp", c)) for c in controllers]
     found = [(c, r) for c, r in found if r is not None]
     if not found:
         return None
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for k, (ctrl, rec) in enumerate(found):
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.4), layout="constrained")
+    shown = []
+    for ctrl, rec in found:
         df = load(rec)
         if df is None:
             continue
-        col = colors[k % len(colors)]
+        shown.append(ctrl)
+        col = law_color(ctrl)
         t = df["t"].to_numpy(float)
         axes[0].plot(t, force_magnitude(df), color=col, label=ctrl)
         _mark_paper(axes[0], rec.paper or {}, col)
@@ -159,7 +198,7 @@ def _rp_figure(out: Path, records, controllers, torque_for, fname, title, load):
         axes[1].plot(t, df["ee_y"], color=col, ls="--", label=f"{ctrl} y")
         if ctrl in torque_for:
             tau = columns(df, "tau")
-            kinds = _joint_types(rec.robot, len(tau))
+            kinds = _joint_types(rec, len(tau))
             for j, c in enumerate(tau):
                 unit = "N" if kinds[j] == "prismatic" else "Nm"
                 axes[2].plot(
@@ -172,8 +211,15 @@ def _rp_figure(out: Path, records, controllers, torque_for, fname, title, load):
     )
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.suptitle(title + " (denoc; dotted: paper's contact time, triangle: paper's peak)")
+    _legend_below(fig, axes)
+    no_tau = [c for c in shown if c not in torque_for]
+    _caption(
+        fig,
+        title
+        + " (denoc; dotted: paper's contact time, triangle: paper's peak)"
+        + (f"; (c) omits {', '.join(no_tau)}, as the paper does" if no_tau else "")
+        + _omitted(records, "rp", controllers, shown),
+    )
     path = out / "figures" / fname
     _save(fig, path)
     return path
@@ -192,12 +238,109 @@ def _save(fig, path: Path) -> None:
     write_bytes_atomic(path, buf.getvalue())
 
 
+def _kuka_figures(out: Path, records, load) -> list[Path]:
+    import matplotlib.pyplot as plt
+
+    rec = _find(records, "kuka", "stiffness")
+    df = load(rec) if rec else None
+    if df is None:
+        return []
+    written = []
+    t = df["t"].to_numpy(float)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.4), layout="constrained")
+    axes[0].plot(t, force_magnitude(df), color="C0", label="|f|")
+    _mark_paper(axes[0], rec.paper or {}, "C0")
+    axes[0].set(xlabel="time (s)", ylabel="contact force (N)", title="(a) end-effector force")
+    tau = columns(df, "tau")
+    for j, c in enumerate(tau):
+        ax = axes[1] if j < 3 else axes[2]
+        ax.plot(t, df[c], color=f"C{j}", label=f"joint {j + 1}")
+    axes[1].set(xlabel="time (s)", ylabel="torque (Nm)", title="(b) joint torques 1-3")
+    axes[2].set(xlabel="time (s)", ylabel="torque (Nm)", title="joint torques 4-6")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    _legend_below(fig, axes)
+    _caption(fig, "KUKA KR5 Arc, stiffness control (cf. paper Fig. 10; denoc)")
+    path = out / "figures" / "fig10_kuka_stiffness.png"
+    _save(fig, path)
+    written.append(path)
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.4), layout="constrained")
+    for c in ("ee_x", "ee_y", "ee_z"):
+        axes[0].plot(t, df[c], color="C0", ls=AXIS_STYLES[c[3:]], label=f"position {c[3:]}")
+    for c, k in (("ee_roll", 1), ("ee_pitch", 2), ("ee_yaw", 3)):
+        axes[1].plot(t, np.degrees(df[c].to_numpy(float)), color=f"C{k}", label=c[3:])
+    axes[0].set(xlabel="time (s)", ylabel="position (m)", title="(a) end-effector position")
+    axes[1].set(xlabel="time (s)", ylabel="orientation (deg)", title="(b) end-effector orientation")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    _legend_below(fig, axes)
+    _caption(fig, "KUKA KR5 Arc, stiffness control (cf. paper Fig. 11; denoc)")
+    path = out / "figures" / "fig11_kuka_stiffness_pose.png"
+    _save(fig, path)
+    written.append(path)
+    return written
+
+
+def _robot_figure(out: Path, records, family: str, load) -> Path | None:
+    """Any robot: (a) |f|, (b) end-effector displacement from the start per axis, then one
+    small panel per joint; one colour per law (the denoc run of each)."""
+    import matplotlib.pyplot as plt
+
+    from .palette import law_color
+    from .paths import slugify
+
+    laws = list(dict.fromkeys(r.controller for r in records if robot_family(r.robot) == family))
+    found = [(c, _find(records, family, c)) for c in laws]
+    runs = [(c, r, load(r)) for c, r in found if r is not None]
+    runs = [(c, r, df) for c, r, df in runs if df is not None]
+    if not runs:
+        return None
+    n = len(columns(runs[0][2], "tau"))
+    jrows = -(-n // 3)
+    fig, axes = plt.subplots(1 + jrows, 3, figsize=(13, 3.2 * (1 + jrows)), layout="constrained")
+    axes = np.atleast_2d(axes)
+    kinds = _joint_types(runs[0][1], n)
+    for ctrl, _rec, df in runs:
+        col = law_color(ctrl)
+        t = df["t"].to_numpy(float)
+        axes[0, 0].plot(t, force_magnitude(df), color=col, label=ctrl)
+        for a in "xyz":
+            y = df[f"ee_{a}"].to_numpy(float)
+            axes[0, 1].plot(t, y - y[0], color=col, ls=AXIS_STYLES[a], label=f"{ctrl} {a}")
+        if "plane_pos" in df.columns:
+            s = df["plane_pos"].to_numpy(float)
+            axes[0, 2].plot(t, s - s[0], color=col, label=f"{ctrl} plane")
+        for j, c in enumerate(columns(df, "tau")):
+            ax = axes[1 + j // 3, j % 3]
+            ax.plot(t, df[c], color=col)
+            unit = "N" if kinds[j] == "prismatic" else "Nm"
+            ax.set(title=f"joint {j + 1} ({unit})", xlabel="time (s)")
+    axes[0, 0].set(xlabel="time (s)", ylabel="N", title="(a) contact force |f|")
+    axes[0, 1].set(xlabel="time (s)", ylabel="m", title="(b) end-effector - start, per axis")
+    axes[0, 2].set(xlabel="time (s)", ylabel="m", title="(c) plane position - start")
+    for j in range(n, 3 * jrows):
+        axes[1 + j // 3, j % 3].set_visible(False)
+    for ax in np.ravel(axes):
+        ax.grid(alpha=0.3)
+    _legend_below(fig, axes[0])
+    shown = [c for c, _, _ in runs]
+    _caption(
+        fig,
+        f"{runs[0][1].robot}: every law's denoc run (line style: x solid, y dashed, z dotted)"
+        + _omitted(records, family, laws, shown),
+    )
+    path = out / "figures" / f"robot_{slugify(family)}.png"
+    _save(fig, path)
+    return path
+
+
 def write_figures(out: Path, records: list) -> list[Path]:
-    """Write the paper-style PNGs for the scenarios present; returns the paths written."""
+    """Write the paper-style PNGs for the scenarios present, and one figure per robot that is
+    not the paper's; returns the paths written."""
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     from .matrix import load_trajectory
 
@@ -207,67 +350,29 @@ def write_figures(out: Path, records: list) -> list[Path]:
         return load_trajectory(out, rec)
 
     written = []
-    p = _rp_figure(
-        out,
-        records,
-        ["stiffness", "impedance"],
-        {"stiffness", "impedance"},
-        "fig7_rp_stiffness_impedance.png",
-        "RP robot, stiffness and impedance control (cf. paper Fig. 7)",
-        load,
+    for args in (
+        (
+            ["stiffness", "impedance"],
+            {"stiffness", "impedance"},
+            "fig7_rp_stiffness_impedance.png",
+            "RP robot, stiffness and impedance control (cf. paper Fig. 7)",
+        ),
+        (
+            ["admittance", "hybrid"],
+            {"admittance"},
+            "fig8_rp_admittance_hybrid.png",
+            "RP robot, admittance and hybrid control (cf. paper Fig. 8)",
+        ),
+    ):
+        p = _rp_figure(out, records, *args, load)
+        if p:
+            written.append(p)
+    written += _kuka_figures(out, records, load)
+    others = dict.fromkeys(
+        robot_family(r.robot) for r in records if robot_family(r.robot) not in ("rp", "kuka")
     )
-    if p:
-        written.append(p)
-    p = _rp_figure(
-        out,
-        records,
-        ["admittance", "hybrid"],
-        {"admittance"},
-        "fig8_rp_admittance_hybrid.png",
-        "RP robot, admittance and hybrid control (cf. paper Fig. 8)",
-        load,
-    )
-    if p:
-        written.append(p)
-
-    rec = _find(records, "kuka", "stiffness")
-    df = load(rec) if rec else None
-    if df is not None:
-        t = df["t"].to_numpy(float)
-        fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
-        axes[0].plot(t, force_magnitude(df))
-        _mark_paper(axes[0], rec.paper or {}, "C0")
-        axes[0].set(xlabel="time (s)", ylabel="contact force (N)", title="(a) end-effector force")
-        tau = columns(df, "tau")
-        for c in tau[:3]:
-            axes[1].plot(t, df[c], label=c)
-        axes[1].set(xlabel="time (s)", ylabel="torque (Nm)", title="(b) joint torques 1-3")
-        for c in tau[3:]:
-            axes[2].plot(t, df[c], label=c)
-        axes[2].set(xlabel="time (s)", ylabel="torque (Nm)", title="joint torques 4-6")
-        for ax in axes:
-            ax.grid(alpha=0.3)
-            if ax.get_legend_handles_labels()[0]:
-                ax.legend(fontsize=7)
-        fig.suptitle("KUKA KR5 Arc, stiffness control (cf. paper Fig. 10; denoc)")
-        path = out / "figures" / "fig10_kuka_stiffness.png"
-        _save(fig, path)
-        written.append(path)
-
-        fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
-        for c in ("ee_x", "ee_y", "ee_z"):
-            axes[0].plot(t, df[c], label=c[3:])
-        axes[0].set(xlabel="time (s)", ylabel="position (m)", title="(a) end-effector position")
-        for c in ("ee_roll", "ee_pitch", "ee_yaw"):
-            axes[1].plot(t, np.degrees(df[c].to_numpy(float)), label=c[3:])
-        axes[1].set(
-            xlabel="time (s)", ylabel="orientation (deg)", title="(b) end-effector orientation"
-        )
-        for ax in axes:
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=7)
-        fig.suptitle("KUKA KR5 Arc, stiffness control (cf. paper Fig. 11; denoc)")
-        path = out / "figures" / "fig11_kuka_stiffness_pose.png"
-        _save(fig, path)
-        written.append(path)
+    for fam in others:
+        p = _robot_figure(out, records, fam, load)
+        if p:
+            written.append(p)
     return written

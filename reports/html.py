@@ -15,15 +15,10 @@ import math
 from datetime import UTC, datetime
 from pathlib import Path
 
-import numpy as np
-
 from . import paper as paper_mod
-from .figures import REFERENCE, columns, decimate, deviation_series, force_magnitude
 from .gate import Profile, evaluate
-
-#: one colour per backend, in registry order (plotly's default qualitative palette)
-PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2"]
-DASHES = ["solid", "dash", "dot", "dashdot", "longdash", "longdashdot"]
+from .palette import colors as palette_colors
+from .plots_run import N_DISPLAY
 
 CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:1.5em auto;
@@ -36,6 +31,8 @@ td.pass{background:#d9f2d9}td.fail{background:#f8d0d0;font-weight:600}
 td.skip{background:#eeeeee;color:#555}
 td.na{color:#999}.verdict-pass{color:#176317}.verdict-fail{color:#a40000}
 .note{color:#555;font-size:.9em}code{background:#f4f4f4;padding:0 .2em}
+table.card{font-size:.85em;max-width:100%}table.card th{width:11em;vertical-align:top}
+h3 .sub{font-weight:normal;color:#555;font-size:.8em}
 """
 
 
@@ -190,18 +187,29 @@ def cpu_table(summary, backends: list[str]) -> str:
             f'<h3>{esc(title)}</h3><table class="cpu"><tr><th class="l">controller</th>'
             f"<th>our sim time (s)</th>{head}</tr>" + "".join(rows) + "</table>"
         )
+    any_paper = any(f in paper_mod.ROBOT_TITLES for f in fams)
     out.append(
         '<p class="note">Ours: CPU seconds of the whole run (process time of its worker, '
-        "integration and controller included) on this machine; paper: Intel i7 2.667 GHz, "
-        "MATLAB 2013a (Table 2). The paper's KUKA times are for 0.5 s simulated; compare "
-        "per simulated second where our simulated time differs."
+        "integration and controller included) on this machine"
+        + (
+            "; paper: Intel i7 2.667 GHz, MATLAB 2013a (Table 2). The paper's KUKA times are "
+            "for 0.5 s simulated; compare per simulated second where our simulated time "
+            "differs."
+            if any_paper
+            else "."
+        )
         + (
             f" The ratio columns divide each other backend's CPU time by the {esc(refs[0])} "
             f"run's ({esc(_loop_note(summary, refs[0]))}; a one-off compile excluded), "
             "measured in this run: against the same engine through the shared Python "
             "integrator, what compiling the loop gains; against the other engines through that "
-            "integrator; and against the paper's DeNOC column per simulated second, a different "
-            "machine and language, so a headline rather than a like-for-like ratio."
+            "integrator"
+            + (
+                "; and against the paper's DeNOC column per simulated second, a different "
+                "machine and language, so a headline rather than a like-for-like ratio."
+                if any_paper
+                else "."
+            )
             if refs
             else ""
         )
@@ -345,98 +353,21 @@ def failures_list(records: list) -> str:
 
 
 # ---------------------------------------------------------------------------------------------
-# figures
-
-
-def scenario_figure(name: str, runs: list[tuple[str, object]], colors: dict[str, str]):
-    """A plotly figure for one scenario; ``runs`` are (backend, trajectory DataFrame)."""
-    import plotly.graph_objects as go
-    from plotly.subplots import make_subplots
-
-    ref = next((df for b, df in runs if b == REFERENCE), None)
-    titles = [
-        "contact force |f| (N)",
-        "end-effector position (m)",
-        "joint torques (Nm) / forces (N)",
-        "|Δ end-effector position| vs denoc (m, log)",
-        "|Δ contact force| vs denoc (N, log)",
-        "max |Δ q| vs denoc (rad or m, log)",
-    ]
-    nrows = 6 if ref is not None and len(runs) > 1 else 3
-    fig = make_subplots(
-        rows=nrows, cols=1, shared_xaxes=True, vertical_spacing=0.035, subplot_titles=titles[:nrows]
-    )
-    shown: set[str] = set()
-    # curves of agreeing backends coincide: draw earlier ones wider, so each stays visible
-    width = {b: max(1.2, 4.0 - 1.0 * k) for k, (b, _) in enumerate(runs)}
-
-    def add(b, x, y, row, label, dash="solid"):
-        idx = decimate(np.asarray(y, dtype=float))
-        fig.add_trace(
-            go.Scatter(
-                x=np.asarray(x)[idx],
-                y=np.asarray(y)[idx],
-                mode="lines",
-                name=esc(b),
-                legendgroup=esc(b),
-                showlegend=b not in shown,
-                line={"color": colors.get(b, "#444"), "dash": dash, "width": width[b]},
-                hovertemplate=f"{esc(b)} {esc(label)}: %{{y:.6g}} at t=%{{x:.4f}} s<extra></extra>",
-            ),
-            row=row,
-            col=1,
-        )
-        shown.add(b)
-
-    for b, df in runs:
-        t = df["t"].to_numpy(float)
-        add(b, t, force_magnitude(df), 1, "|f|")
-        for k, c in enumerate(("ee_x", "ee_y", "ee_z")):
-            y = df[c].to_numpy(float)
-            if np.nanmax(np.abs(y)) > 1e-12:  # the planar robot's z is identically zero
-                add(b, t, y, 2, c, DASHES[k])
-        for k, c in enumerate(columns(df, "tau")):
-            add(b, t, df[c].to_numpy(float), 3, c, DASHES[k % len(DASHES)])
-    if nrows == 6:
-        t_ref = ref["t"].to_numpy(float)
-        for b, df in runs:
-            if b == REFERENCE:
-                continue
-            dev = deviation_series(ref, df)
-            for row, key in ((4, "ee"), (5, "f"), (6, "q")):
-                y = dev[key].astype(float)
-                # exact agreement has no logarithm: leave a gap rather than invent a floor
-                y = np.where(y > 0, y, np.nan)
-                add(b, t_ref, y, row, f"Δ{key}")
-        for row in (4, 5, 6):
-            fig.update_yaxes(type="log", exponentformat="power", row=row, col=1)
-    fig.update_xaxes(title_text="time (s)", row=nrows, col=1)
-    fig.update_layout(
-        title={"text": esc(name)},
-        height=260 * nrows + 80,
-        margin={"l": 70, "r": 20, "t": 70, "b": 50},
-        template="plotly_white",
-        legend={"orientation": "h", "y": 1.02, "yanchor": "bottom", "x": 1, "xanchor": "right"},
-        hovermode="closest",
-    )
-    return fig
-
-
-# ---------------------------------------------------------------------------------------------
 # the page
 
 
 def build_html(out: Path, summary, records: list, profile: Profile) -> str:
     """The report page as a string (see the module doc)."""
     import plotly
-    import plotly.offline
 
     from .html_native import native_section
+    from .html_scenarios import scenario_sections
     from .matrix import load_trajectory
+    from .page_assets import PageFigures
     from .speed import speed_section
 
     backends = _backend_order(summary)
-    colors = {b: PALETTE[i % len(PALETTE)] for i, b in enumerate(backends)}
+    colors = palette_colors(backends)
     summary, records = _in_report_order(summary, records, backends)
     agree, ok = agreement_table(summary, profile)
     verdict = (
@@ -460,27 +391,19 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
             df = load_trajectory(out, rec)
             if df is not None and len(df):
                 trajectories[(rec.scenario, rec.backend)] = df
-    figs_html = []
-    by_scen: dict[str, list] = {}
-    for rec in records:
-        by_scen.setdefault(rec.scenario, []).append(rec)
-    for s, recs in by_scen.items():
-        runs = [
-            (r.backend, trajectories[(s, r.backend)])
-            for r in recs
-            if (s, r.backend) in trajectories
-        ]
-        anchor = esc("scen-" + (recs[0].dir or s))
-        if not runs:
-            figs_html.append(
-                f'<h3 id="{anchor}">{esc(s)}</h3><p class="note">no finished run to plot</p>'
-            )
-            continue
-        fig = scenario_figure(s, runs, colors)
-        div = fig.to_html(full_html=False, include_plotlyjs=False, config={"responsive": True})
-        figs_html.append(f'<h3 id="{anchor}">{esc(s)}</h3>{div}')
-    toc = " &middot; ".join(
-        f'<a href="#{esc("scen-" + (r[0].dir or s))}">{esc(s)}</a>' for s, r in by_scen.items()
+    figs = PageFigures()  # in page order: the head embeds them all
+    speed_html = speed_section(out, summary, backends, colors, figs.div)
+    native_html = native_section(summary, trajectories, colors, fmt, figs.div)
+    toc, scen_html = scenario_sections(out, records, trajectories, colors, figs)
+    paper_robots = any(
+        paper_mod.robot_family(str(r)) in paper_mod.ROBOT_TITLES for r in summary["robot"]
+    )
+    cpu_title = "CPU time (paper's Table 2)" if paper_robots else "CPU time"
+    about = (
+        'Reproduces Udai &amp; Saha (2018), "Dynamic simulation of serial robots under force '
+        'control".'
+        if paper_robots
+        else "Scenarios of robots other than the paper's: no paper numbers to compare with."
     )
     figures_dir = Path(out) / "figures"
     pngs = (
@@ -502,13 +425,13 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <title>denoc-bench report</title>
 <style>{CSS}</style>
-<script type="text/javascript">{plotly.offline.get_plotlyjs()}</script>
+{figs.head()}
 </head><body>
 <h1>denoc-bench: force control of serial robots, DeNOC cross-validated</h1>
 <p class="note">Generated {esc(generated)} from <code>{esc(Path(out).resolve())}</code>;
 {len(summary)} runs, {n_ok} ok. Backends: {vers}. Reference: denoc.
 Plotly {esc(plotly.__version__)}.
-Reproduces Udai &amp; Saha (2018), "Dynamic simulation of serial robots under force control".</p>
+{about}</p>
 {png_list}
 <h2>Agreement with the reference (gate)</h2>
 {verdict}
@@ -516,20 +439,22 @@ Reproduces Udai &amp; Saha (2018), "Dynamic simulation of serial robots under fo
 values (rad or m), ee end-effector position (m), f contact force (N). Tolerance profile:
 {profile_src}.</p>
 {agree}
-<h2>CPU time (paper's Table 2)</h2>
+<h2>{cpu_title}</h2>
 {cpu_table(summary, backends)}
 <h2>Speed</h2>
-{speed_section(out, summary, backends, colors)}
+{speed_html}
 <h2>Paper versus ours</h2>
 {paper_table(summary, backends, trajectories)}
-{native_section(summary, trajectories, colors, fmt)}
+{native_html}
 <h2>Failures and warnings</h2>
 {failures_list(records)}
 <h2>Trajectories</h2>
 <p class="note">{toc}</p>
-<p class="note">Every backend overlaid; click a legend entry to hide a backend. Deviations are
-pointwise on denoc's output times.</p>
-{"".join(figs_html)}
+<p class="note">Every backend overlaid, one colour per backend (the same in every figure);
+click a legend entry to hide a backend. Plots are thinned for display (each run
+cut into {N_DISPLAY // 2} pieces, each piece's minimum and maximum kept, so spikes stay); the
+full trajectories are the CSV files linked from each set-up card.</p>
+{scen_html}
 </body></html>
 """
 

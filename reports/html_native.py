@@ -56,7 +56,11 @@ def _peer(row: dict, engines: set[str]) -> bool:
     return row.get("loop") == DEFAULT_LOOP and row.get("engine") in engines
 
 
-def _figure(name: str, runs: list[tuple[str, object]], colors: dict[str, str]) -> str:
+def _to_html(fig) -> str:
+    return fig.to_html(full_html=False, include_plotlyjs=False, config={"responsive": True})
+
+
+def _figure(name: str, runs: list[tuple[str, object]], colors: dict[str, str], place) -> str:
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
@@ -104,7 +108,7 @@ def _figure(name: str, runs: list[tuple[str, object]], colors: dict[str, str]) -
         template="plotly_white",
         legend={"orientation": "h", "y": 1.04, "yanchor": "bottom", "x": 1, "xanchor": "right"},
     )
-    return fig.to_html(full_html=False, include_plotlyjs=False, config={"responsive": True})
+    return place(fig)
 
 
 def _table(sub, fmt: Callable) -> str:
@@ -119,10 +123,13 @@ def _table(sub, fmt: Callable) -> str:
     return f"<table><tr>{head}</tr>{''.join(body)}</table>"
 
 
-def native_section(summary, trajectories: dict, colors: dict[str, str], fmt: Callable) -> str:
+def native_section(
+    summary, trajectories: dict, colors: dict[str, str], fmt: Callable, place: Callable = _to_html
+) -> str:
     """The section's HTML ("" when the summary has no native run).  ``trajectories``:
     (scenario, backend) -> DataFrame of the ok runs; ``fmt(value, digits)`` the report's
-    number format (reports.html passes its own: this module does not import it)."""
+    number format (reports.html passes its own: this module does not import it); ``place(fig)``
+    the HTML of a figure (default: plotly's own div; the report passes its compressed one)."""
     if "loop" not in summary or not summary["loop"].map(_own_stepping).any():
         return ""
     parts = [
@@ -148,7 +155,7 @@ def native_section(summary, trajectories: dict, colors: dict[str, str], fmt: Cal
             if (scen, b) in trajectories
         ]
         if len(runs) > 1:
-            parts.append(_figure(scen, runs, colors))
+            parts.append(_figure(scen, runs, colors, place))
     return "\n".join(parts)
 
 

@@ -19,7 +19,8 @@ def _esc(v) -> str:
 
 
 def scenario_time_figure(summary, backends: list[str], colors: dict[str, str]):
-    """Grouped bars: CPU seconds of each scenario's run, per backend (log scale)."""
+    """A dot plot: CPU seconds of each scenario's run, one dot per backend, on a log axis (the
+    backends span orders of magnitude; dots, not bars: a log bar has no base to grow from)."""
     import plotly.graph_objects as go
 
     fig = go.Figure()
@@ -27,19 +28,23 @@ def scenario_time_figure(summary, backends: list[str], colors: dict[str, str]):
     scenarios = list(dict.fromkeys(ok["scenario"].astype(str)))
     for b in backends:
         rows = ok[ok["backend"].astype(str) == b].set_index("scenario")
-        fig.add_bar(
-            name=b,
+        fig.add_scatter(
+            name=_esc(b),
             x=scenarios,
             y=[float(rows.loc[s, "cpu_s"]) if s in rows.index else None for s in scenarios],
-            marker_color=colors.get(b),
+            mode="markers",
+            marker={"color": colors.get(b), "size": 11, "line": {"width": 1, "color": "#fff"}},
+            hovertemplate=f"{_esc(b)} %{{x}}: %{{y:.4g}} CPU s<extra></extra>",
         )
     fig.update_layout(
-        title="CPU time per scenario (s, log scale)",
-        barmode="group",
+        title="CPU time per scenario (s, log axis; one dot per backend)",
         yaxis_type="log",
         yaxis_title="CPU s",
+        yaxis_exponentformat="power",
+        xaxis_title="scenario",
         height=420,
         margin={"t": 50, "b": 80},
+        template="plotly_white",
     )
     return fig
 
@@ -79,13 +84,16 @@ def scaling_figure(records: list[dict], colors: dict[str, str]):
     return fig
 
 
-def speed_section(out: Path, summary, backends: list[str], colors: dict[str, str]) -> str:
-    """HTML of the speed section (figures without plotly.js, which the page embeds once)."""
-    parts = [
-        scenario_time_figure(summary, backends, colors).to_html(
-            full_html=False, include_plotlyjs=False, config={"responsive": True}
-        )
-    ]
+def _to_html(fig) -> str:
+    return fig.to_html(full_html=False, include_plotlyjs=False, config={"responsive": True})
+
+
+def speed_section(
+    out: Path, summary, backends: list[str], colors: dict[str, str], place=_to_html
+) -> str:
+    """HTML of the speed section (figures without plotly.js, which the page embeds once);
+    ``place(fig)`` the HTML of a figure (the report passes its compressed one)."""
+    parts = [place(scenario_time_figure(summary, backends, colors))]
     bench = Path(out) / "bench.json"
     if not bench.is_file():
         parts.append(
@@ -98,11 +106,7 @@ def speed_section(out: Path, summary, backends: list[str], colors: dict[str, str
     except (OSError, ValueError) as exc:
         parts.append(f'<p class="note">bench.json unreadable: {_esc(exc)}</p>')
         return "\n".join(parts)
-    parts.append(
-        scaling_figure(records, colors).to_html(
-            full_html=False, include_plotlyjs=False, config={"responsive": True}
-        )
-    )
+    parts.append(place(scaling_figure(records, colors)))
     rows = "".join(
         f"<tr><td>{_esc(e['backend'])}</td><td>{_esc(e['quantity'])}</td>"
         f"<td>{e['exponent']:.2f}</td><td>{e['n_range'][0]}-{e['n_range'][1]}</td></tr>"

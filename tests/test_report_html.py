@@ -2,12 +2,22 @@
 
 The browser is Debian's chromium (/usr/bin/chromium, `apt-get install -y chromium`), driven by
 playwright with no network: the page must load with no console error, request nothing but its
-own file, and draw every plot (each .js-plotly-plot div gets plotly's svg.main-svg).
+own file, and draw every plot (scrolled into view one after the other: the page draws figures
+as they come near the viewport) with data in every trace; the 3D replay must play (its frame
+advances after a click on "play"); and the page's size and render time stay within the bounds
+of docs/reports.md (:data:`MAX_PAGE_BYTES`, :data:`MAX_RENDER_MS`) for the default 64-run
+matrix (run here, or the one ``DENOC_BENCH_MATRIX_DIR`` names: CI passes its own) and for a
+report of a robot that is not one of the paper's (the UR5 of example-robot-data, through
+``init-scenario``).
 """
 
 from __future__ import annotations
 
+import base64
+import gzip
 import json
+import os
+import re
 import shutil
 from pathlib import Path
 
@@ -24,6 +34,9 @@ CHROMIUM_ARGS = [
     "--disable-sync",
     "--no-first-run",
 ]
+#: the issue's bounds (issue 14): page size and render time in headless Chromium
+MAX_PAGE_BYTES = 4_000_000
+MAX_RENDER_MS = 3000.0
 EVIL = "<script>window.__pwned = 1</script><img src=x onerror='window.__pwned=2'>"
 
 
@@ -45,7 +58,7 @@ def browser():
 
 def open_page(browser, path: Path):
     """(page, console errors, requested URLs) after loading ``path``."""
-    page = browser.new_page()
+    page = browser.new_page(viewport={"width": 1300, "height": 900})
     errors: list[str] = []
     urls: list[str] = []
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
@@ -60,9 +73,14 @@ def test_report_is_self_contained(report_dir):
     from html.parser import HTMLParser
 
     text = (report_dir / "report.html").read_text(encoding="utf-8")
-    # plotly.js embedded exactly once (its banner comment), fetched from nowhere: no element of
-    # the page loads anything (script bodies are opaque to the parser, as to a browser)
-    assert text.count("plotly.js v") == 1
+    # plotly.js embedded exactly once, compressed (its banner inside), fetched from nowhere: no
+    # element of the page loads anything (script bodies are opaque to the parser, as to a
+    # browser); links are to the page's own figures and CSV files, which exist
+    assert text.count('id="plotly-js-gz"') == 1
+    assert "plotly.js v" not in text
+    blob = re.search(r'id="plotly-js-gz">([^<]*)<', text).group(1)
+    js = gzip.decompress(base64.b64decode(blob)).decode("utf-8")
+    assert js.count("plotly.js v") == 1
     loads = []
 
     class Tags(HTMLParser):
@@ -70,10 +88,14 @@ def test_report_is_self_contained(report_dir):
             loads.extend((tag, k, v) for k, v in attrs if k in ("src", "href") and v)
 
     Tags().feed(text)
-    external = [x for x in loads if not (x[2].startswith("#") or x[2].startswith("figures/"))]
-    assert external == []
+    local = [x for x in loads if not x[2].startswith("#")]
+    assert all(x[0] == "a" and (report_dir / x[2]).is_file() for x in local), local
+    csvs = [x[2] for x in local if x[2].endswith(".csv")]
+    assert sorted(csvs) == sorted(
+        str(p.relative_to(report_dir)) for p in report_dir.glob("*/*.csv")
+    )
     for s in ("rp-stiffness", "rp-admittance"):
-        assert f'<h3 id="scen-{s}">{s}</h3>' in text
+        assert f'<h3 id="scen-{s}">{s} <span class="sub">rp, ' in text
 
 
 def test_cpu_table_has_the_papers_numbers(report_dir):
@@ -85,29 +107,116 @@ def test_cpu_table_has_the_papers_numbers(report_dir):
     assert "<td>2.84</td><td>4.03</td>" in section
 
 
-def test_report_renders_in_a_browser(report_dir, browser):
-    page, errors, urls = open_page(browser, report_dir / "report.html")
-    page.wait_for_function(
-        "Array.from(document.querySelectorAll('.js-plotly-plot'))"
-        ".every(d => d.querySelector('svg.main-svg'))",
-        timeout=30000,
-    )
-    n = page.evaluate("document.querySelectorAll('.js-plotly-plot').length")
-    drawn = page.evaluate(
-        "Array.from(document.querySelectorAll('.js-plotly-plot'))"
-        ".filter(d => d.querySelector('svg.main-svg')).length"
-    )
-    # the speed section's CPU-time figure, then one figure per scenario
-    assert n == 3 and drawn == 3
-    # every backend is overlaid: each scenario figure has traces of both (legend entries)
-    legend = page.evaluate(
-        "Array.from(document.querySelectorAll('.js-plotly-plot')[1]"
-        ".querySelectorAll('.legendtext')).map(e => e.textContent)"
-    )
-    assert set(legend) == {"denoc", "pinocchio"}
+def check_page(browser, path: Path, loads: int = 3) -> dict:
+    """Load the report ``loads`` times: its render time (ms from navigation start until
+    plotly.js runs and the figures on the first screen are drawn; the minimum over the loads,
+    the machine being shared), then scroll through every figure and check it is drawn with data
+    in every trace, that each replay plays, that nothing but the file was requested and that
+    no console error was logged.  Returns what it measured."""
+    size = path.stat().st_size
+    times = []
+    for k in range(loads):
+        page, errors, urls = open_page(browser, path)
+        page.wait_for_function("window.__report && window.__report.done", timeout=60000)
+        times.append(page.evaluate("window.__report.ms"))
+        if k < loads - 1:
+            page.close()
+    n = page.evaluate("document.querySelectorAll('div.plot').length")
+    traces = []
+    for i in range(n):
+        sel = f"document.querySelectorAll('div.plot')[{i}]"
+        page.evaluate(f"{sel}.scrollIntoView()")
+        page.wait_for_function(f"{sel}.dataset.drawn === '1'", timeout=60000)
+        # every trace of the figure has data (plotly's resolved arrays, typed ones included)
+        counts = page.evaluate(
+            f"({sel}._fullData || []).map(t => Math.max((t.x || []).length, (t.y || []).length))"
+        )
+        assert counts and min(counts) > 0, (i, counts)
+        traces.append(len(counts))
+    replays = page.evaluate("document.querySelectorAll('div.plot.replay').length")
+    assert replays >= 1
+    for i in range(replays):
+        sel = f"document.querySelectorAll('div.plot.replay')[{i}]"
+        page.evaluate(f"{sel}.scrollIntoView()")
+        n_frames = page.evaluate(f"{sel}._transitionData._frames.length")
+        assert n_frames > 10
+        page.evaluate(
+            f"window.__frames = []; {sel}.on('plotly_animatingframe', "
+            "e => window.__frames.push(e.name))"
+        )
+        play = page.locator("div.plot.replay").nth(i).locator(".updatemenu-button").first
+        assert play.text_content().strip() == "play"
+        play.click()
+        page.wait_for_function("window.__frames.length >= 3", timeout=30000)
+        names = page.evaluate("window.__frames")
+        assert [int(x) for x in names[:3]] == sorted(int(x) for x in names[:3])
+        active = page.evaluate(f"{sel}._fullLayout.sliders[0].active")
+        assert active > 0  # the time slider follows the frames
+        page.locator("div.plot.replay").nth(i).locator(".updatemenu-button").nth(1).click()
     assert errors == []
     assert all(u.startswith("file://") for u in urls), urls
     page.close()
+    return {"size": size, "render_ms": min(times), "plots": n, "traces": traces}
+
+
+def test_report_renders_in_a_browser(report_dir, browser):
+    got = check_page(browser, report_dir / "report.html", loads=1)
+    # the speed section's CPU-time figure, then per scenario: motion and contact, torques,
+    # deviations, replay
+    assert got["plots"] == 1 + 2 * 4
+    page, errors, _ = open_page(browser, report_dir / "report.html")
+    page.wait_for_function("window.__report && window.__report.done", timeout=60000)
+    first = page.locator("div.plot[data-fig]").nth(1)  # rp-stiffness: motion and contact
+    first.scroll_into_view_if_needed()
+    page.wait_for_function(
+        "document.querySelectorAll('div.plot[data-fig]')[1].dataset.drawn === '1'"
+    )
+    legend = page.evaluate(
+        "Array.from(document.querySelectorAll('div.plot[data-fig]')[1]"
+        ".querySelectorAll('.legendtext')).map(e => e.textContent)"
+    )
+    # every backend overlaid, one legend entry each (colours, not line styles, encode them)
+    assert sorted(legend) == ["denoc", "pinocchio"]
+    colors = page.evaluate(
+        "Object.fromEntries(document.querySelectorAll('div.plot[data-fig]')[1]._fullData"
+        ".map(t => [t.name, t.line.color]))"
+    )
+    from reports.palette import color
+
+    assert colors == {b: color(b) for b in ("denoc", "pinocchio")}
+    assert errors == []
+    page.close()
+
+
+@pytest.fixture(scope="module")
+def default_matrix(tmp_path_factory) -> Path:
+    """The default matrix (every library scenario on every available backend): the directory
+    ``DENOC_BENCH_MATRIX_DIR`` names (CI's own), else run here (about 70 s on 2 quiet cores)."""
+    given = os.environ.get("DENOC_BENCH_MATRIX_DIR")
+    if given:
+        out = Path(given)
+        assert (out / "summary.csv").is_file(), f"DENOC_BENCH_MATRIX_DIR={given}: no matrix there"
+        res = cli("report", str(out))
+    else:
+        out = tmp_path_factory.mktemp("default-matrix")
+        res = cli("matrix", "--out", str(out), "--jobs", "2", timeout=900)
+    assert res.returncode == 0, res.stdout + res.stderr
+    return out
+
+
+def test_default_matrix_report_is_light_and_fast(default_matrix, browser):
+    import pandas as pd
+
+    summary = pd.read_csv(default_matrix / "summary.csv")
+    assert len(summary) >= 40  # the whole library on every backend (64 with 8 labels)
+    got = check_page(browser, default_matrix / "report.html")
+    print(f"default matrix report: {got['size'] / 1e6:.2f} MB, {got['render_ms']:.0f} ms")
+    assert got["size"] <= MAX_PAGE_BYTES, got["size"]
+    assert got["render_ms"] < MAX_RENDER_MS, got["render_ms"]
+    text = (default_matrix / "report.html").read_text(encoding="utf-8")
+    assert "CPU time (paper's Table 2)" in text and "Reproduces Udai" in text
+    # one replay per scenario with a finished run
+    assert text.count('class="plot replay"') == summary["scenario"].nunique()
 
 
 def test_names_from_user_files_are_escaped(report_dir, tmp_path, browser):
@@ -193,3 +302,70 @@ def test_cpu_table_speed_up_columns_are_per_simulated_second():
     assert "<td>400x</td>" in html  # pinocchio / compiled
     # paper: 208.23 CPU s for 0.5 s = 416.46 s per simulated s; ours 0.001 / 0.05 = 0.02
     assert "<td>20823x</td>" in html
+
+
+@pytest.fixture(scope="module")
+def ur5_report(tmp_path_factory) -> Path:
+    """A report of a robot that is not one of the paper's: the UR5 of example-robot-data, its
+    stiffness scenario written by init-scenario, run on denoc and pinocchio."""
+    import importlib.metadata
+
+    base = tmp_path_factory.mktemp("ur5")
+    files = importlib.metadata.files("example-robot-data") or []
+    urdf = [f for f in files if str(f).endswith("ur_description/urdf/ur5_robot.urdf")]
+    assert len(urdf) == 1
+    shutil.copy(Path(str(urdf[0].locate())), base / "ur5.urdf")
+    scen = base / "ur5-stiffness.toml"
+    res = cli(
+        "init-scenario", str(base / "ur5.urdf"), "--ee-link", "tool0", "--controller",
+        "stiffness", "--duration", "0.3", "-o", str(scen),
+    )  # fmt: skip
+    assert res.returncode == 0, res.stdout + res.stderr
+    out = base / "out"
+    res = cli("matrix", "--scenario", str(scen), "--backend", "denoc", "--backend", "pinocchio",
+              "--out", str(out), "--jobs", "2")  # fmt: skip
+    assert res.returncode == 0, res.stdout + res.stderr
+    return out
+
+
+def test_report_of_a_users_robot(ur5_report, browser):
+    got = check_page(browser, ur5_report / "report.html")
+    assert got["plots"] == 1 + 4  # CPU dots; motion, torques (6 panels), deviations, replay
+    assert got["size"] <= MAX_PAGE_BYTES and got["render_ms"] < MAX_RENDER_MS, got
+    text = (ur5_report / "report.html").read_text(encoding="utf-8")
+    # wording follows the content: no paper claims for a robot the paper does not have
+    assert "Reproduces Udai" not in text and "Table 2" not in text
+    assert "no paper numbers to compare with" in text
+    # the heading is the scenario and the robot's name, not a file path
+    assert re.search(r'<h3 id="scen-ur5-stiffness">ur5-stiffness <span class="sub">ur5, '
+                     r"stiffness</span></h3>", text)  # fmt: skip
+    card = text[text.index('<table class="card">') :]
+    card = card[: card.index("</table>")]
+    assert "6 dof (RRRRRR)" in card and "ur5.urdf" in card and "N/m" in card
+    assert 'href="ur5-stiffness/denoc.csv"' in card
+    # the paper-style PNGs exist for any robot
+    png = ur5_report / "figures" / "robot_ur5.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_replay_kinematics_match_the_recorded_end_effector(ur5_report, report_dir):
+    """The replay's links come from denoc's forward kinematics of the recorded q; its last
+    point must be the end-effector each engine recorded (pinocchio's own kinematics in its
+    run): 1e-9 m, the CSV's round-trip floats and the two kinematics' rounding."""
+    import numpy as np
+    import pandas as pd
+
+    from reports.replay import chain_points
+    from scenarios import load_scenario
+
+    for out, scen in ((ur5_report, "ur5-stiffness"), (report_dir, "rp-stiffness")):
+        for b in ("denoc", "pinocchio"):
+            rec = json.loads((out / scen / f"{b}.json").read_text())
+            model = load_scenario(rec["source"]).robot_model
+            df = pd.read_csv(out / scen / f"{b}.csv")
+            rows = df.iloc[:: max(1, len(df) // 20)]
+            q = rows[[f"q{i + 1}" for i in range(model.dof)]].to_numpy()
+            pts = chain_points(model, q)
+            assert pts.shape == (len(rows), model.dof + 2, 3)
+            ee = rows[["ee_x", "ee_y", "ee_z"]].to_numpy()
+            assert np.max(np.abs(pts[:, -1] - ee)) < 1e-9, (scen, b)
