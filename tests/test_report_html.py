@@ -331,6 +331,7 @@ def ur5_report(tmp_path_factory) -> Path:
 def test_report_of_a_users_robot(ur5_report, browser):
     got = check_page(browser, ur5_report / "report.html")
     assert got["plots"] == 1 + 4  # CPU dots; motion, torques (6 panels), deviations, replay
+    print(f"UR5 report: {got['size'] / 1e6:.2f} MB, {got['render_ms']:.0f} ms")
     assert got["size"] <= MAX_PAGE_BYTES and got["render_ms"] < MAX_RENDER_MS, got
     text = (ur5_report / "report.html").read_text(encoding="utf-8")
     # wording follows the content: no paper claims for a robot the paper does not have
