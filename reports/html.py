@@ -1,12 +1,13 @@
-"""DIR/report.html: one self-contained page (plotly.js embedded once; opens offline).
+"""DIR/report.html: one self-contained page (plotly.js embedded once, compressed; opens offline).
 
 Sections: the agreement table (gate, coloured pass/fail), the CPU-time table in the shape of the
-paper's Table 2 with the paper's MATLAB numbers beside ours, the paper-versus-ours table of
-reported results, failed runs, and one interactive figure per scenario overlaying every backend
-(contact force, end-effector position, joint torques, and the deviation from denoc on a log
-scale).  Every name that comes from a user file is passed through :func:`html.escape`; the
-figures' JSON is written by plotly, which escapes '<', '>' and '/' inside its script tag.
-"""
+paper's Table 2 with the paper's MATLAB numbers beside ours (when a robot of the paper is in the
+matrix), the speed section (reports/speed.py), the paper-versus-ours table of reported results,
+each engine's own simulator (reports/html_native.py), failed runs, and per scenario a set-up
+card, its plots and a 3D replay (reports/html_scenarios.py).  Colours come from
+reports/palette.py; figures are placed and embedded by reports/page_assets.py.  Every name that
+comes from a user file is passed through :func:`html.escape`; the figures' JSON travels
+compressed (base64) inside its script tag."""
 
 from __future__ import annotations
 
