@@ -222,6 +222,39 @@ def check_inertia(source: str, where: str, inertia: np.ndarray) -> None:
         raise RobotFileError(source, where, f"principal moments {ev} break the triangle inequality")
 
 
+def _check_magnitudes(model: RobotModel, masses, g, ee, origins) -> None:
+    """Refuse values beyond denoc.limits' physical bounds: past them double precision cannot
+    form the mass matrix (a mass of 1e308 kg overflows M to inf) or resolve a motion."""
+    from .limits import MAX_GRAVITY, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MIN_MASS
+
+    src = model.source
+    if (k := _first_bad((masses > MAX_MASS) | (masses < MIN_MASS))) is not None:
+        raise RobotFileError(
+            src,
+            f"link '{model.links[k].name}'.mass",
+            f"{masses[k]:g} kg is outside [{MIN_MASS:g}, {MAX_MASS:g}] kg, where double "
+            "precision can form the mass matrix",
+        )
+    inertias = np.array([link.inertia for link in model.links], dtype=float)
+    if (k := _first_bad(np.abs(inertias).max(axis=(1, 2)) > MAX_INERTIA)) is not None:
+        raise RobotFileError(
+            src, f"link '{model.links[k].name}'.inertia", f"an entry beyond {MAX_INERTIA:g} kg m^2"
+        )
+    coms = np.array([link.com for link in model.links], dtype=float)
+    if (k := _first_bad(np.abs(coms).max(axis=1) > MAX_LENGTH)) is not None:
+        raise RobotFileError(
+            src, f"link '{model.links[k].name}'.com", f"a coordinate beyond {MAX_LENGTH:g} m"
+        )
+    if (k := _first_bad(np.abs(origins[:, :3, 3]).max(axis=1) > MAX_LENGTH)) is not None:
+        raise RobotFileError(
+            src, f"joint '{model.joints[k].name}'.origin", f"an offset beyond {MAX_LENGTH:g} m"
+        )
+    if np.abs(ee[:3, 3]).max() > MAX_LENGTH:
+        raise RobotFileError(src, "end_effector", f"an offset beyond {MAX_LENGTH:g} m")
+    if np.abs(g).max() > MAX_GRAVITY:
+        raise RobotFileError(src, "gravity", f"a component beyond {MAX_GRAVITY:g} m/s^2")
+
+
 def _first_bad(mask: np.ndarray) -> int | None:
     return int(np.argmax(mask)) if np.any(mask) else None
 
@@ -235,6 +268,15 @@ def validate(model: RobotModel) -> None:
         raise RobotFileError(src, "joints", "a robot needs at least one joint")
     if len(model.joints) != len(model.links):
         raise RobotFileError(src, "links", "one link per joint is required")
+    # engines key joints and bodies by name (MuJoCo refuses a repeated one): names are unique
+    for kind, items in (("joint", model.joints), ("link", model.links)):
+        seen: set[str] = set()
+        for item in items:
+            if item.name in seen:
+                raise RobotFileError(
+                    src, f"{kind} '{item.name}'", f"two {kind}s are named '{item.name}'"
+                )
+            seen.add(item.name)
     g = np.asarray(model.gravity)
     if g.shape != (3,) or not np.all(np.isfinite(g)):
         raise RobotFileError(src, "gravity", f"must be 3 finite numbers, got {g!r}")
@@ -292,3 +334,4 @@ def validate(model: RobotModel) -> None:
     bad = (asym > tol) | (ev[:, 0] < -tol) | (ev[:, 0] + ev[:, 1] < ev[:, 2] - tol)
     if (k := _first_bad(bad)) is not None:
         check_inertia(src, f"link '{model.links[k].name}'.inertia", inertias[k])
+    _check_magnitudes(model, masses, g, ee, origins)

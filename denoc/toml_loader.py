@@ -7,13 +7,13 @@ The schema is documented in docs/robot-files.md.  Every problem raises
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .errors import RobotFileError
+from .limits import JOINTS, excerpt, load_toml_file, too_many
 from .model import JOINT_TYPES, REVOLUTE, DHRow, RobotModel, dh_transform, from_dh
 
 _JOINT_KEYS = {
@@ -35,7 +35,7 @@ _TOP_KEYS = {"name", "description", "gravity", "inertia_frame", "end_effector", 
 
 def _number(src: str, where: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise RobotFileError(src, where, f"must be a number, got {value!r}")
+        raise RobotFileError(src, where, f"must be a number, got {excerpt(value)}")
     v = float(value)
     if not math.isfinite(v):
         raise RobotFileError(src, where, f"must be finite, got {value!r}")
@@ -44,7 +44,7 @@ def _number(src: str, where: str, value: Any) -> float:
 
 def _vector(src: str, where: str, value: Any, n: int) -> np.ndarray:
     if not isinstance(value, list) or len(value) != n:
-        raise RobotFileError(src, where, f"must be a list of {n} numbers, got {value!r}")
+        raise RobotFileError(src, where, f"must be a list of {n} numbers, got {excerpt(value)}")
     return np.array([_number(src, f"{where}[{k}]", v) for k, v in enumerate(value)])
 
 
@@ -80,14 +80,18 @@ def parse_robot_toml(data: dict, source: str) -> RobotModel:
     _unknown(src, "top level", data, _TOP_KEYS)
     name = data.get("name", Path(source).stem)
     if not isinstance(name, str):
-        raise RobotFileError(src, "name", "must be a string")
+        raise RobotFileError(src, "name", f"must be a string, got {excerpt(name)}")
     gravity = _vector(src, "gravity", data.get("gravity", [0.0, 0.0, -9.81]), 3)
     frame = data.get("inertia_frame", "link")
     if frame not in ("link", "base"):
-        raise RobotFileError(src, "inertia_frame", f"must be 'link' or 'base', got {frame!r}")
+        raise RobotFileError(
+            src, "inertia_frame", f"must be 'link' or 'base', got {excerpt(frame)}"
+        )
     joints = data.get("joints")
     if not isinstance(joints, list) or not joints:
         raise RobotFileError(src, "joints", "missing: give at least one [[joints]] table")
+    if (problem := too_many(JOINTS, len(joints), "joints")) is not None:
+        raise RobotFileError(src, "joints", problem)
 
     dh, masses, coms, inertias, jnames, lnames, arm, damp = [], [], [], [], [], [], [], []
     for i, jt in enumerate(joints):
@@ -95,6 +99,8 @@ def parse_robot_toml(data: dict, source: str) -> RobotModel:
         if not isinstance(jt, dict):
             raise RobotFileError(src, where, "must be a table")
         jname = jt.get("name", f"joint{i + 1}")
+        if not isinstance(jname, str):
+            raise RobotFileError(src, f"{where}.name", f"must be a string, got {excerpt(jname)}")
         where = f"joint '{jname}'"
         _unknown(src, where, jt, _JOINT_KEYS)
         if "type" not in jt:
@@ -102,7 +108,9 @@ def parse_robot_toml(data: dict, source: str) -> RobotModel:
         jtype = jt["type"]
         if jtype not in JOINT_TYPES:
             raise RobotFileError(
-                src, f"{where}.type", f"unknown joint type {jtype!r}; expected {JOINT_TYPES}"
+                src,
+                f"{where}.type",
+                f"unknown joint type {excerpt(jtype)}; expected {JOINT_TYPES}",
             )
         for key in ("a",):
             if key not in jt:
@@ -120,6 +128,10 @@ def parse_robot_toml(data: dict, source: str) -> RobotModel:
         if not isinstance(lt, dict):
             raise RobotFileError(src, f"{where}.link", "missing table [joints.link]")
         lname = lt.get("name", f"link{i + 1}")
+        if not isinstance(lname, str):
+            raise RobotFileError(
+                src, f"{where}.link.name", f"must be a string, got {excerpt(lname)}"
+            )
         lwhere = f"link '{lname}'"
         _unknown(src, lwhere, lt, _LINK_KEYS)
         for key in ("mass", "com", "inertia"):
@@ -154,6 +166,8 @@ def parse_robot_toml(data: dict, source: str) -> RobotModel:
     notes = data.get("notes", [])
     if isinstance(notes, str):
         notes = [notes]
+    if not isinstance(notes, list):
+        raise RobotFileError(src, "notes", f"must be text or a list of text, got {excerpt(notes)}")
     return from_dh(
         name,
         dh,
@@ -172,16 +186,10 @@ def parse_robot_toml(data: dict, source: str) -> RobotModel:
 
 
 def load_toml(path: str | Path) -> RobotModel:
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise RobotFileError(str(path), "file", f"cannot read: {exc.strerror}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotFileError(str(path), "TOML", f"malformed: {exc}") from None
-    return parse_robot_toml(data, str(path))
+    """A robot TOML file (UTF-8, at most ``DENOC_MAX_TOML_BYTES``; see denoc.limits)."""
+    src = str(path)
+    data = load_toml_file(path, lambda field, problem: RobotFileError(src, field, problem))
+    return parse_robot_toml(data, src)
 
 
 __all__ = ["load_toml", "parse_robot_toml", "REVOLUTE"]

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from .errors import RobotFileError
+from .limits import JOINTS, URDF_BYTES, read_user_text, too_many
 from .model import PRISMATIC, REVOLUTE, Joint, Link, RobotModel, check_inertia, rot_axis
 
 _MOVABLE = ("revolute", "continuous", "prismatic")
@@ -47,9 +48,33 @@ class _Capture(logging.Handler):
         self.records.append(record)
 
 
+def _precheck(src: str) -> None:
+    """Refuse, before any XML parsing, a file over ``DENOC_MAX_URDF_BYTES``, not UTF-8, or with
+    more ``<joint`` or ``<link`` elements than ``DENOC_MAX_JOINTS`` (a plain byte count: a
+    1e6-link file is refused in milliseconds instead of parsed for minutes)."""
+    text = read_user_text(
+        src, URDF_BYTES, "UTF-8 URDF (XML)", lambda f, p: RobotFileError(src, f, p)
+    )
+    head = text[: text.find("<robot")] if "<robot" in text else text
+    if "<!DOCTYPE" in head or "<!ENTITY" in text:
+        # a URDF needs no DTD; entities are how XML bombs (billion laughs) and external-entity
+        # reads (XXE) work: refused before any parser sees them
+        raise RobotFileError(
+            src, "xml", "DOCTYPE or ENTITY declarations are not allowed in a URDF file"
+        )
+    for tag, what in (("<joint", "<joint> elements"), ("<link", "<link> elements")):
+        # every joint has a child link, so links = joints + 1 in a tree: one more is allowed
+        n = text.count(tag + " ") + text.count(tag + "\n") + text.count(tag + "\t")
+        n -= tag == "<link"
+        if (problem := too_many(JOINTS, n, what)) is not None:
+            raise RobotFileError(src, "robot", problem)
+
+
 def _parse(src: str) -> Any:
     """yourdfpy's parse of the file (a ``yourdfpy.URDF``), without meshes or scene graph."""
     import yourdfpy
+
+    _precheck(src)
 
     logger = logging.getLogger("yourdfpy")
     capture = _Capture()
@@ -339,6 +364,7 @@ def load_urdf(
     # body k = the base (k = 0) or the child link of chain joint k; its parts are the links it
     # carries, each with its frame in the body frame; next_origin = the next chain joint origin
     bodies = [root] + [j.child for j in chain]
+    order = {name: k for k, name in enumerate(links)}  # once: per body it made loading O(n^2)
     notes: list[str] = []
     parts_of: list[list[tuple[str, np.ndarray]]] = []
     next_origin: list[np.ndarray | None] = []
@@ -388,7 +414,6 @@ def load_urdf(
                 stack.append((j.child, T @ origin @ motion))
         parts_of.append(parts)
         next_origin.append(nxt)
-        order = {name: k for k, name in enumerate(links)}
         merged = sorted((n for n, _ in parts[1:]), key=order.__getitem__)
         if merged and body != root:
             notes.append(f"link '{body}' carries links {merged} (merged rigidly)")

@@ -34,7 +34,10 @@ def _load(name: str):
         raise
 
 
-def build_parser() -> tuple[argparse.ArgumentParser, dict]:
+def build_parser(only: str | None = None) -> tuple[argparse.ArgumentParser, dict]:
+    """The parser; with ``only`` (a command name) just that command's module is imported, so
+    that a command starts without importing the others' dependencies (init-scenario's pulls in
+    the whole scenarios package and numba: ~1 s of a refusal's start-up)."""
     parser = argparse.ArgumentParser(
         prog="denoc-bench",
         description="Force-control simulation bench for serial robots: DeNOC dynamics "
@@ -42,7 +45,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict]:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     mods = {}
-    for name in COMMANDS:
+    for name in COMMANDS if only is None else [only]:
         mod = _load(name)
         if mod is None:
             continue
@@ -53,7 +56,9 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser, mods = build_parser()
+    words = sys.argv[1:] if argv is None else list(argv)
+    first = words[0] if words else None
+    parser, mods = build_parser(first if first in COMMANDS else None)
     args = parser.parse_args(argv)
     if not args.command:
         parser.print_help()
@@ -73,14 +78,25 @@ def main(argv: list[str] | None = None) -> int:
         user_errors += (ScenarioError,)
     except ImportError:
         pass
+    from .signals import Terminated, terminate_like_interrupt
+
+    terminate_like_interrupt()  # SIGTERM stops a command as Ctrl-C does (exit 143)
     try:
         return int(mods[args.command].run(args))
     except user_errors as exc:
         err_console.print(f"denoc-bench {args.command}: error: {exc}", markup=False)
         return EXIT_USAGE
+    except Terminated:
+        err_console.print("terminated (SIGTERM); finished runs are kept", markup=False)
+        return 143
     except KeyboardInterrupt:
         err_console.print("interrupted", markup=False)
         return 130
+    except OSError as exc:  # an output that failed mid-way (full disk, read-only directory)
+        from .outdir import os_error_line
+
+        err_console.print(f"denoc-bench {args.command}: error: {os_error_line(exc)}", markup=False)
+        return EXIT_FAIL
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import re
 import socket
 import time
 import traceback
@@ -80,6 +81,17 @@ def base_record(task: RunTask) -> RunRecord:
         pid=os.getpid(),
         started=_now(),
     )
+
+
+#: how the reason of a run lost to a failure of the bench itself begins (not the run's own
+#: result: a worker process that died, a Dask worker lost); a resume runs these again
+CRASH_REASON = "worker process crashed"
+BENCH_FAILURE_PREFIXES = (CRASH_REASON, "dask: ")
+
+
+def is_bench_failure(status: str, reason: str) -> bool:
+    """Whether a record's status and reason say the bench, not the run, failed."""
+    return status == "error" and str(reason).startswith(BENCH_FAILURE_PREFIXES)
 
 
 def failure_outcome(task: RunTask, reason: str) -> Outcome:
@@ -220,7 +232,14 @@ class LocalExecutor(Executor):
         self._pool: cf.ProcessPoolExecutor | None = None
 
     def _new_pool(self) -> cf.ProcessPoolExecutor:
-        return cf.ProcessPoolExecutor(max_workers=self.jobs, mp_context=self.ctx)
+        from .worker_init import die_with_parent  # workers die with this process (kill -9)
+
+        return cf.ProcessPoolExecutor(
+            max_workers=self.jobs,
+            mp_context=self.ctx,
+            initializer=die_with_parent,
+            initargs=(os.getpid(),),
+        )
 
     def _submit(self, task: RunTask) -> cf.Future:
         """Submit to the pool, replacing a pool that broke while idle (a worker killed from
@@ -280,7 +299,7 @@ class LocalExecutor(Executor):
                             continue
                         outcome = failure_outcome(
                             task,
-                            f"worker process crashed (BrokenProcessPool: {exc}); "
+                            f"{CRASH_REASON} (BrokenProcessPool: {exc}); "
                             "the engine may have segfaulted",
                         )
                     except Exception as exc:  # e.g. an outcome that cannot be unpickled
@@ -320,6 +339,44 @@ class LocalExecutor(Executor):
             self._pool = None
 
 
+#: schemes of a Dask scheduler address (distributed.comm's registry)
+DASK_SCHEMES = ("tcp", "tls", "ws", "wss", "inproc", "ucx")
+_DASK_ADDRESS = re.compile(
+    r"^(?:(?P<scheme>[a-z]+)://)?(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(?::(?P<port>\d{1,5}))?/?$"
+)
+
+
+def validate_dask_address(address: str) -> tuple[str, str, int | None]:
+    """(scheme, host, port) of a scheduler address such as ``tcp://host:8786`` or
+    ``host:8786``; ConnectionError with one line when it is not one (checked before any
+    connection: distributed itself retries a malformed address until its timeout)."""
+    m = _DASK_ADDRESS.match(address.strip())
+    hint = "expected SCHEME://HOST:PORT, e.g. tcp://127.0.0.1:8786"
+    if m is None:
+        raise ConnectionError(f"{address!r} is not a scheduler address ({hint})")
+    scheme = m["scheme"] or "tcp"
+    if scheme not in DASK_SCHEMES:
+        raise ConnectionError(
+            f"{address!r}: unknown scheme {scheme!r} (known: {', '.join(DASK_SCHEMES)}; {hint})"
+        )
+    port = int(m["port"]) if m["port"] else None
+    if port is not None and not 0 < port < 65536:
+        raise ConnectionError(f"{address!r}: port {port} out of range ({hint})")
+    if scheme in ("tcp", "tls") and port is None:
+        raise ConnectionError(f"{address!r}: no port ({hint})")
+    return scheme, m["host"].strip("[]"), port
+
+
+def _probe_tcp(host: str, port: int, timeout_s: float) -> None:
+    """A plain TCP connection to the scheduler: a refused or unroutable address fails here at
+    once and cleanly, instead of inside distributed's retry loop."""
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        raise ConnectionError(f"nothing answers at {host}:{port} ({exc.strerror or exc})") from None
+
+
 class DaskExecutor(Executor):
     """Sends the runs to an existing Dask distributed cluster through a ``dask.distributed.Client``.
 
@@ -339,6 +396,14 @@ class DaskExecutor(Executor):
         connect_timeout_s: float = 10.0,
         poll_s: float = 0.5,
     ) -> None:
+        scheme, host, port = validate_dask_address(address)
+        if scheme in ("tcp", "tls") and port is not None:
+            try:
+                _probe_tcp(host, port, connect_timeout_s)
+            except ConnectionError as exc:
+                raise ConnectionError(
+                    f"cannot reach the Dask scheduler at '{address}': {exc}"
+                ) from None
         from distributed import Client
 
         self.address = address

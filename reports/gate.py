@@ -21,7 +21,6 @@ scenario, with its reason) is neither a pass nor a failure: it is listed.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -138,16 +137,12 @@ def load_profile(path: str | Path | None = None) -> Profile:
 
 
 def _read(path: Path) -> Profile:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ToleranceError(path, "(file)", "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ToleranceError(path, "(file)", f"cannot read: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ToleranceError(path, "(syntax)", f"not valid TOML: {exc}") from None
+    from denoc.limits import load_toml_file
+
+    if not path.exists():
+        raise ToleranceError(path, "(file)", "no such file")
+    # size-limited, UTF-8, depth-safe (denoc.limits)
+    data = load_toml_file(path, lambda field, problem: ToleranceError(path, f"({field})", problem))
     return parse_profile(data, path)
 
 

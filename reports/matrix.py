@@ -23,7 +23,14 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .executors import HARD_LIMIT_GRACE_S, Executor, LocalExecutor, Outcome, RunTask
+from .executors import (
+    HARD_LIMIT_GRACE_S,
+    Executor,
+    LocalExecutor,
+    Outcome,
+    RunTask,
+    is_bench_failure,
+)
 from .io import write_json_atomic, write_text_atomic
 from .paths import RESERVED, PathError, safe_join, slugify  # noqa: F401  (re-exported)
 from .record import SCHEMA as RECORD_SCHEMA
@@ -31,6 +38,8 @@ from .record import RecordError, RunRecord
 
 #: the backend label every deviation is measured against
 REFERENCE = "denoc"
+#: the largest record file read back (bytes): bigger is not one of ours
+MAX_RECORD_BYTES = 8 << 20
 #: default per-run wall limit (s) when neither the user nor the scenario gives one
 DEFAULT_TIMEOUT_S = 600.0
 
@@ -57,6 +66,8 @@ class Plan:
 
     tasks: list[RunTask] = field(default_factory=list)
     skipped: list[RunTask] = field(default_factory=list)  # finished before: resumed
+    #: recorded before as lost to a crash of the bench (a worker killed): run again
+    crashed: list[RunTask] = field(default_factory=list)
     added_reference: bool = False
 
 
@@ -152,11 +163,20 @@ def read_record(path: Path) -> RunRecord:
     """The record at ``path``; RecordError (naming the file and the key) when it is missing,
     unreadable, of another schema or malformed."""
     try:
+        size = Path(path).stat().st_size
+        if size > MAX_RECORD_BYTES:  # a record is a few kB (its traceback included)
+            raise RecordError(
+                str(path), "(file)", f"{size} bytes, more than a record's {MAX_RECORD_BYTES}"
+            )
         data = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
-        raise RecordError(str(path), "(file)", f"cannot read: {exc}") from None
+        raise RecordError(str(path), "(file)", f"cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise RecordError(str(path), "(file)", "not UTF-8 JSON") from None
     except ValueError as exc:
         raise RecordError(str(path), "(file)", f"not JSON: {exc}") from None
+    except RecursionError:
+        raise RecordError(str(path), "(file)", "JSON nested too deeply") from None
     return RunRecord.from_dict(data, str(path))
 
 
@@ -170,9 +190,19 @@ def is_finished(out: Path, task: RunTask) -> bool:
         return False
     if rec.fingerprint != task.fingerprint:
         return False
+    if is_bench_failure(rec.status, rec.reason):  # not a result of the run: run it again
+        return False
     if rec.csv and not csv_path(out, task.slug, task.backend).is_file():
         return False
     return True
+
+
+def _bench_crashed(out: Path, task: RunTask) -> bool:
+    try:
+        rec = read_record(record_path(out, task.slug, task.backend))
+    except RecordError:
+        return False
+    return rec.fingerprint == task.fingerprint and is_bench_failure(rec.status, rec.reason)
 
 
 def _portable_source(sc) -> str:
@@ -242,6 +272,8 @@ def plan_matrix(
                 plan.skipped.append(t)
             else:
                 plan.tasks.append(t)
+                if not rerun and _bench_crashed(out, t):
+                    plan.crashed.append(t)
     # the reference first: its CSV is what the others are compared with in the report
     plan.tasks.sort(key=lambda t: (t.backend != REFERENCE,))
     return plan
@@ -282,13 +314,19 @@ def run_matrix(
     out.mkdir(parents=True, exist_ok=True)
     executor = executor or LocalExecutor(1)
     records = []
+    results = executor.run(plan.tasks)
     try:
-        for task, outcome in executor.run(plan.tasks):
+        for task, outcome in results:
             rec = store_outcome(out, task, outcome)
             records.append(rec)
             if on_result is not None:
                 on_result(task, rec)
     finally:
+        # an interruption (Ctrl-C, SIGTERM, a failed write) between two results: closing the
+        # generator first lets the executor kill the runs in flight instead of waiting for them
+        close = getattr(results, "close", None)
+        if close is not None:
+            close()
         executor.close()
     return records
 

@@ -115,6 +115,7 @@ class RunRecord:
                 and isinstance(e[1], str)
             ):
                 raise RecordError(source, f"events[{i}]", f"must be [time, text], got {e!r}")
+        _check_values(data, source)
         rec = cls(**{k: v for k, v in data.items() if k in known})
         rec.stats = {k: (math.nan if v is None else v) for k, v in rec.stats.items()}
         return rec
@@ -151,6 +152,28 @@ _TYPES: dict[str, tuple[type, ...]] = {
     "events": (list,),
     "paper": (dict,),
 }
+
+
+def _check_values(data: dict, source: str) -> None:
+    """Values a reader relies on: a known status, names that are not empty, a trajectory
+    file named as a plain file beside the record (never a path out of its directory), numbers
+    in ``paper``."""
+    status = data.get("status", "error")
+    if status not in STATUSES:
+        raise RecordError(source, "status", f"must be one of {', '.join(STATUSES)}, got {status!r}")
+    for k in ("scenario", "backend"):
+        if not data[k].strip():
+            raise RecordError(source, k, "must not be empty")
+    csv = data.get("csv")
+    if csv is not None and (
+        "/" in csv or "\\" in csv or csv.startswith(".") or not csv.endswith(".csv")
+    ):
+        raise RecordError(
+            source, "csv", f"must be a file name NAME.csv beside the record, got {csv!r}"
+        )
+    for k, v in (data.get("paper") or {}).items():
+        if not _is(v, (int, float, type(None))):
+            raise RecordError(source, f"paper.{k}", f"must be a number or null, got {v!r}")
 
 
 def _is(v, kinds: tuple[type, ...]) -> bool:

@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from denoc.limits import excerpt
+
 from .errors import ScenarioError
 
 
@@ -17,7 +19,7 @@ class Table:
 
     def __init__(self, src: str, where: str, data: Any) -> None:
         if not isinstance(data, dict):
-            raise ScenarioError(src, where or "file", f"must be a table, got {data!r}")
+            raise ScenarioError(src, where or "file", f"must be a table, got {excerpt(data)}")
         self.src, self.where, self.data = src, where, data
         self._used: set[str] = set()
         #: keys the parser asked about with has(): known fields, even when absent
@@ -50,9 +52,9 @@ class Table:
     def string(self, key: str, default: Any = ..., choices: tuple[str, ...] | None = None) -> str:
         v = self.raw(key, default)
         if not isinstance(v, str):
-            raise self.error(key, f"must be a string, got {v!r}")
+            raise self.error(key, f"must be a string, got {excerpt(v)}")
         if choices is not None and v not in choices:
-            raise self.error(key, f"must be one of {', '.join(choices)}, got {v!r}")
+            raise self.error(key, f"must be one of {', '.join(choices)}, got {excerpt(v)}")
         return v
 
     def number(
@@ -67,13 +69,26 @@ class Table:
         v = self.raw(key, default)
         return check_number(self, key, v, positive, nonnegative, allow_nan)
 
+    def integer(self, key: str, default: Any = ..., *, minimum: int | None = None) -> int:
+        """A whole number (a TOML integer, or a float with no fraction such as 1e3); a
+        fractional value is refused, never truncated."""
+        v = self.raw(key, default)
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise self.error(key, f"must be a whole number, got {excerpt(v)}")
+        if isinstance(v, float) and not (math.isfinite(v) and v.is_integer()):
+            raise self.error(key, f"must be a whole number, got {v!r}")
+        n = int(v)
+        if minimum is not None and n < minimum:
+            raise self.error(key, f"must be at least {minimum}, got {v!r}")
+        return n
+
     def vector(self, key: str, n: int | None = None, default: Any = ...) -> np.ndarray:
         v = self.raw(key, default)
         if isinstance(v, np.ndarray):
             return v
         if not isinstance(v, list) or (n is not None and len(v) != n):
             want = f"a list of {n} numbers" if n is not None else "a list of numbers"
-            raise self.error(key, f"must be {want}, got {v!r}")
+            raise self.error(key, f"must be {want}, got {excerpt(v)}")
         return np.array([check_number(self, f"{key}[{k}]", x) for k, x in enumerate(v)])
 
     def check_unknown(self, known: Iterable[str] = ()) -> None:
@@ -102,7 +117,7 @@ def check_number(
     allow_nan: bool = False,
 ) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float):
-        raise t.error(key, f"must be a number, got {v!r}")
+        raise t.error(key, f"must be a number, got {excerpt(v)}")
     x = float(v)
     if math.isnan(x) and allow_nan:
         return x
@@ -123,8 +138,12 @@ def gain_matrix(t: Table, key: str, v: Any, dim: int, what: str) -> np.ndarray:
         )
     if isinstance(v, list) and v and all(isinstance(r, list) for r in v):
         if len(v) != dim or any(len(r) != dim for r in v):
-            shape = f"{len(v)}x{len(v[0]) if v else 0}"
-            raise t.error(key, f"must be {dim}x{dim} ({what}), got a {shape} matrix")
+            lens = sorted({len(r) for r in v})
+            if len(lens) == 1:
+                shape = f"a {len(v)}x{lens[0]} matrix"
+            else:  # rows of different lengths: name each
+                shape = f"{len(v)} rows of {excerpt([len(r) for r in v])} entries (ragged)"
+            raise t.error(key, f"must be {dim}x{dim} ({what}), got {shape}")
         return np.array(
             [
                 [check_number(t, f"{key}[{i}][{j}]", x) for j, x in enumerate(r)]
@@ -132,7 +151,7 @@ def gain_matrix(t: Table, key: str, v: Any, dim: int, what: str) -> np.ndarray:
             ]
         )
     if not isinstance(v, list) or len(v) != dim:
-        got = f"{len(v)} entries" if isinstance(v, list) else repr(v)
+        got = f"{len(v)} entries" if isinstance(v, list) else excerpt(v)
         raise t.error(
             key,
             f"must be a list of {dim} diagonal entries or a {dim}x{dim} matrix ({what}), got {got}",

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from denoc.limits import excerpt
+
 from ._parse import Table
 from .errors import ScenarioError
 
@@ -59,7 +61,7 @@ def _locked(rt: Table) -> dict[str, float]:
         out: dict[str, float] = {}
         for k, name in enumerate(v):
             if not isinstance(name, str):
-                raise rt.error(f"locked_joints[{k}]", f"must be a joint name, got {name!r}")
+                raise rt.error(f"locked_joints[{k}]", f"must be a joint name, got {excerpt(name)}")
             if name in out:
                 raise rt.error(f"locked_joints[{k}]", f"joint '{name}' is named twice")
             out[name] = 0.0
@@ -69,7 +71,8 @@ def _locked(rt: Table) -> dict[str, float]:
         return {name: lt.number(name) for name in v}
     raise rt.error(
         "locked_joints",
-        f"must be a list of joint names (locked at 0) or a table {{joint = value}}, got {v!r}",
+        "must be a list of joint names (locked at 0) or a table {joint = value}, "
+        f"got {excerpt(v)}",
     )
 
 

@@ -10,12 +10,13 @@ problem.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from denoc.limits import excerpt
 
 from ._parse import Table, gain_matrix
 from .controllers import Controller, ControlSetup, load_controller
@@ -118,14 +119,12 @@ def load_scenario(name_or_path: str | Path, overrides: dict | None = None) -> Sc
     ``overrides`` is merged into the file's tables before checking (e.g. ``{"duration": 0.3}``).
     Raises :class:`~scenarios.errors.ScenarioError` naming the file, the field and the problem.
     """
+    from denoc.limits import load_toml_file
+
     path = _resolve(name_or_path)
     src = str(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ScenarioError(src, "file", f"cannot read: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(src, "TOML", f"malformed: {exc}") from None
+    # size-limited (DENOC_MAX_TOML_BYTES), UTF-8, depth-safe: see denoc.limits
+    data = load_toml_file(path, lambda field, problem: ScenarioError(src, field, problem))
     if overrides:
         data = _merge(data, overrides)
     return parse_scenario(data, src, base_dir=path.parent)
@@ -200,7 +199,9 @@ def _task_rows(top: Table, model) -> TaskSpace:
         or any(r not in TASK_NAMES for r in rows)
         or len(set(rows)) != len(rows)
     ):
-        raise t.error("rows", f"must be distinct names from {list(TASK_NAMES)}, got {rows!r}")
+        raise t.error(
+            "rows", f"must be distinct names from {list(TASK_NAMES)}, got {excerpt(rows)}"
+        )
     t.check_unknown()
     return TaskSpace([str(r) for r in rows])
 
@@ -224,7 +225,9 @@ def parse_scenario(data: dict, src: str, base_dir: Path | None = None) -> Scenar
     x_spec = dt_.raw("pose", "start")
     if isinstance(x_spec, str):
         if x_spec != "start":
-            raise dt_.error("pose", f'must be "start" or a list of {m} numbers, got {x_spec!r}')
+            raise dt_.error(
+                "pose", f'must be "start" or a list of {m} numbers, got {excerpt(x_spec)}'
+            )
         x_D = None
     else:
         x_D = dt_.vector("pose", m)
@@ -250,7 +253,7 @@ def parse_scenario(data: dict, src: str, base_dir: Path | None = None) -> Scenar
         if spec.kind == "selection":
             vec = gt.vector(gname, m)
             if np.any((vec != 0.0) & (vec != 1.0)):
-                raise gt.error(gname, f"entries must be 0 or 1, got {v!r}")
+                raise gt.error(gname, f"entries must be 0 or 1, got {excerpt(v)}")
             gains[gname] = np.diag(vec)
         else:
             gains[gname] = gain_matrix(gt, gname, v, dim, what)
@@ -266,7 +269,7 @@ def parse_scenario(data: dict, src: str, base_dir: Path | None = None) -> Scenar
         max_step=it.number("max_step", math.inf, positive=True) if it.has("max_step") else math.inf,
         first_step=it.number("first_step", positive=True) if it.has("first_step") else None,
         wall_limit_s=it.number("wall_limit_s", 120.0, positive=True),
-        max_events=int(it.number("max_events", 1000, positive=True)),
+        max_events=it.integer("max_events", 1000, minimum=1),
         max_joint_rate=it.number("max_joint_rate", 1e3, positive=True),
     )
     if integ.rtol < 1e-13:

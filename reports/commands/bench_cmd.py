@@ -79,6 +79,10 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import UserError
     from ..io import write_json_atomic
 
+    if args.json:  # before the work: an unwritable place fails now, not after it
+        from ..outdir import ensure_writable_file
+
+        ensure_writable_file(args.json, "--json")
     try:
         names = [b.engine for b in resolve_backends(args.backend or (), purpose="dynamics")]
     except BackendError as exc:

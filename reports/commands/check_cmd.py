@@ -89,10 +89,15 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import UserError
     from ..io import write_json_atomic
 
+    if args.json:  # before the work: an unwritable place fails now, not after it
+        from ..outdir import ensure_writable_file
+
+        ensure_writable_file(args.json, "--json")
     if args.states < 1:
         raise UserError(f"--states: must be at least 1, got {args.states}")
-    names = _backends(args.backend)
+    # the robot first: a bad file is refused before the engines are imported (seconds)
     robot = denoc.load_robot(args.robot, ee_link=args.ee_link)
+    names = _backends(args.backend)
     model = robot.model
     ref = _plant(REFERENCE, model)
     plants, skipped = [], []
@@ -154,5 +159,15 @@ def run(args: argparse.Namespace) -> int:
             f"FAIL: {len(failed)} of {len(records)} comparisons beyond tolerance", markup=False
         )
         return 1
-    con.print(f"PASS: all {len(records)} comparisons within tolerance", markup=False)
+    checked = ", ".join(p.name for p in plants)
+    if skipped:
+        # never a bare PASS over an engine that was not compared
+        not_checked = ", ".join(line.split("'")[1] for line in skipped)
+        con.print(
+            f"PASS for {checked} only: all {len(records)} comparisons within tolerance; "
+            f"NOT CHECKED: {not_checked} (refused the robot, see above)",
+            markup=False,
+        )
+        return 0
+    con.print(f"PASS: all {len(records)} comparisons within tolerance ({checked})", markup=False)
     return 0

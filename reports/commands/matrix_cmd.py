@@ -135,6 +135,24 @@ def run_line(task, rec, traceback: bool = False) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Check --out (writable) and --dask-scheduler (an address) before any work, hold DIR's
+    lock for the whole matrix (reports.lock), and turn a failed write into one line."""
+    from ._guard import guarded_out
+
+    def check() -> None:
+        if args.dask_scheduler:
+            from ..errors import UserError
+            from ..executors import validate_dask_address
+
+            try:
+                validate_dask_address(args.dask_scheduler)
+            except ConnectionError as exc:
+                raise UserError(f"--dask-scheduler: {exc}") from None
+
+    return guarded_out(args.out, "matrix", lambda: _run(args), check)
+
+
+def _run(args: argparse.Namespace) -> int:
     from ..executors import DaskExecutor, LocalExecutor
     from ..matrix import MatrixError, plan_matrix, run_matrix, select_backends, select_scenarios
     from ..paths import PathError
@@ -158,6 +176,12 @@ def run(args: argparse.Namespace) -> int:
         return 2
     if plan.added_reference:
         con.print("note: denoc, the reference of every deviation, is run too", markup=False)
+    if plan.crashed:
+        con.print(
+            f"note: {len(plan.crashed)} run(s) recorded as lost to a crashed worker (a failure "
+            "of the bench, not a result) are run again",
+            markup=False,
+        )
     n_total = len(plan.tasks) + len(plan.skipped)
     runs_backends = sorted({t.backend for t in plan.tasks + plan.skipped})
     con.print(

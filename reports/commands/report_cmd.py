@@ -55,6 +55,12 @@ def run(args: argparse.Namespace) -> int:
             markup=False,
         )
         return 2
+    from ..outdir import ensure_writable_dir
+
+    ensure_writable_dir(out, "DIR")
     path = build_all(out, profile, err)
     con.print(f"report: {path}", markup=False)
+    if rejected:  # the report is built without them; the exit code says it is incomplete
+        err.print(f"denoc-bench report: {len(rejected)} record file(s) left out", markup=False)
+        return 1
     return 0

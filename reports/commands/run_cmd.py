@@ -49,6 +49,13 @@ def _fmt(v, spec: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    """:func:`_run` with --out checked and locked first (reports.commands._guard)."""
+    from ._guard import guarded_out
+
+    return guarded_out(args.out, "run", lambda: _run(args))
+
+
+def _run(args: argparse.Namespace) -> int:
     """Plan the runs like ``matrix`` (every scenario on every backend, no reference added, each
     run again), execute them in this process, store each record and CSV, rebuild summary.csv
     from every record in DIR (earlier runs included).  Exit 0 when every run that was not
