@@ -83,15 +83,48 @@ def base_record(task: RunTask) -> RunRecord:
     )
 
 
-#: how the reason of a run lost to a failure of the bench itself begins (not the run's own
-#: result: a worker process that died, a Dask worker lost); a resume runs these again
+#: the reason of a run whose worker process died begins so
 CRASH_REASON = "worker process crashed"
-BENCH_FAILURE_PREFIXES = (CRASH_REASON, "dask: ")
+#: ... and holds this when the worker was killed from outside (SIGKILL, the OOM killer, an exit
+#: code, an unknown cause): a failure of the bench, not the run's result; a resume reruns it.
+#: A worker dead of SIGSEGV, SIGBUS, SIGILL, SIGFPE or SIGABRT crashed *in the run* (an engine's
+#: fault): that is the run's result, kept like an engine error.
+KILLED_MARK = "killed from outside"
+_ENGINE_SIGNALS = {"SIGSEGV", "SIGBUS", "SIGILL", "SIGFPE", "SIGABRT"}
 
 
 def is_bench_failure(status: str, reason: str) -> bool:
-    """Whether a record's status and reason say the bench, not the run, failed."""
-    return status == "error" and str(reason).startswith(BENCH_FAILURE_PREFIXES)
+    """Whether a record's status and reason say the bench, not the run, failed: a worker killed
+    from outside, a lost Dask worker."""
+    reason = str(reason)
+    if status != "error":
+        return False
+    return (reason.startswith(CRASH_REASON) and KILLED_MARK in reason) or reason.startswith(
+        "dask: "
+    )
+
+
+def crash_reason(exitcodes: list[int | None], detail: str) -> str:
+    """The reason of a run whose worker died, from the exit codes of the pool's dead processes
+    (a negative code is a signal; -SIGTERM is the pool's own clean-up of the survivors)."""
+    import signal as _signal
+
+    names = []
+    for code in exitcodes:
+        if code is None or code == -_signal.SIGTERM or code == 0:
+            continue
+        try:
+            names.append(_signal.Signals(-code).name if code < 0 else f"exit code {code}")
+        except ValueError:
+            names.append(f"signal {-code}")
+    engine = [n for n in names if n in _ENGINE_SIGNALS]
+    if engine:
+        return f"{CRASH_REASON} ({engine[0]} in the run: the engine may have segfaulted; {detail})"
+    how = names[0] if names else "an unknown cause"
+    return (
+        f"{CRASH_REASON} ({KILLED_MARK} by {how}: a failure of the bench, not of the run; "
+        f"a resume runs it again; {detail})"
+    )
 
 
 def failure_outcome(task: RunTask, reason: str) -> Outcome:
@@ -297,10 +330,10 @@ class LocalExecutor(Executor):
                         if not alone:
                             solo.append(task)
                             continue
+                        procs = getattr(self._pool, "_processes", None) or {}
+                        codes = [p.exitcode for p in list(procs.values())]
                         outcome = failure_outcome(
-                            task,
-                            f"{CRASH_REASON} (BrokenProcessPool: {exc}); "
-                            "the engine may have segfaulted",
+                            task, crash_reason(codes, f"BrokenProcessPool: {exc}")
                         )
                     except Exception as exc:  # e.g. an outcome that cannot be unpickled
                         outcome = failure_outcome(task, f"{type(exc).__name__}: {exc}")
