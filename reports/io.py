@@ -17,6 +17,14 @@ def _umask() -> int:
 _MODE = 0o666 & ~_umask()  # what open() would give; mkstemp alone makes files 0600
 
 
+def _named(exc: OSError, path: Path) -> OSError:
+    """The error with the target's path when it has none (a failed write(2): ENOSPC, EIO),
+    so that the one line the CLI prints names the file."""
+    if exc.filename is not None:
+        return exc
+    return OSError(exc.errno, exc.strerror, str(path))
+
+
 def write_text_atomic(path: str | Path, text: str) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -26,6 +34,9 @@ def write_text_atomic(path: str | Path, text: str) -> None:
             fh.write(text)
         os.chmod(tmp, _MODE)
         os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise _named(exc, path) from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -40,6 +51,9 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> None:
             fh.write(data)
         os.chmod(tmp, _MODE)
         os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise _named(exc, path) from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

@@ -257,3 +257,36 @@ def test_sigterm_stops_cleanly_and_resumes(matrix):
     assert res.returncode == 0, res.stdout + res.stderr
     assert f"{len(done)} finished before (skipped" in res.stdout
     assert all(s == "ok" for s, _ in _statuses(m).values())
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    """A 64 kB tmpfs (root only: mount(2)); its own ENOSPC, no other file system filled."""
+    where = tmp_path / "tiny"
+    where.mkdir()
+    if os.geteuid() != 0:
+        pytest.skip("mounting a small tmpfs needs root; the full-disk case is untested here")
+    res = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(where)],
+                         capture_output=True, text=True)  # fmt: skip
+    if res.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {res.stderr.strip()}")
+    yield where
+    subprocess.run(["umount", "-l", str(where)], check=False)
+
+
+def test_a_full_disk_is_one_line_and_exit_1(tiny_disk):
+    """`run` into a 64 kB file system: the trajectory CSV (~280 kB) cannot be written: one line
+    naming the file and ENOSPC, exit 1, no traceback, no temporary file left behind."""
+    out = tiny_disk / "out"
+    res = subprocess.run(
+        [sys.executable, "-m", "reports.cli", "run", "rp-stiffness", "--backend", "denoc",
+         "--out", str(out)],
+        cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True, text=True,
+        timeout=PATIENCE_S,
+    )  # fmt: skip
+    assert "Traceback" not in res.stdout + res.stderr, res.stdout + res.stderr
+    assert res.returncode == 1, res.stdout + res.stderr
+    lines = [x for x in res.stderr.splitlines() if "error:" in x]
+    assert len(lines) == 1, res.stderr
+    assert "No space left on device" in lines[0] and str(out) in lines[0], lines
+    assert not list(out.rglob("*.tmp")), "a half-written temporary file was left"
