@@ -374,24 +374,30 @@ class LocalExecutor(Executor):
 
 #: schemes of a Dask scheduler address (distributed.comm's registry)
 DASK_SCHEMES = ("tcp", "tls", "ws", "wss", "inproc", "ucx")
-_DASK_ADDRESS = re.compile(
-    r"^(?:(?P<scheme>[a-z]+)://)?(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(?::(?P<port>\d{1,5}))?/?$"
-)
+_HOST_PORT = re.compile(r"^(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(?::(?P<port>\d{1,5}))?/?$")
 
 
 def validate_dask_address(address: str) -> tuple[str, str, int | None]:
     """(scheme, host, port) of a scheduler address such as ``tcp://host:8786`` or
-    ``host:8786``; ConnectionError with one line when it is not one (checked before any
-    connection: distributed itself retries a malformed address until its timeout)."""
-    m = _DASK_ADDRESS.match(address.strip())
+    ``host:8786`` (``inproc://...`` and ``ucx://...`` are passed through with port None);
+    ConnectionError with one line when it is not one (checked before any connection:
+    distributed itself retries a malformed address until its timeout)."""
     hint = "expected SCHEME://HOST:PORT, e.g. tcp://127.0.0.1:8786"
-    if m is None:
+    text = address.strip()
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    if not re.fullmatch(r"[a-z]+", scheme) or not rest or re.search(r"\s", rest):
         raise ConnectionError(f"{address!r} is not a scheduler address ({hint})")
-    scheme = m["scheme"] or "tcp"
     if scheme not in DASK_SCHEMES:
         raise ConnectionError(
             f"{address!r}: unknown scheme {scheme!r} (known: {', '.join(DASK_SCHEMES)}; {hint})"
         )
+    if scheme in ("inproc", "ucx"):
+        return scheme, rest, None
+    m = _HOST_PORT.match(rest)
+    if m is None:
+        raise ConnectionError(f"{address!r} is not a scheduler address ({hint})")
     port = int(m["port"]) if m["port"] else None
     if port is not None and not 0 < port < 65536:
         raise ConnectionError(f"{address!r}: port {port} out of range ({hint})")

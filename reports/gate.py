@@ -141,8 +141,14 @@ def _read(path: Path) -> Profile:
 
     if not path.exists():
         raise ToleranceError(path, "(file)", "no such file")
+
     # size-limited, UTF-8, depth-safe (denoc.limits)
-    data = load_toml_file(path, lambda field, problem: ToleranceError(path, f"({field})", problem))
+    def error(field: str, problem: str) -> ToleranceError:
+        if field == "TOML":  # this file's own wording, kept: "(syntax): not valid TOML"
+            return ToleranceError(path, "(syntax)", f"not valid TOML: {problem}")
+        return ToleranceError(path, f"({field})", problem)
+
+    data = load_toml_file(path, error)
     return parse_profile(data, path)
 
 

@@ -20,6 +20,7 @@ import numpy as np
 from . import paper as paper_mod
 from .figures import REFERENCE, columns, decimate, deviation_series, force_magnitude
 from .gate import Profile, evaluate
+from .plotly_text import plotly_text
 
 #: one colour per backend, in registry order (plotly's default qualitative palette)
 PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2"]
@@ -377,11 +378,12 @@ def scenario_figure(name: str, runs: list[tuple[str, object]], colors: dict[str,
                 x=np.asarray(x)[idx],
                 y=np.asarray(y)[idx],
                 mode="lines",
-                name=esc(b),
-                legendgroup=esc(b),
+                name=plotly_text(b),
+                legendgroup=plotly_text(b),
                 showlegend=b not in shown,
                 line={"color": colors.get(b, "#444"), "dash": dash, "width": width[b]},
-                hovertemplate=f"{esc(b)} {esc(label)}: %{{y:.6g}} at t=%{{x:.4f}} s<extra></extra>",
+                hovertemplate=f"{plotly_text(b)} {plotly_text(label)}: %{{y:.6g}} at t=%{{x:.4f}} s"
+                "<extra></extra>",
             ),
             row=row,
             col=1,
@@ -412,7 +414,7 @@ def scenario_figure(name: str, runs: list[tuple[str, object]], colors: dict[str,
             fig.update_yaxes(type="log", exponentformat="power", row=row, col=1)
     fig.update_xaxes(title_text="time (s)", row=nrows, col=1)
     fig.update_layout(
-        title={"text": esc(name)},
+        title={"text": plotly_text(name)},
         height=260 * nrows + 80,
         margin={"l": 70, "r": 20, "t": 70, "b": 50},
         template="plotly_white",

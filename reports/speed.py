@@ -10,11 +10,10 @@ import json
 from pathlib import Path
 
 from .bench import growth_exponents
+from .plotly_text import plotly_text
 
 
 def _esc(v) -> str:
-    """A user string as text in HTML *and* in a plotly label (plotly renders a subset of HTML
-    in names and tick labels: an unescaped ``<a href>`` would be a live link)."""
     import html
 
     return html.escape(str(v), quote=True)
@@ -30,8 +29,8 @@ def scenario_time_figure(summary, backends: list[str], colors: dict[str, str]):
     for b in backends:
         rows = ok[ok["backend"].astype(str) == b].set_index("scenario")
         fig.add_bar(
-            name=_esc(b),
-            x=[_esc(s) for s in scenarios],
+            name=plotly_text(b),
+            x=[plotly_text(s) for s in scenarios],
             y=[float(rows.loc[s, "cpu_s"]) if s in rows.index else None for s in scenarios],
             marker_color=colors.get(b),
         )
@@ -67,8 +66,8 @@ def scaling_figure(records: list[dict], colors: dict[str, str]):
                 x=[p[0] for p in pts],
                 y=[p[1] for p in pts],
                 mode="lines+markers",
-                name=_esc(b),
-                legendgroup=_esc(b),
+                name=plotly_text(b),
+                legendgroup=plotly_text(b),
                 showlegend=k == 1,
                 line={"color": colors.get(b)},
                 row=1,

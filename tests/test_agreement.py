@@ -257,6 +257,11 @@ def test_check_cli_skips_an_engine_that_cannot_take_the_robot(tmp_path, capsys):
             assert "armature" in capsys.readouterr().err
         else:
             assert f"skipped backend '{backend}'" not in out
+    # never a bare PASS over an engine that was not compared (issue 13, item 8)
+    refused = [b for b in ENGINES if "armature" in UNMODELLED.get(b, set())]
+    if refused:
+        assert "PASS: all" not in out
+        assert f"NOT CHECKED: {', '.join(refused)}" in out
 
 
 def test_check_cli_bad_file_exits_2(tmp_path):

@@ -167,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
             f"PASS for {checked} only: all {len(records)} comparisons within tolerance; "
             f"NOT CHECKED: {not_checked} (refused the robot, see above)",
             markup=False,
+            soft_wrap=True,
         )
         return 0
     con.print(f"PASS: all {len(records)} comparisons within tolerance ({checked})", markup=False)
