@@ -72,9 +72,8 @@ def _precheck(src: str) -> None:
 
 def _parse(src: str) -> Any:
     """yourdfpy's parse of the file (a ``yourdfpy.URDF``), without meshes or scene graph."""
+    _precheck(src)  # before importing yourdfpy (and trimesh): ~0.5 s a refusal need not pay
     import yourdfpy
-
-    _precheck(src)
 
     logger = logging.getLogger("yourdfpy")
     capture = _Capture()
