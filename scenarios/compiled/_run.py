@@ -9,7 +9,7 @@ import traceback
 
 import numpy as np
 
-from ..events import EVENT_TOL, SAMPLE_TOL
+from ..events import EVENT_TOL, SAMPLE_TOL, sample_times
 from ._lawcall import law_code
 from ._layout import (
     COLUMN_KEYS,
@@ -19,6 +19,7 @@ from ._layout import (
     F_MAXRATE,
     F_MAXSTEP,
     F_PLANE,
+    F_RATE,
     F_RTOL,
     F_SIGMA,
     F_SMPTOL,
@@ -39,6 +40,7 @@ from ._layout import (
     I_NG,
     I_NOUT,
     I_NSEG,
+    I_NSMP,
     I_NY,
     I_NZ,
     I_OG,
@@ -166,12 +168,30 @@ def _times(duration: float, dt_out: float, breakpoints) -> tuple[np.ndarray, np.
     return ends, np.arange(n_out) * dt_out
 
 
+#: id(model) -> (weak reference to the model, its packed S): denoc's pack() costs ~0.2 ms, a
+#: few percent of a short run, and a model (a frozen dataclass) does not change
+_PACKED: dict[int, tuple] = {}
+
+
+def _packed_model(model) -> np.ndarray:
+    import weakref
+
+    from denoc.kernels.layout import pack
+
+    hit = _PACKED.get(id(model))
+    if hit is not None and hit[0]() is model:
+        return hit[1]
+    S = np.ascontiguousarray(pack(model))
+    S.flags.writeable = False  # the template; runs get copies
+    key = id(model)
+    _PACKED[key] = (weakref.ref(model, lambda _r: _PACKED.pop(key, None)), S)
+    return S
+
+
 def pack_scenario(sc) -> tuple[tuple, np.ndarray, list[str], str, list[str]]:
     """(problem (I, F, S, ENDS, TOUT), y0, state column names, method run, warnings).
 
     The law kernel's addresses go into I; keep ``sc.controller_cls`` alive while it runs."""
-    from denoc.kernels.layout import pack
-
     from ..result import columns
 
     kernel = _law_kernel(sc)
@@ -220,11 +240,17 @@ def pack_scenario(sc) -> tuple[tuple, np.ndarray, list[str], str, list[str]]:
     V[V_XDD, :m] = sc.setup.xd_D
     V[V_WD, :m] = sc.setup.w_D
     segs = sc.plane.motion.packed
-    ends, tout = _times(sc.duration, sc.dt_out, sc.plane.motion.breakpoints())
+    # a sampled controller's instants end segments too (its sample at each: _loop.start)
+    samples = sample_times(sc.control.rate_hz, sc.duration)
+    fp[F_RATE] = sc.control.rate_hz
+    ip[I_NSMP] = len(samples)
+    ends, tout = _times(
+        sc.duration, sc.dt_out, sorted([*sc.plane.motion.breakpoints(), *samples[1:]])
+    )
     ip[I_NOUT] = len(tout)
     _column_offsets(ip, columns(n, states), n, states)
     I, F = _assemble(ip, fp, G, V, segs)
-    S = np.ascontiguousarray(pack(model))
+    S = _packed_model(model).copy()  # the kernels write their scratch into S: a copy per run
     y0 = np.concatenate([sc.q0, sc.qd0, z0]).astype(float)
     return (I, F, S, ends, tout), y0, states, method_name, warns
 

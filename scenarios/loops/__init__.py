@@ -6,7 +6,9 @@ Engines (``backends``: denoc, pinocchio, mujoco, pybullet, plug-ins) and loops a
 * ``shared``: scipy's ODE solvers with located contact events, on any engine's plant
   (:func:`scenarios.loops.shared.run_shared`);
 * ``compiled``: the whole closed loop in numba, on the denoc kernels
-  (:func:`scenarios.compiled.run_compiled`, docs/compiled.md).
+  (:func:`scenarios.compiled.run_compiled`, docs/compiled.md);
+* ``native``: the engine steps itself with its own integrator and contact, the controller
+  sampled (:func:`scenarios.loops.native.run_native`, docs/native.md).
 
 A *backend label* names one (engine, loop) pair: the engine's name for the shared loop
 (``pinocchio``) and ``ENGINE-LOOP`` otherwise (``denoc-compiled``).  :data:`LOOPS` is data: a new
@@ -41,6 +43,8 @@ class LoopSpec:
     bench time and compare plants call by call; only the shared loop, whose labels are the
     engines themselves: a loop that reuses an engine's plant in another integrator has none).
     ``speedup_reference``: the report quotes the other runs' CPU time over this loop's runs.
+    ``own_stepping``: the engine steps itself (its integrator, its contact): the report's
+    section "Each engine's own simulator" shows these runs.
     """
 
     name: str
@@ -51,6 +55,7 @@ class LoopSpec:
     warm_up_message: str = ""
     per_call_dynamics: bool = False
     speedup_reference: bool = False
+    own_stepping: bool = False
 
     def supports(self, engine: str) -> bool:
         return self.engines is None or engine in self.engines
@@ -79,6 +84,13 @@ LOOPS: dict[str, LoopSpec] = {
             per_call_dynamics=False,
             speedup_reference=True,
         ),
+        LoopSpec(
+            "native",
+            "the engine's own time stepping and contact, the controller sampled (docs/native.md)",
+            "scenarios.loops.native:run_native",
+            engines=("mujoco", "pybullet"),
+            own_stepping=True,
+        ),
     )
 }
 
@@ -86,9 +98,9 @@ LOOPS: dict[str, LoopSpec] = {
 def _run_compiled(
     scenario, engine: str, label: str, *, wall_limit_s: float | None = None
 ) -> RunResult:
-    from ..compiled import run_compiled
+    from .. import compiled
 
-    res = run_compiled(scenario, wall_limit_s=wall_limit_s)
+    res = compiled.run_compiled(scenario, wall_limit_s=wall_limit_s)
     res.backend = label
     return res
 
