@@ -330,8 +330,7 @@ class LocalExecutor(Executor):
                         if not alone:
                             solo.append(task)
                             continue
-                        procs = getattr(self._pool, "_processes", None) or {}
-                        codes = [p.exitcode for p in list(procs.values())]
+                        codes = _exit_codes(self._pool)
                         outcome = failure_outcome(
                             task, crash_reason(codes, f"BrokenProcessPool: {exc}")
                         )
@@ -414,6 +413,19 @@ def _probe_tcp(host: str, port: int, timeout_s: float) -> None:
             pass
     except OSError as exc:
         raise ConnectionError(f"nothing answers at {host}:{port} ({exc.strerror or exc})") from None
+
+
+def _exit_codes(pool, wait_s: float = 5.0) -> list[int | None]:
+    """Exit codes of a broken pool's processes.  The pool's manager thread terminates and reaps
+    them while the future's error is already visible here; reading before it has reaped the dead
+    one can find no code yet, so wait (briefly) until every process has one."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    deadline = time.monotonic() + wait_s
+    while True:
+        codes = [p.exitcode for p in procs]
+        if all(c is not None for c in codes) or time.monotonic() > deadline:
+            return codes
+        time.sleep(0.05)
 
 
 class DaskExecutor(Executor):
