@@ -54,6 +54,8 @@ class RunTask:
     fingerprint: str = ""
     engine: str = ""
     loop: str = ""
+    #: ``--set`` overrides, (KEY, VALUE text) pairs (scenarios.overrides), applied in order
+    overrides: tuple[tuple[str, str], ...] = ()
 
 
 Outcome = dict
@@ -99,9 +101,12 @@ def execute_task(task: RunTask) -> Outcome:
     rec = base_record(task)
     t0 = time.perf_counter()
     try:
-        from scenarios import load_scenario, run_scenario
+        from scenarios import run_scenario
+        from scenarios.overrides import from_pairs, load_with_overrides, overrides_dict
 
-        sc = load_scenario(task.source)
+        ovs = from_pairs(task.overrides)
+        rec.overrides = overrides_dict(ovs)
+        sc = load_with_overrides(task.source, ovs)
         rec.robot = str(getattr(sc, "robot", task.robot))
         rec.controller = str(getattr(sc, "controller", task.controller))
         rec.paper = dict(getattr(sc, "paper", {}) or {})
@@ -143,11 +148,15 @@ def _warm_up(task: RunTask, sc) -> None:
         return
     _WARMED.add(key)
     try:
-        from scenarios import load_scenario, run_scenario
+        from scenarios import run_scenario
+        from scenarios.overrides import from_pairs, load_with_overrides
 
         dt = float(getattr(sc, "dt_out", 1e-3) or 1e-3)
         short = min(float(sc.duration), 2.0 * dt)
-        run_scenario(load_scenario(task.source, {"duration": short}), task.backend, wall_limit_s=30)
+        pairs = (*task.overrides, ("duration", repr(short)))
+        run_scenario(
+            load_with_overrides(task.source, from_pairs(pairs)), task.backend, wall_limit_s=30
+        )
     except Exception:  # the real run reports whatever is wrong
         pass
 

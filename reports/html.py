@@ -344,6 +344,27 @@ def failures_list(records: list) -> str:
     return "".join(parts) or '<p class="note">Every run finished ok, with no warning.</p>'
 
 
+def overrides_list(records: list) -> str:
+    """The runs whose scenario was loaded with ``--set`` overrides, and those overrides."""
+    from scenarios.overrides import format_value
+
+    rows = [r for r in records if r.overrides]
+    if not rows:
+        return ""
+    items = "".join(
+        f"<li><b>{esc(r.scenario)}</b> on <b>{esc(r.backend)}</b>: "
+        + ", ".join(
+            f"<code>{esc(k)} = {esc(format_value(v))}</code>" for k, v in r.overrides.items()
+        )
+        + "</li>"
+        for r in rows
+    )
+    return (
+        '<h2>Overrides (--set)</h2><p class="note">These runs changed their scenario file '
+        f"with <code>--set KEY=VALUE</code> before it was checked.</p><ul>{items}</ul>"
+    )
+
+
 # ---------------------------------------------------------------------------------------------
 # figures
 
@@ -509,6 +530,7 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
 Plotly {esc(plotly.__version__)}.
 Reproduces Udai &amp; Saha (2018), "Dynamic simulation of serial robots under force control".</p>
 {png_list}
+{overrides_list(records)}
 <h2>Agreement with the reference (gate)</h2>
 {verdict}
 <p class="note">Deviation of each backend's trajectory from denoc's (max over time): q joint

@@ -7,8 +7,10 @@ one (as a dict: it is pickled or sent to a Dask worker), the matrix writes it as
 anything wrong.
 
 Schema history: 1 (before engines and loops were two axes) had no ``engine``, ``loop`` or
-``traceback``; 2 adds them.  A record of another schema is *rejected*: ``matrix`` and ``run``
-treat its run as not finished and run it again (overwriting the record), ``report`` and
+``traceback``; 2 adds them, and later the optional ``overrides`` (the ``--set`` KEY: value
+pairs of the run; a schema-2 record without it ran the file as it is, so it still reads).
+A record of another schema is *rejected*: ``matrix`` and ``run`` treat its run as not
+finished and run it again (overwriting the record), ``report`` and
 ``gate`` leave it out and say so.
 """
 
@@ -62,6 +64,8 @@ class RunRecord:
     finished: str | None = None
     csv: str | None = None  # the trajectory file's name beside the record, None: no samples
     traceback: str = ""  # of a run that ended in error, when there is one
+    #: the ``--set`` overrides the run's scenario was loaded with, {KEY: TOML value}
+    overrides: dict[str, Any] = field(default_factory=dict)
     schema: int = SCHEMA
     #: the record's directory name in DIR (set when read back; not written)
     dir: str = field(default="", compare=False)
@@ -150,6 +154,7 @@ _TYPES: dict[str, tuple[type, ...]] = {
     "warnings": (list,),
     "events": (list,),
     "paper": (dict,),
+    "overrides": (dict,),
 }
 
 

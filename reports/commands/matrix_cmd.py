@@ -17,6 +17,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
+from ._args import add_set, with_sets
 from ._jit import warm_up_loops
 from .gate_cmd import add_tolerance_argument, load_profile_or_exit, report_gate
 
@@ -107,6 +108,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="ADDRESS",
         help="send the runs to an existing Dask distributed scheduler (e.g. tcp://host:8786)",
     )
+    add_set(p)
 
 
 def add_traceback_argument(p: argparse.ArgumentParser) -> None:
@@ -153,6 +155,7 @@ def run(args: argparse.Namespace) -> int:
         scenarios = select_scenarios(args.scenario, args.robot, args.controller)
         backends = select_backends(args.backend)
         plan = plan_matrix(out, scenarios, backends, rerun=args.rerun, timeout_s=args.timeout)
+        plan = with_sets(plan, out, scenarios, args.sets, rerun=args.rerun)
     except (MatrixError, PathError) as exc:
         err.print(f"denoc-bench matrix: error: {exc}", markup=False)
         return 2

@@ -14,6 +14,7 @@ HELP = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from ._args import add_set
     from .matrix_cmd import add_traceback_argument
 
     p.add_argument(
@@ -38,6 +39,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="wall-clock limit per run in seconds (default: the scenario's)",
     )
     add_traceback_argument(p)
+    add_set(p)
 
 
 def _fmt(v, spec: str) -> str:
@@ -68,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
         write_summary,
     )
     from ..paths import PathError
+    from ._args import with_sets
     from ._jit import warm_up_loops
     from .matrix_cmd import run_line
 
@@ -89,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
             timeout_s=args.wall_limit,
             add_reference=False,
         )
+        plan = with_sets(plan, out, scenarios, args.sets, rerun=True)
     except (MatrixError, PathError) as exc:
         raise UserError(str(exc)) from None
 
