@@ -99,12 +99,17 @@ def force_metrics(
 def trajectory_metrics(traj, scenario, contact_t: float, status: str = "ok") -> dict:
     """:func:`force_metrics` of a trajectory DataFrame (scenarios.result.columns) of
     ``scenario`` (its plane normal and desired wrench)."""
-    t = traj["t"].to_numpy() if len(traj) else np.zeros(0)
+    a = traj.to_numpy(dtype=float)  # one array: column look-ups by position (a sweep's hot path)
+    col = {c: k for k, c in enumerate(traj.columns)}
+
+    def block(*names):
+        return a[:, [col[c] for c in names]]
+
     return force_metrics(
-        t,
-        traj[["f_x", "f_y", "f_z"]].to_numpy(),
-        traj[["ee_x", "ee_y", "ee_z"]].to_numpy(),
-        traj["plane_pos"].to_numpy(),
+        a[:, col["t"]],
+        block("f_x", "f_y", "f_z"),
+        block("ee_x", "ee_y", "ee_z"),
+        a[:, col["plane_pos"]],
         scenario.plane.normal,
         contact_t,
         desired_force(scenario.setup.w_D, scenario.task.names),

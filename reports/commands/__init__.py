@@ -5,5 +5,6 @@ Each module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(arg
 """
 
 COMMANDS = [
-    "list", "init-scenario", "run", "matrix", "report", "gate", "check", "export", "bench"
+    "list", "init-scenario", "run", "matrix", "sweep", "accuracy", "report", "gate", "check",
+    "export", "bench"
 ]  # fmt: skip

@@ -1,0 +1,556 @@
+"""Sweeps: one scenario over a grid or a random design of its fields (docs/sweeps.md).
+
+A *variant* is one point of the design: {KEY: value} over the swept keys (the dotted keys of
+``--set``), on top of the sweep's own ``--set`` overrides.  Its id, ``variant``, is derived
+from the parameters alone (a hash of the keys and values), so a re-run finds the rows it has.
+
+The work is cut into :class:`SweepChunk` tasks of a few variants (one per worker call, so the
+per-task overhead of a process pool or a Dask cluster is shared), run by the matrix's
+executors (:mod:`reports.executors`: local processes, crash-isolated, or Dask).  A chunk whose
+worker crashed is split and its variants run one by one, so only the culprit is recorded as
+an error.  Each finished chunk's rows are appended to ``DIR/sweep.csv`` at once; at the end the
+file is rewritten in design order (atomically).  ``DIR/sweep.json`` holds what the rows depend
+on besides their parameters (the scenario file's content, the ``--set`` overrides, the swept
+keys); a re-run into the same DIR with another base is refused rather than mixed.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import itertools
+import json
+import math
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .executors import HARD_LIMIT_GRACE_S
+
+#: the run stats of summary.csv a sweep row carries (reports.summary.SUMMARY_COLUMNS' names)
+RUN_STATS = (
+    "sim_s",
+    "cpu_s",
+    "wall_s",
+    "steps",
+    "rhs_evals",
+    "plant_s",
+    "contact_t",
+    "peak_force",
+    "final_force",
+    "method",
+)
+#: variants per worker task
+CHUNK = 25
+
+
+class SweepError(ValueError):
+    """Bad sweep input (a malformed --grid, an empty design): exit code 2."""
+
+
+# ------------------------------------------------------------------------------------ design
+def _split_values(text: str) -> list[str]:
+    """Split ``V1,V2,...`` at the commas outside brackets, braces and quotes."""
+    parts, depth, quote, cur = [], 0, "", []
+    for ch in text:
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "\"'":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            parts.append("".join(cur).strip())
+            cur = []
+            continue
+        cur.append(ch)
+    parts.append("".join(cur).strip())
+    return parts
+
+
+def _key_of(flag: str, text: str) -> tuple[str, str]:
+    key, eq, rest = text.partition("=")
+    if not eq or not key.strip() or not rest.strip():
+        raise SweepError(f"{flag} {text!r}: must be KEY=...")
+    from scenarios.overrides import parse_key
+
+    parse_key(key.strip(), flag)
+    return key.strip(), rest.strip()
+
+
+def _number(flag: str, key: str, s: str) -> float:
+    try:
+        v = float(s)
+    except ValueError:
+        raise SweepError(f"{flag} {key}: {s!r} is not a number") from None
+    if not math.isfinite(v):
+        raise SweepError(f"{flag} {key}: {s!r} is not finite")
+    return v
+
+
+def parse_grid(text: str) -> tuple[str, list]:
+    """``KEY=V1,V2,...`` -> (KEY, values), each a TOML value."""
+    from scenarios.overrides import parse_value
+
+    key, rest = _key_of("--grid", text)
+    vals = [parse_value(key, v, "--grid") for v in _split_values(rest)]
+    if len(vals) != len({json.dumps(v) for v in vals}):
+        raise SweepError(f"--grid {key}: a value is repeated")
+    return key, vals
+
+
+def parse_range(text: str) -> tuple[str, list]:
+    """``KEY=LO:HI:N[:log]`` -> (KEY, N values from LO to HI, evenly or log-spaced)."""
+    key, rest = _key_of("--range", text)
+    p = rest.split(":")
+    log = len(p) == 4 and p[3] == "log"
+    if len(p) not in (3, 4) or (len(p) == 4 and not log):
+        raise SweepError(f"--range {key}={rest}: must be LO:HI:N or LO:HI:N:log")
+    lo, hi = _number("--range", key, p[0]), _number("--range", key, p[1])
+    try:
+        n = int(p[2])
+    except ValueError:
+        raise SweepError(f"--range {key}: N {p[2]!r} is not a whole number") from None
+    if n < 1 or (n == 1 and lo != hi):
+        raise SweepError(f"--range {key}: N must be at least 2 (1 when LO = HI), got {n}")
+    if log and (lo <= 0 or hi <= 0):
+        raise SweepError(f"--range {key}: a log range needs LO, HI > 0")
+    vals = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
+    return key, [float(v) for v in vals]
+
+
+def parse_random(text: str) -> tuple[str, float, float, bool]:
+    """``KEY=LO:HI[:log]`` -> (KEY, LO, HI, log)."""
+    key, rest = _key_of("--random", text)
+    p = rest.split(":")
+    log = len(p) == 3 and p[2] == "log"
+    if len(p) not in (2, 3) or (len(p) == 3 and not log):
+        raise SweepError(f"--random {key}={rest}: must be LO:HI or LO:HI:log")
+    lo, hi = _number("--random", key, p[0]), _number("--random", key, p[1])
+    if not lo < hi:
+        raise SweepError(f"--random {key}: LO must be below HI")
+    if log and lo <= 0:
+        raise SweepError(f"--random {key}: a log range needs LO > 0")
+    return key, lo, hi, log
+
+
+def random_points(
+    specs: list[tuple[str, float, float, bool]], samples: int, seed: int, design: str = "lhs"
+) -> list[dict]:
+    """``samples`` points of a scipy.stats.qmc design (Latin hypercube or scrambled Sobol,
+    seeded) over the ``specs`` ranges (log ranges sampled uniformly in log)."""
+    from scipy.stats import qmc
+
+    d = len(specs)
+    if design == "sobol":
+        u = qmc.Sobol(d, scramble=True, seed=seed).random(samples)
+    else:
+        u = qmc.LatinHypercube(d, seed=seed).random(samples)
+    pts = []
+    for row in u:
+        p = {}
+        for (key, lo, hi, log), x in zip(specs, row, strict=True):
+            p[key] = float(math.exp(math.log(lo) + x * (math.log(hi) - math.log(lo))) if log
+                           else lo + x * (hi - lo))  # fmt: skip
+        pts.append(p)
+    return pts
+
+
+def design(
+    grids: Iterable[str] = (),
+    ranges: Iterable[str] = (),
+    randoms: Iterable[str] = (),
+    samples: int | None = None,
+    seed: int = 0,
+    method: str = "lhs",
+) -> tuple[list[str], list[dict]]:
+    """(swept keys, variants): the Cartesian product of the grids and ranges (in the order
+    given, the last varying fastest), times the random design's points when there is one."""
+    axes = [parse_grid(g) for g in grids] + [parse_range(r) for r in ranges]
+    rnd = [parse_random(r) for r in randoms]
+    keys = [k for k, _ in axes] + [k for k, *_ in rnd]
+    dup = sorted({k for k in keys if keys.count(k) > 1})
+    if dup:
+        raise SweepError(f"{dup[0]} is swept twice")
+    if not keys:
+        raise SweepError("nothing to sweep: give --grid, --range or --random")
+    if rnd and not samples:
+        raise SweepError("--random needs --samples N")
+    if samples and not rnd:
+        raise SweepError("--samples is for --random")
+    rpts = random_points(rnd, samples, seed, method) if rnd else [{}]
+    variants = []
+    for combo in itertools.product(*[v for _, v in axes]):
+        base = dict(zip([k for k, _ in axes], combo, strict=True))
+        for r in rpts:
+            variants.append({**base, **r})
+    return keys, variants
+
+
+def variant_id(params: dict) -> str:
+    """A stable id of a variant from its parameters (order-free): ``v`` + 12 hex digits."""
+    text = json.dumps(sorted((k, v) for k, v in params.items()), default=repr)
+    return "v" + hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+# ------------------------------------------------------------------------------------ the work
+@dataclass(frozen=True)
+class SweepChunk:
+    """A few variants of one sweep on one backend: what a worker gets (picklable).  The fields
+    ``scenario`` .. ``loop`` are those :func:`reports.executors.failure_outcome` reads."""
+
+    scenario: str
+    source: str
+    backend: str
+    slug: str
+    wall_limit_s: float | None
+    hard_limit_s: float
+    variants: tuple[tuple[str, tuple[tuple[str, object], ...]], ...]
+    overrides: tuple[tuple[str, str], ...] = ()
+    keep_trajectories: bool = False
+    robot: str = ""
+    controller: str = ""
+    fingerprint: str = ""
+    engine: str = ""
+    loop: str = ""
+
+
+def _gain_entries(sc, key_index: dict[str, tuple[str, int | None]]):
+    """{KEY: [(gain, i, i), ...]} for a sweep whose every key is a controller gain that takes a
+    number (not a selection), else None (the slow path)."""
+    out = {}
+    for key, (name, idx) in key_index.items():
+        g = sc.gains.get(name)
+        kind = sc.controller_cls.all_gains().get(name)
+        if g is None or kind is None or kind.kind == "selection":
+            return None
+        dim = g.shape[0]
+        if idx is not None and idx >= dim:
+            return None  # the full check names it
+        out[key] = [(name, i, i) for i in ([idx] if idx is not None else range(dim))]
+    return out
+
+
+_PACKED: dict[tuple, object] = {}
+
+
+def _fast_path(chunk: SweepChunk, keys: list[str]):
+    """The process's PackedGains for this sweep, or None when the sweep is not over gains of
+    a compiled run (or the fast path does not reproduce the full path on a variant)."""
+    from scenarios.overrides import from_pairs, load_with_overrides, parse_key
+
+    if chunk.backend != "denoc-compiled":
+        return None
+    cache_key = (chunk.source, chunk.overrides, tuple(keys))
+    if cache_key in _PACKED:
+        return _PACKED[cache_key]
+    fast = None
+    try:
+        key_index = {}
+        for k in keys:
+            path, idx = parse_key(k)
+            if len(path) != 3 or path[:2] != ("controller", "gains"):
+                raise LookupError(k)
+            key_index[k] = (path[2], idx)
+        base = load_with_overrides(chunk.source, from_pairs(chunk.overrides))
+        entries = _gain_entries(base, key_index)
+        if entries is not None:
+            from scenarios.sweep_fast import PackedGains
+
+            fast = (PackedGains(base, [e for es in entries.values() for e in es]), entries)
+    except (LookupError, ValueError):
+        fast = None
+    _PACKED[cache_key] = fast
+    return fast
+
+
+def _values(entries, params: dict) -> dict:
+    return {e: float(params[k]) for k, es in entries.items() for e in es}
+
+
+def run_variant(chunk: SweepChunk, params: dict):
+    """(RunResult or None, Scenario or None, error text): one variant, on the fast path when
+    the sweep allows it, else loaded with its overrides and run by run_scenario."""
+    from scenarios import run_scenario
+    from scenarios.overrides import Override, format_value, from_pairs, load_with_overrides
+    from scenarios.overrides import parse_key as pk
+
+    fast = _fast_path(chunk, list(params))
+    if fast is not None and all(_is_num(v) for v in params.values()):
+        packed, entries = fast
+        return packed.run(_values(entries, params), chunk.wall_limit_s), packed.sc, ""
+    ovs = from_pairs(chunk.overrides)
+    for k, v in params.items():
+        path, idx = pk(k)
+        ovs.append(Override(k, path, idx, v, format_value(v)))
+    try:
+        sc = load_with_overrides(chunk.source, ovs)
+    except Exception as exc:  # a value the schema refuses: this variant's error, named
+        return None, None, f"{type(exc).__name__}: {exc}"
+    return run_scenario(sc, chunk.backend, wall_limit_s=chunk.wall_limit_s), sc, ""
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def execute_chunk(chunk: SweepChunk) -> dict:
+    """Run every variant of ``chunk``; ``{"rows": [row dict], "trajectories": {variant: csv}}``.
+    Never raises for a failing variant (its row says error and why)."""
+    from scenarios.metrics import METRICS, trajectory_metrics
+
+    from .executors import _WARMED, _warm_up
+
+    rows, trajs = [], {}
+    if (chunk.source, chunk.backend) not in _WARMED:
+        # one-off costs (numba's cache load, an engine's first model) out of the first
+        # variant's cpu_s, as the matrix does
+        from scenarios.overrides import from_pairs, load_with_overrides
+
+        try:
+            _warm_up(chunk, load_with_overrides(chunk.source, from_pairs(chunk.overrides)))
+        except Exception:  # noqa: BLE001 - the variants report whatever is wrong
+            pass
+    for vid, items in chunk.variants:
+        params = dict(items)
+        row = {"variant": vid, **params, "backend": chunk.backend}
+        try:
+            res, sc, err = run_variant(chunk, params)
+        except Exception as exc:  # noqa: BLE001 - a variant's failure is its row
+            res, sc, err = None, None, f"{type(exc).__name__}: {exc}"
+        if res is None:
+            row.update(status="error", reason=err)
+            row.update({k: math.nan for k in RUN_STATS if k != "method"}, method="")
+            row.update({k: math.nan for k in METRICS}, stable=False)
+        else:
+            row.update(status=res.status, reason=res.reason)
+            row.update({k: res.stats.get(k, math.nan) for k in RUN_STATS})
+            row.update(trajectory_metrics(res.trajectory, sc, res.stats["contact_t"], res.status))
+            if chunk.keep_trajectories and len(res.trajectory):
+                trajs[vid] = res.trajectory.to_csv(index=False)
+        rows.append(row)
+    return {"rows": rows, "trajectories": trajs}
+
+
+# ------------------------------------------------------------------------------------ the files
+def columns(keys: list[str]) -> list[str]:
+    """sweep.csv's columns for the swept ``keys``."""
+    from scenarios.metrics import METRICS
+
+    return ["variant", *keys, "backend", "status", "reason", *RUN_STATS, *METRICS]
+
+
+def read_rows(path: Path, cols: list[str]) -> list[dict]:
+    """The complete rows of an existing sweep.csv with these columns (a last line cut short by
+    an interrupted write is dropped); SweepError when its columns are others."""
+    if not path.is_file():
+        return []
+    text = path.read_text(encoding="utf-8")
+    if not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]  # an interrupted append
+    rd = csv.reader(io.StringIO(text))
+    header = next(rd, None)
+    if header is None:
+        return []
+    if header != cols:
+        raise SweepError(
+            f"{path}: its columns are {header[:4]}...; this sweep writes {cols[:4]}...: "
+            "use another --out"
+        )
+    return [dict(zip(cols, r, strict=True)) for r in rd if len(r) == len(cols)]
+
+
+def row_text(rows: list[dict], cols: list[str], header: bool = False) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n", extrasaction="ignore")
+    if header:
+        w.writeheader()
+    for r in rows:
+        w.writerow({k: _cell(r.get(k)) for k in cols})
+    return buf.getvalue()
+
+
+def _cell(v):
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "" if math.isnan(v) else repr(v)
+    if isinstance(v, list | dict):
+        return json.dumps(v)
+    return "" if v is None else v
+
+
+@dataclass
+class SweepPlan:
+    """The chunks to run and the rows found finished in DIR."""
+
+    keys: list[str]
+    variants: list[dict]
+    ids: list[str]
+    chunks: list[SweepChunk] = field(default_factory=list)
+    done: list[dict] = field(default_factory=list)
+    n_todo: int = 0
+
+
+def spec_of(sc, sets: list, keys: list[str]) -> dict:
+    """What a sweep's rows depend on besides their parameters (DIR/sweep.json)."""
+    src = Path(sc.source)
+    digest = hashlib.sha256(src.read_bytes()).hexdigest()[:16] if src.is_file() else ""
+    return {
+        "scenario": str(sc.name),
+        "source_digest": digest,
+        "overrides": [list(o.pair()) for o in sets],
+        "keys": keys,
+    }
+
+
+def plan_sweep(
+    out: Path,
+    sc,
+    source: str,
+    sets: list,
+    backends: list[str],
+    keys: list[str],
+    variants: list[dict],
+    *,
+    wall_limit_s: float | None = None,
+    keep_trajectories: bool = False,
+    chunk: int = CHUNK,
+) -> SweepPlan:
+    """Chunks for every (variant, backend) not yet in DIR/sweep.csv."""
+    from scenarios.loops import parse_label
+
+    ids = [variant_id(v) for v in variants]
+    plan = SweepPlan(keys, variants, ids)
+    cols = columns(keys)
+    spec = spec_of(sc, sets, keys)
+    jpath = Path(out) / "sweep.json"
+    if jpath.is_file() and (Path(out) / "sweep.csv").is_file():
+        try:
+            old = json.loads(jpath.read_text(encoding="utf-8"))
+        except ValueError:
+            old = None
+        if old != spec:
+            raise SweepError(
+                f"{out}: holds a sweep of another base (scenario file, --set or swept keys "
+                "differ from DIR/sweep.json): use another --out, or delete DIR/sweep.csv"
+            )
+    existing = read_rows(Path(out) / "sweep.csv", cols)
+    wanted = set(ids)
+    plan.done = [r for r in existing if r["variant"] in wanted]
+    finished = {(r["variant"], r["backend"]) for r in plan.done}
+    own = getattr(sc.integrator, "wall_limit_s", 120.0)
+    wall = min(own, wall_limit_s) if wall_limit_s else own
+    for b in backends:
+        todo = [
+            (vid, tuple(v.items()))
+            for vid, v in zip(ids, variants, strict=True)
+            if (vid, b) not in finished
+        ]
+        parsed = parse_label(b)
+        for k in range(0, len(todo), chunk):
+            part = tuple(todo[k : k + chunk])
+            plan.chunks.append(
+                SweepChunk(
+                    scenario=str(sc.name),
+                    source=source,
+                    backend=b,
+                    slug=re.sub(r"[^A-Za-z0-9_-]", "_", f"{sc.name}-{part[0][0]}"),
+                    wall_limit_s=wall,
+                    hard_limit_s=wall * len(part) + HARD_LIMIT_GRACE_S,
+                    variants=part,
+                    overrides=tuple(o.pair() for o in sets),
+                    keep_trajectories=keep_trajectories,
+                    robot=str(sc.robot),
+                    controller=str(sc.controller),
+                    engine=parsed.engine if parsed else "",
+                    loop=parsed.loop if parsed else "",
+                )
+            )
+            plan.n_todo += len(part)
+    return plan
+
+
+def split(chunk: SweepChunk) -> list[SweepChunk]:
+    """A crashed chunk's variants as one-variant chunks (to find the culprit)."""
+    import dataclasses
+
+    return [
+        dataclasses.replace(
+            chunk, variants=(v,), hard_limit_s=(chunk.wall_limit_s or 120) + HARD_LIMIT_GRACE_S
+        )
+        for v in chunk.variants
+    ]
+
+
+def failure_rows(chunk: SweepChunk, reason: str) -> list[dict]:
+    from scenarios.metrics import METRICS
+
+    rows = []
+    for vid, items in chunk.variants:
+        r = {"variant": vid, **dict(items), "backend": chunk.backend, "status": "error"}
+        r.update(reason=reason, method="", stable=False)
+        r.update({k: math.nan for k in RUN_STATS if k != "method"})
+        r.update({k: math.nan for k in METRICS if k != "stable"})
+        rows.append(r)
+    return rows
+
+
+def run_sweep(out: Path, plan: SweepPlan, executor, spec: dict, on_rows=None) -> list[dict]:
+    """Run the plan's chunks on ``executor``, appending each chunk's rows to DIR/sweep.csv as
+    it finishes; a crashed chunk of several variants is split and run again one by one.  At the
+    end sweep.csv is rewritten in design order; returns every row."""
+    from .io import write_json_atomic, write_text_atomic
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cols = columns(plan.keys)
+    path = out / "sweep.csv"
+    write_json_atomic(out / "sweep.json", spec)
+    # the finished rows (an interrupted last line dropped), then new ones appended
+    write_text_atomic(path, row_text(plan.done, cols, header=True))
+    rows = list(plan.done)
+    todo = list(plan.chunks)
+    try:
+        with path.open("a", encoding="utf-8") as fh:
+            while todo:
+                retry = []
+                for chunk, outcome in executor.run(todo):
+                    if "rows" in outcome:
+                        new = outcome["rows"]
+                        _store_trajectories(out, chunk, outcome.get("trajectories") or {})
+                    elif len(chunk.variants) > 1:
+                        retry += split(chunk)
+                        continue
+                    else:
+                        new = failure_rows(chunk, outcome["record"].reason)
+                    fh.write(row_text(new, cols))
+                    fh.flush()
+                    rows += new
+                    if on_rows is not None:
+                        on_rows(chunk, new)
+                todo = retry
+    finally:
+        executor.close()
+    order = {vid: k for k, vid in enumerate(plan.ids)}
+    rows.sort(key=lambda r: (order.get(r["variant"], len(order)), str(r["backend"])))
+    write_text_atomic(path, row_text(rows, cols, header=True))
+    return rows
+
+
+def _store_trajectories(out: Path, chunk: SweepChunk, trajs: dict) -> None:
+    from .io import write_text_atomic
+    from .paths import safe_join, slugify
+
+    for vid, text in trajs.items():
+        write_text_atomic(
+            safe_join(out, "trajectories", vid, f"{slugify(chunk.backend)}.csv"), text
+        )

@@ -1,0 +1,136 @@
+"""The sweep's fast path on the compiled loop: pack the scenario once, vary the packed gains.
+
+A sweep over controller gains runs thousands of variants of one scenario that differ only in
+a few gain entries.  Loading and checking the scenario file (~2 ms) and packing it (~0.3 ms)
+for each would cost a fair share of a ~8 ms compiled run, so :class:`PackedGains` packs the
+base scenario once with :func:`scenarios.compiled.pack_scenario` and finds, by probing, where
+each swept gain entry lands in the packed float array F: it packs the base again with that one
+entry changed by a probe value and requires exactly one entry of F to differ, by exactly that
+value, and nothing else of the problem to change.  It does not read the compiled loop's layout
+constants, so it holds when that layout changes; where probing finds anything but a one-to-one
+copy (a packing that derives other numbers from a gain), :attr:`PackedGains.exact` is False
+and :meth:`PackedGains.problem` packs each variant in full (no file check, still no parse).
+
+Each variant's run is then ``scenarios.compiled.Run`` on copies of the packed arrays (the loop
+writes counters and scratch into I and S), and its RunResult is built by
+:func:`scenarios.result.build_result` like every other run's, so stats are the same.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+import traceback
+
+import numpy as np
+
+#: added to a gain entry to find where it is packed (any value whose sum with the entry is
+#: exact and differs from it would do)
+PROBE = 0.5
+
+
+class PackedGains:
+    """The base scenario ``sc`` packed once, and the F slot of each swept gain entry.
+
+    ``entries``: the (gain name, i, j) entries the sweep sets (a scalar gain key sets every
+    diagonal entry (i, i); ``KEY[i]`` one)."""
+
+    def __init__(self, sc, entries: list[tuple[str, int, int]]) -> None:
+        from .compiled import pack_scenario
+
+        self.sc = sc
+        self.base, self.y0, self.states, self.method, self.warnings = pack_scenario(sc)
+        self.slots: dict[tuple[str, int, int], int] = {}
+        self.exact = True
+        I0, F0 = self.base[0], self.base[1]
+        for name, i, j in entries:
+            probe = self._with(sc, {(name, i, j): float(sc.gains[name][i, j]) + PROBE})
+            p = pack_scenario(probe)[0]
+            diff = np.flatnonzero(p[1] != F0)
+            same_rest = all(np.array_equal(a, b) for a, b in zip(p[2:], self.base[2:], strict=True))
+            if (
+                len(diff) != 1
+                or p[1][diff[0]] != float(sc.gains[name][i, j]) + PROBE
+                or not np.array_equal(p[0], I0)
+                or not same_rest
+            ):
+                self.exact = False
+                break
+            self.slots[(name, i, j)] = int(diff[0])
+
+    @staticmethod
+    def _with(sc, values: dict[tuple[str, int, int], float]):
+        """A shallow copy of ``sc`` with the gain entries set (the gains dict copied)."""
+        new = copy.copy(sc)
+        new.gains = {k: v.copy() for k, v in sc.gains.items()}
+        for (name, i, j), v in values.items():
+            new.gains[name][i, j] = v
+        return new
+
+    def problem(self, values: dict[tuple[str, int, int], float]) -> tuple:
+        """The packed problem ``(I, F, S, ENDS, TOUT)`` of the variant, arrays the run may
+        write into copied."""
+        if not self.exact:
+            from .compiled import pack_scenario
+
+            prob = pack_scenario(self._with(self.sc, values))[0]
+            return prob
+        I, F, S, ends, tout = self.base
+        F = F.copy()
+        for key, v in values.items():
+            F[self.slots[key]] = v
+        return (I.copy(), F, S.copy(), ends, tout)
+
+    def run(self, values: dict[tuple[str, int, int], float], wall_limit_s: float | None = None):
+        """Run the variant; a :class:`scenarios.RunResult` as ``run_compiled`` gives (never
+        raises for divergence or an error in the loop)."""
+        import pandas as pd
+
+        import denoc
+
+        from .compiled import Run, warm_up
+        from .result import build_result, columns, flag_warnings
+
+        sc = self.sc
+        wall_limit = wall_limit_s if wall_limit_s is not None else sc.integrator.wall_limit_s
+        jit_s = warm_up()
+        status, reason, tb = "ok", "", ""
+        run = None
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        try:
+            run = Run(self.problem(values), self.y0, sc.robot_model.name)
+            code, wall_hit = run.run(wall_limit, wall0)
+            status, reason = run.reason(code, wall_hit, wall_limit)
+        except Exception as exc:  # a failing run is this variant's result, not the sweep's end
+            t = run.time if run is not None else 0.0
+            status, reason = "error", f"{type(exc).__name__}: {exc} (at t = {t:.6g} s)"
+            tb = traceback.format_exc()
+        cpu_s, wall_s = time.process_time() - cpu0, time.perf_counter() - wall0
+        cols = columns(sc.robot_model.dof, self.states)
+        data = run.samples if run is not None else np.zeros((0, len(cols)))
+        traj = pd.DataFrame(data.copy(), columns=cols)
+        warnings = list(self.warnings)
+        if run is not None:
+            warnings += flag_warnings(run.flags(), sc.setup.sigma_min)
+        counters = (
+            run.counters()
+            if run is not None
+            else {"steps": 0, "rhs_evals": 0, "jac_evals": 0, "lu_decompositions": 0}
+        )
+        timing = {"cpu_s": cpu_s, "wall_s": wall_s, **counters, "plant_s": math.nan}
+        res = build_result(
+            sc,
+            "denoc-compiled",
+            denoc.__version__,
+            status,
+            reason,
+            traj,
+            run.events if run is not None else [],
+            warnings,
+            timing,
+            self.method,
+        )
+        res.stats["jit_s"] = jit_s
+        res.traceback = tb
+        return res
