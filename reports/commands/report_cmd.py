@@ -47,6 +47,14 @@ def run(args: argparse.Namespace) -> int:
     if profile is None:
         return 2
     records, rejected = scan_records(out)
+    from ..html_sweep import has_sweep_or_study, write_sweep_report
+
+    if has_sweep_or_study(out):
+        # a sweep or study: its own page (report.html; study.html beside a matrix's report)
+        page = write_sweep_report(out, "study.html" if records else "report.html")
+        con.print(f"report: {page}", markup=False)
+        if not records:
+            return 0
     if not records:
         why = f" ({len(rejected)} unreadable, e.g. {rejected[0]})" if rejected else ""
         err.print(
