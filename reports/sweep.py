@@ -30,18 +30,11 @@ from pathlib import Path
 import numpy as np
 
 from .executors import HARD_LIMIT_GRACE_S
+from .summary import SUMMARY_COLUMNS
 
-#: the run stats of summary.csv a sweep row carries (reports.summary.SUMMARY_COLUMNS' names)
+#: the run stats of summary.csv a sweep row carries: its columns sim_s .. final_force, method
 RUN_STATS = (
-    "sim_s",
-    "cpu_s",
-    "wall_s",
-    "steps",
-    "rhs_evals",
-    "plant_s",
-    "contact_t",
-    "peak_force",
-    "final_force",
+    *SUMMARY_COLUMNS[SUMMARY_COLUMNS.index("sim_s") : SUMMARY_COLUMNS.index("final_force") + 1],
     "method",
 )
 #: variants per worker task

@@ -11,17 +11,15 @@ constants, so it holds when that layout changes; where probing finds anything bu
 copy (a packing that derives other numbers from a gain), :attr:`PackedGains.exact` is False
 and :meth:`PackedGains.problem` packs each variant in full (no file check, still no parse).
 
-Each variant's run is then ``scenarios.compiled.Run`` on copies of the packed arrays (the loop
-writes counters and scratch into I and S), and its RunResult is built by
-:func:`scenarios.result.build_result` like every other run's, so stats are the same.
+Each variant is then run by :func:`scenarios.compiled.run_compiled` on copies of the packed
+arrays with those entries set (the loop writes counters and scratch into I and S; its
+``packed`` argument is the one hook this needs), so its RunResult and stats are built exactly
+as every compiled run's.
 """
 
 from __future__ import annotations
 
 import copy
-import math
-import time
-import traceback
 
 import numpy as np
 
@@ -83,54 +81,9 @@ class PackedGains:
         return (I.copy(), F, S.copy(), ends, tout)
 
     def run(self, values: dict[tuple[str, int, int], float], wall_limit_s: float | None = None):
-        """Run the variant; a :class:`scenarios.RunResult` as ``run_compiled`` gives (never
-        raises for divergence or an error in the loop)."""
-        import pandas as pd
+        """Run the variant: :func:`scenarios.compiled.run_compiled` on its packed problem (a
+        RunResult; never raises for divergence or an error in the loop)."""
+        from .compiled import run_compiled
 
-        import denoc
-
-        from .compiled import Run, warm_up
-        from .result import build_result, columns, flag_warnings
-
-        sc = self.sc
-        wall_limit = wall_limit_s if wall_limit_s is not None else sc.integrator.wall_limit_s
-        jit_s = warm_up()
-        status, reason, tb = "ok", "", ""
-        run = None
-        cpu0, wall0 = time.process_time(), time.perf_counter()
-        try:
-            run = Run(self.problem(values), self.y0, sc.robot_model.name)
-            code, wall_hit = run.run(wall_limit, wall0)
-            status, reason = run.reason(code, wall_hit, wall_limit)
-        except Exception as exc:  # a failing run is this variant's result, not the sweep's end
-            t = run.time if run is not None else 0.0
-            status, reason = "error", f"{type(exc).__name__}: {exc} (at t = {t:.6g} s)"
-            tb = traceback.format_exc()
-        cpu_s, wall_s = time.process_time() - cpu0, time.perf_counter() - wall0
-        cols = columns(sc.robot_model.dof, self.states)
-        data = run.samples if run is not None else np.zeros((0, len(cols)))
-        traj = pd.DataFrame(data.copy(), columns=cols)
-        warnings = list(self.warnings)
-        if run is not None:
-            warnings += flag_warnings(run.flags(), sc.setup.sigma_min)
-        counters = (
-            run.counters()
-            if run is not None
-            else {"steps": 0, "rhs_evals": 0, "jac_evals": 0, "lu_decompositions": 0}
-        )
-        timing = {"cpu_s": cpu_s, "wall_s": wall_s, **counters, "plant_s": math.nan}
-        res = build_result(
-            sc,
-            "denoc-compiled",
-            denoc.__version__,
-            status,
-            reason,
-            traj,
-            run.events if run is not None else [],
-            warnings,
-            timing,
-            self.method,
-        )
-        res.stats["jit_s"] = jit_s
-        res.traceback = tb
-        return res
+        packed = (self.problem(values), self.y0, self.states, self.method, list(self.warnings))
+        return run_compiled(self._with(self.sc, values), wall_limit_s=wall_limit_s, packed=packed)

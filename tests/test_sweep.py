@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from cli_helpers import ROOT, cli
+from test_dask import cluster  # noqa: F401  (the LocalCluster fixture)
 
 from reports.sweep import SweepError, design, variant_id
 from scenarios import load_scenario, run_scenario
@@ -175,22 +176,7 @@ def test_a_crashing_variant_is_isolated(tmp_path):
     assert by[1000][0] == "error" and "crashed" in by[1000][1], by
 
 
-@pytest.fixture(scope="module")
-def cluster():
-    from distributed import LocalCluster
-
-    with LocalCluster(
-        n_workers=1,
-        threads_per_worker=1,
-        processes=False,
-        protocol="tcp",
-        host="127.0.0.1",
-        dashboard_address=None,
-    ) as c:
-        yield c
-
-
-def test_sweep_on_a_dask_cluster_matches_local(cluster, tmp_path):
+def test_sweep_on_a_dask_cluster_matches_local(cluster, tmp_path):  # noqa: F811
     grid = ["--grid", "controller.gains.K_p=200,300,400"]
     a, b = tmp_path / "dask", tmp_path / "local"
     res = cli("sweep", "rp-impedance", "--out", str(a), *grid,

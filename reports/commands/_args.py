@@ -57,3 +57,26 @@ def with_sets(plan, out, scenarios: list, sets: list[str], rerun: bool):
         t2 = dataclasses.replace(t, overrides=pairs, fingerprint=fp)
         (new.skipped if not rerun and is_finished(out, t2) else new.tasks).append(t2)
     return new
+
+
+def progress_bar(con, label: str):
+    """A rich progress bar with the count of runs done, the elapsed time and the ETA."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    return Progress(
+        TextColumn(label),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("runs"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        console=con,
+    )

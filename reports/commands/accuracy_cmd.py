@@ -60,14 +60,6 @@ def _traj(outcome):
 def run(args: argparse.Namespace) -> int:
     import pandas as pd
     from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
 
     from scenarios.overrides import load_with_overrides, parse_sets
 
@@ -89,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
     from ..io import write_json_atomic, write_text_atomic
     from ..matrix import MatrixError, _portable_source, select_backends
     from ..paths import slugify
+    from ._args import progress_bar
     from ._jit import warm_up_loops
 
     con = Console(highlight=False, soft_wrap=True)
@@ -168,15 +161,7 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     executor = LocalExecutor(args.jobs)
     con.print(f"accuracy: {len(tasks)} runs on {executor.description}", markup=False)
-    with Progress(
-        TextColumn("accuracy"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
-        console=con,
-    ) as progress:
+    with progress_bar(con, "accuracy") as progress:
         bar = progress.add_task("accuracy", total=len(tasks))
         try:
             for t, outcome in executor.run([t for t, *_ in tasks]):

@@ -13,16 +13,6 @@ HELP = (
 )
 
 
-def _nonneg_int(s: str) -> int:
-    try:
-        v = int(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {s!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must not be negative, got {v}")
-    return v
-
-
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from ._args import add_set
     from .matrix_cmd import _positive_float, _positive_int
@@ -62,7 +52,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--random keys together; repeatable)",
     )
     p.add_argument("--samples", type=_positive_int, default=None, metavar="N")
-    p.add_argument("--seed", type=_nonneg_int, default=0, metavar="S", help="default 0")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of --random (default 0)")
     p.add_argument(
         "--design",
         choices=("lhs", "sobol"),
@@ -93,14 +83,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
 
     from scenarios.overrides import (
         Override,
@@ -114,9 +96,12 @@ def run(args: argparse.Namespace) -> int:
     from ..executors import DaskExecutor, LocalExecutor
     from ..matrix import MatrixError, _portable_source, select_backends
     from ..sweep import SweepError, design, execute_chunk, plan_sweep, run_sweep, spec_of
+    from ._args import progress_bar
     from ._jit import warm_up_loops
 
     con = Console(highlight=False, soft_wrap=True)
+    if args.seed < 0:
+        raise UserError(f"--seed must not be negative, got {args.seed}")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: not a directory")
@@ -169,16 +154,7 @@ def run(args: argparse.Namespace) -> int:
     counts: dict[str, int] = {}
     if plan.chunks:
         con.print(f"running on {executor.description}", markup=False)
-        with Progress(
-            TextColumn("sweep"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("runs"),
-            TimeElapsedColumn(),
-            TextColumn("ETA"),
-            TimeRemainingColumn(),
-            console=con,
-        ) as progress:
+        with progress_bar(con, "sweep") as progress:
             bar = progress.add_task("sweep", total=plan.n_todo)
 
             def on_rows(chunk, rows) -> None:

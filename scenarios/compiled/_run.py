@@ -238,13 +238,15 @@ def warm_up() -> float:
 
 
 # --------------------------------------------------------------------------------- scenario
-def run_compiled(scenario, *, wall_limit_s: float | None = None):
+def run_compiled(scenario, *, wall_limit_s: float | None = None, packed: tuple | None = None):
     """Simulate ``scenario`` in the compiled loop: a :class:`scenarios.RunResult` with the
     trajectory columns and stats of the Python path (``plant_s`` NaN: the dynamics is not
     timed separately inside the compiled loop; ``jit_s`` the one-time compile or cache load of
     this call, kept out of ``cpu_s`` / ``wall_s``).  Never raises for divergence or an engine
     error (status "error" or "diverged", the reason says why; ``traceback`` the Python one); a
-    law without a kernel gives status "skipped", the reason naming the law and what to add."""
+    law without a kernel gives status "skipped", the reason naming the law and what to add.
+    ``packed``: what :func:`pack_scenario` gives for ``scenario``, packed beforehand (a sweep
+    varies the gains of one packing, scenarios/sweep_fast.py); None: packed here."""
     import pandas as pd
 
     import denoc
@@ -266,7 +268,7 @@ def run_compiled(scenario, *, wall_limit_s: float | None = None):
     cpu0, wall0 = time.process_time(), time.perf_counter()
     if status == "ok":
         try:
-            prob, y0, states, method_name, warns = pack_scenario(sc)
+            prob, y0, states, method_name, warns = packed or pack_scenario(sc)
             warnings += warns
             run = Run(prob, y0, sc.robot_model.name)
             code, wall_hit = run.run(wall_limit, wall0)
