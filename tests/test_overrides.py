@@ -162,6 +162,7 @@ def test_run_and_matrix_record_the_overrides_and_the_report_shows_them(tmp_path)
     sets = ["--set", "controller.gains.K_p[0]=300", "--set", "integrator.rtol=1e-6"]
     res = cli("run", "rp-stiffness", "--backend", "denoc-compiled", "--out", str(out), *sets)
     assert res.returncode == 0, res.stdout + res.stderr
+    assert "overrides (--set): controller.gains.K_p[0]=300, integrator.rtol=1e-6" in res.stdout
     rec = json.loads((out / "rp-stiffness" / "denoc-compiled.json").read_text())
     assert rec["overrides"] == {"controller.gains.K_p[0]": 300, "integrator.rtol": 1e-6}
     base = cli("run", "rp-stiffness", "--backend", "denoc-compiled", "--out", str(tmp_path / "b"))

@@ -31,6 +31,11 @@ def add_set(p: argparse.ArgumentParser) -> None:
     )
 
 
+def sets_line(sets: list[str]) -> str | None:
+    """The terminal line naming the ``--set`` overrides of a command (None without any)."""
+    return f"overrides (--set): {', '.join(sets)}" if sets else None
+
+
 def with_sets(plan, out, scenarios: list, sets: list[str], rerun: bool):
     """The matrix ``plan`` with the ``--set`` overrides in every task: each scenario is loaded
     with them first (a bad key or value is a ScenarioError naming it, before any run), and the

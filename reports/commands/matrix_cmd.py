@@ -17,7 +17,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
-from ._args import add_set, with_sets
+from ._args import add_set, sets_line, with_sets
 from ._jit import warm_up_loops
 from .gate_cmd import add_tolerance_argument, load_profile_or_exit, report_gate
 
@@ -159,6 +159,8 @@ def run(args: argparse.Namespace) -> int:
     except (MatrixError, PathError) as exc:
         err.print(f"denoc-bench matrix: error: {exc}", markup=False)
         return 2
+    if line := sets_line(args.sets):
+        con.print(line, markup=False)
     if plan.added_reference:
         con.print("note: denoc, the reference of every deviation, is run too", markup=False)
     n_total = len(plan.tasks) + len(plan.skipped)

@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
         write_summary,
     )
     from ..paths import PathError
-    from ._args import with_sets
+    from ._args import sets_line, with_sets
     from ._jit import warm_up_loops
     from .matrix_cmd import run_line
 
@@ -98,6 +98,8 @@ def run(args: argparse.Namespace) -> int:
 
     # a pipe or log file gets the full table instead of rich's 80 columns
     con = Console(highlight=False, width=None if sys.stdout.isatty() else 150)
+    if line := sets_line(args.sets):
+        con.print(line, markup=False)
     warm_up_loops(con, [t.backend for t in plan.tasks])
     mine: list[tuple[str, str]] = []
 

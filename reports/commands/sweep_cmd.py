@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     from ..executors import DaskExecutor, LocalExecutor
     from ..matrix import MatrixError, _portable_source, select_backends
     from ..sweep import SweepError, design, execute_chunk, plan_sweep, run_sweep, spec_of
-    from ._args import progress_bar
+    from ._args import progress_bar, sets_line
     from ._jit import warm_up_loops
 
     con = Console(highlight=False, soft_wrap=True)
@@ -142,6 +142,8 @@ def run(args: argparse.Namespace) -> int:
         f"(skipped), {plan.n_todo} to run",
         markup=False,
     )
+    if line := sets_line(args.sets):
+        con.print(line, markup=False)
     if args.dask_scheduler:
         try:
             executor = DaskExecutor(args.dask_scheduler, worker=execute_chunk)
