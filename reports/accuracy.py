@@ -56,8 +56,16 @@ KNOBS: dict[str, Knob] = {
     ),
     "compiled": Knob("integrator.rtol", "rtol", RTOLS, ("RK45", "DOP853", "RK23", "Radau")),
 }
+
+
 #: the reference and its self-convergence check: the compiled loop, DOP853
-REFERENCE_BACKEND = "denoc-compiled"
+def _compiled_label() -> str:
+    from scenarios.loops import LOOPS
+
+    return LOOPS["compiled"].label("denoc")
+
+
+REFERENCE_BACKEND = _compiled_label()  # denoc on the compiled loop
 REFERENCE = (("integrator.method", '"DOP853"'), ("integrator.rtol", "1e-12"),
              ("integrator.atol", "1e-14"))  # fmt: skip
 REFERENCE_CHECK = (("integrator.method", '"DOP853"'), ("integrator.rtol", "1e-13"),

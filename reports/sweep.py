@@ -234,13 +234,14 @@ _PACKED: dict[tuple, object] = {}
 
 
 def _fast_path(chunk: SweepChunk, keys: list[str]):
-    """The process's PackedGains for this sweep, or None when the sweep is not over gains of
-    a compiled run (or the fast path does not reproduce the full path on a variant)."""
+    """The process's PackedGains for this sweep, or None: when the keys are not all numeric
+    controller gains, when the law cannot be packed, or when the packed run of the base
+    scenario is not, bit for bit, what ``run_scenario`` gives on the chunk's backend (so the
+    fast path serves exactly the labels whose runs it reproduces: the compiled loop's)."""
+    from scenarios import run_scenario
     from scenarios.overrides import from_pairs, load_with_overrides, parse_key
 
-    if chunk.backend != "denoc-compiled":
-        return None
-    cache_key = (chunk.source, chunk.overrides, tuple(keys))
+    cache_key = (chunk.source, chunk.overrides, chunk.backend, tuple(keys))
     if cache_key in _PACKED:
         return _PACKED[cache_key]
     fast = None
@@ -256,8 +257,17 @@ def _fast_path(chunk: SweepChunk, keys: list[str]):
         if entries is not None:
             from scenarios.sweep_fast import PackedGains
 
-            fast = (PackedGains(base, [e for es in entries.values() for e in es]), entries)
-    except (LookupError, ValueError):
+            packed = PackedGains(base, [e for es in entries.values() for e in es])
+            here = {e: float(base.gains[e[0]][e[1], e[2]]) for es in entries.values() for e in es}
+            a = packed.run(here, chunk.wall_limit_s)
+            b = run_scenario(base, chunk.backend, wall_limit_s=chunk.wall_limit_s)
+            if (
+                a.status == b.status == "ok"
+                and a.trajectory.shape == b.trajectory.shape
+                and np.array_equal(a.trajectory.to_numpy(), b.trajectory.to_numpy())
+            ):
+                fast = (packed, entries)
+    except Exception:  # noqa: BLE001 - no fast path (a law without a kernel, ...): full path
         fast = None
     _PACKED[cache_key] = fast
     return fast

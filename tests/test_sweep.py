@@ -97,6 +97,9 @@ def test_the_fast_path_is_the_full_path(tmp_path):
     chunk = SweepChunk("rp-impedance", "rp-impedance", "denoc-compiled", "x", None, 100, ())
     fast = _fast_path(chunk, list(params))
     assert fast is not None and fast[0].exact, "the gains are not packed one to one any more"
+    # the shared loop's label is not reproduced by the packed run: no fast path there
+    shared = SweepChunk("rp-impedance", "rp-impedance", "denoc", "x", None, 100, ())
+    assert _fast_path(shared, list(params)) is None
     res, _, _ = run_variant(chunk, params)
     sc = load_with_overrides(
         "rp-impedance", ["controller.gains.K_p=325.0", "controller.gains.K_v[1]=70.0"]

@@ -12,8 +12,8 @@ HELP = (
     "against a DOP853 rtol 1e-12 reference versus CPU per simulated second: DIR/accuracy.csv"
 )
 
-#: default backends: the two loops of the in-house engine
-DEFAULT_BACKENDS = ("denoc-compiled", "denoc")
+#: default backends: the in-house engine on the compiled and the shared loop
+DEFAULT_BACKENDS = ("compiled", "shared")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -28,7 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=[],
         metavar="NAME",
         dest="backends",
-        help=f"backend label (repeatable; default {', '.join(DEFAULT_BACKENDS)})",
+        help="backend label (repeatable; default denoc on the compiled and the shared loop)",
     )
     p.add_argument(
         "--method",
@@ -91,7 +91,10 @@ def run(args: argparse.Namespace) -> int:
     sets = parse_sets(args.sets)
     scenarios = [load_with_overrides(s, sets) for s in args.scenarios]
     try:
-        backends = select_backends(args.backends or DEFAULT_BACKENDS)
+        from scenarios.loops import LOOPS
+
+        default = [LOOPS[loop].label("denoc") for loop in DEFAULT_BACKENDS]
+        backends = select_backends(args.backends or default)
     except MatrixError as exc:
         raise UserError(str(exc)) from None
     knobs = {}

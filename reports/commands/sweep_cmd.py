@@ -25,7 +25,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=[],
         metavar="NAME",
         dest="backends",
-        help="backend label (repeatable; default denoc-compiled)",
+        help="backend label (repeatable; default denoc on the compiled loop)",
     )
     p.add_argument(
         "--grid",
@@ -109,7 +109,9 @@ def run(args: argparse.Namespace) -> int:
         keys, variants = design(
             args.grid, args.ranges, args.randoms, args.samples, args.seed, args.design
         )
-        backends = select_backends(args.backends or ["denoc-compiled"])
+        from scenarios.loops import LOOPS
+
+        backends = select_backends(args.backends or [LOOPS["compiled"].label("denoc")])
     except (SweepError, MatrixError) as exc:
         raise UserError(str(exc)) from None
     sets = parse_sets(args.sets)
