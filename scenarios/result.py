@@ -66,9 +66,14 @@ def build_result(
     ``timing`` holds the loop's own stats (cpu_s, wall_s, the counters, plant_s); the stats
     derived from the trajectory and the events are added here: sim_s, contact_t (first onset,
     NaN if none), contact_events, peak_force and final_force (N, norm of the contact force over
-    the samples / at the last; NaN without samples), and method.
+    the samples / at the last; NaN without samples), max_penetration (m), and method.
     """
     fn = np.hypot.reduce(traj[["f_x", "f_y", "f_z"]].to_numpy(), axis=1) if len(traj) else []
+    pen = (
+        traj[["ee_x", "ee_y", "ee_z"]].to_numpy() @ sc.plane.normal - traj["plane_pos"].to_numpy()
+        if len(traj)
+        else []
+    )
     onsets = [te for te, what in events if what == "contact onset"]
     stats = {
         "sim_s": float(traj["t"].iloc[-1]) if len(traj) else 0.0,
@@ -77,6 +82,9 @@ def build_result(
         "contact_events": len(events),
         "peak_force": float(np.max(fn)) if len(fn) else math.nan,
         "final_force": float(fn[-1]) if len(fn) else math.nan,
+        # the end-effector point's deepest penetration of the plane over the samples (m, 0
+        # without contact); the native loop replaces it with the maximum over its steps
+        "max_penetration": max(0.0, float(np.max(pen))) if len(pen) else math.nan,
         "method": method,
     }
     return RunResult(
@@ -92,3 +100,27 @@ def build_result(
         warnings=warnings,
         events=events,
     )
+
+
+def skipped_result(sc, backend: str, reason: str, method: str) -> RunResult:
+    """The RunResult of a run a loop cannot do (status "skipped", no samples, zero timing)."""
+    import pandas as pd
+
+    try:
+        states = sc.make_controller().states()
+    except Exception:  # a law that cannot even be built: the other loops report it
+        states = []
+    traj = pd.DataFrame(
+        np.zeros((0, len(columns(sc.robot_model.dof, states)))),
+        columns=columns(sc.robot_model.dof, states),
+    )
+    timing = {
+        "cpu_s": 0.0,
+        "wall_s": 0.0,
+        "steps": 0,
+        "rhs_evals": 0,
+        "jac_evals": 0,
+        "lu_decompositions": 0,
+        "plant_s": math.nan,
+    }
+    return build_result(sc, backend, "", "skipped", reason, traj, [], [], timing, method)

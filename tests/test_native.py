@@ -1,0 +1,379 @@
+"""The loop ``native`` (each engine steps itself) against the shared loop's exact-rate
+reference: free swing at the integrator's order, bench and engine contact steady forces,
+divergence recorded (docs/native.md)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from scenarios import load_scenario, run_scenario
+from scenarios.loops import available_labels
+
+NATIVE = [lab for lab in ("mujoco-native", "pybullet-native") if lab in available_labels()]
+ZEROS = {2: [0.0, 0.0], 6: [0.0] * 6}
+QD0 = {2: [1.0, 0.2], 6: [0.5, -0.4, 0.3, 0.8, -0.6, 1.0]}
+
+
+def _swing(name: str, engine: str, dt: float, integrator: str | None):
+    """Free swing: every gain 0 (tau = g_hat(q_k) held over each step), the plane 10 m away,
+    a start rate; the controller sampled at each engine step on both loops, so that the
+    reference (DOP853 at rtol 1e-12 restarted at each sample) is the exact ZOH motion and the
+    difference is the engine's integrator alone."""
+    n = 2 if name.startswith("rp") else 6
+    nat: dict = {"dt": dt}
+    if integrator is not None:
+        nat["integrator"] = integrator
+    return load_scenario(
+        name,
+        {
+            "duration": 0.2,
+            "initial": {"qd": QD0[n]},
+            "plane": {"position": 10.0},
+            "controller": {"gains": {"K_p": ZEROS[n], "K_F": ZEROS[n], "K_vq": [0.0] * n}},
+            "integrator": {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14},
+            "output": {"dt": 4e-3},
+            "control": {"rate_hz": 1.0 / dt},
+            "native": {engine: nat},
+        },
+    )
+
+
+def _q_err(name: str, label: str, dt: float, integrator: str | None) -> float:
+    engine = label.removesuffix("-native")
+    sc = _swing(name, engine, dt, integrator)
+    ref, r = run_scenario(sc, "denoc"), run_scenario(sc, label)
+    assert ref.status == "ok", ref.reason
+    assert r.status == "ok", r.reason
+    assert len(r.trajectory) == len(ref.trajectory)
+    cols = [f"q{i + 1}" for i in range(sc.robot_model.dof)]
+    assert np.allclose(r.trajectory["t"], ref.trajectory["t"], rtol=0, atol=1e-12)
+    return float(np.max(np.abs(r.trajectory[cols].to_numpy() - ref.trajectory[cols].to_numpy())))
+
+
+# (label, integrator, expected order, dts, bound at the finest dt (rad, m))
+ORDERS = [
+    ("mujoco-native", "Euler", 1.0, (4e-3, 2e-3, 1e-3, 5e-4), 5e-4),
+    ("mujoco-native", "implicitfast", 1.0, (4e-3, 2e-3, 1e-3, 5e-4), 5e-4),
+    # RK4: 4e-3 .. 1e-3 (at 5e-4 the RP's error reaches round-off, 3e-14)
+    ("mujoco-native", "RK4", 4.0, (4e-3, 2e-3, 1e-3), 1e-11),
+    ("pybullet-native", None, 1.0, (4e-3, 2e-3, 1e-3, 5e-4), 5e-4),
+]
+
+
+@pytest.mark.parametrize("name", ["rp-stiffness", "kuka-stiffness"])
+@pytest.mark.parametrize(("label", "integrator", "order", "dts", "bound"), ORDERS)
+def test_free_swing_error_falls_at_the_integrators_order(
+    name, label, integrator, order, dts, bound
+):
+    if label not in NATIVE:
+        pytest.skip(f"{label} is not available here")
+    errs = [_q_err(name, label, dt, integrator) for dt in dts]
+    slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+    # the fitted slope of log error on log dt within 0.15 of the order (measured: 1.00 and
+    # 4.0 on both robots, docs/native.md)
+    assert abs(slope - order) <= 0.15, f"{label} {integrator}: slope {slope:.3f}, errors {errs}"
+    # and small in absolute terms at the finest step: the same motion
+    assert errs[-1] <= bound, errs
+
+
+def _contact(label: str, contact: str, dt: float):
+    engine = label.removesuffix("-native")
+    sc = load_scenario("rp-stiffness", {"native": {engine: {"dt": dt, "contact": contact}}})
+    return sc, run_scenario(sc, label)
+
+
+@pytest.fixture(scope="module")
+def rp_reference():
+    r = run_scenario(load_scenario("rp-stiffness"), "denoc")
+    assert r.status == "ok", r.reason
+    return r
+
+
+def _force_rate(ref) -> float:
+    """|df/dt| (N/s) of the reference's contact force over its last 50 ms."""
+    tr = ref.trajectory
+    f = np.hypot(tr["f_x"], tr["f_y"]).to_numpy()
+    t = tr["t"].to_numpy()
+    k = t >= t[-1] - 0.05
+    return abs(np.polyfit(t[k], f[k], 1)[0])
+
+
+@pytest.mark.parametrize("label", NATIVE)
+def test_bench_contact_steady_force_within_a_step_of_lag(label, rp_reference):
+    # The bound derived from dt: the native loop samples the law at each step and holds it
+    # (the reference is continuous), and its integrator is first order; each lags the force by
+    # at most one step, so |f_native(T) - f_ref(T)| <= |df/dt| dt, df/dt the reference's slope
+    # at the end (a few N/s as the plane keeps pushing).
+    rate = _force_rate(rp_reference)
+    errs = {}
+    for dt in (2e-4, 1e-4):
+        sc, r = _contact(label, "bench", dt)
+        assert r.status == "ok", r.reason
+        errs[dt] = abs(r.stats["final_force"] - rp_reference.stats["final_force"])
+        assert errs[dt] <= rate * dt, f"dt {dt}: {errs[dt]:.3g} N > {rate * dt:.3g} N"
+        # the onset at the first step in contact: within one step of the located event
+        assert 0.0 <= r.stats["contact_t"] - rp_reference.stats["contact_t"] <= dt + 1e-12
+    # and it is the step that sets it: halving dt halves the error (first order)
+    assert 0.3 <= errs[1e-4] / errs[2e-4] <= 0.7, errs
+
+
+# the engine contact's measured steady-force error on rp-stiffness at the default dt 1e-4 s
+# (docs/native.md): 4.5e-4 N and 4.3e-3 N; the bounds are about twice that
+ENGINE_FORCE_BOUND = {"mujoco-native": 1e-3, "pybullet-native": 1e-2}
+# and of its contact onset, s (measured 1e-5 and 3.1e-4: Bullet reports the contact late)
+ENGINE_ONSET_BOUND = {"mujoco-native": 1e-4, "pybullet-native": 7e-4}
+
+
+@pytest.mark.parametrize("label", NATIVE)
+def test_engine_contact_steady_force_within_the_measured_bound(label, rp_reference):
+    sc, r = _contact(label, "engine", 1e-4)
+    assert r.status == "ok", r.reason
+    err = abs(r.stats["final_force"] - rp_reference.stats["final_force"])
+    assert err <= ENGINE_FORCE_BOUND[label], f"{err:.3g} N"
+    # the force the engine reports acts on the end-effector along -n (a sign or axis error
+    # flips or rotates it)
+    tr = r.trajectory
+    fin = tr.iloc[-1]
+    assert fin["f_x"] < -20.0 and abs(fin["f_y"]) < 1e-6 * abs(fin["f_x"])
+    assert abs(r.stats["contact_t"] - rp_reference.stats["contact_t"]) <= ENGINE_ONSET_BOUND[label]
+
+
+def test_mujoco_contact_mapping_uses_mujocos_own_diagonal():
+    # the solref mapping's a_hat is MuJoCo's efc_diagA of the contact row, and the static
+    # force of a penetration r is K_E r to 1 % (the virtual-mass term a1 / R at a0 != 0)
+    import mujoco
+
+    from scenarios.loops.native._driver import joint_damping
+    from scenarios.loops.native.mujoco_sim import SPHERE_RADIUS, MujocoSim
+
+    sc = load_scenario("rp-stiffness")
+    sim = MujocoSim(sc, sc.native.of("mujoco"), joint_damping(sc))
+    sim.set_state(sc.q0, np.zeros(2))
+    sim.observe(0.0)
+    p = sim.ee_pose()[:3, 3]
+    r = 1e-4
+    sim.d.mocap_pos[sim._mocap] = (p[0] - r + SPHERE_RADIUS) * sc.plane.normal
+    mujoco.mj_forward(sim.m, sim.d)
+    assert sim.d.ncon == 1
+    assert sim.d.efc_diagA[0] == pytest.approx(sim.a_hat, rel=1e-12)
+    f, active = sim.contact_force()
+    assert active
+    assert f[0] == pytest.approx(-sc.plane.stiffness * r, rel=1e-2)
+
+
+def test_mujoco_direct_solref_is_scaled_by_the_impedance_as_mapped():
+    # the mapping's premise, read back from MuJoCo: in the direct mode K = k_s / d^2 and
+    # B = b_s / d (efc_KBIP), and R = (1 - d) / d A_hat (efc_R), with a plane damping this time
+    import mujoco
+
+    from scenarios.loops.native._driver import joint_damping
+    from scenarios.loops.native.mujoco_sim import IMPEDANCE, SPHERE_RADIUS, MujocoSim
+
+    sc = load_scenario("rp-stiffness", {"plane": {"damping": 300.0}})
+    sim = MujocoSim(sc, sc.native.of("mujoco"), joint_damping(sc))
+    sim.set_state(sc.q0, np.zeros(2))
+    sim.observe(0.0)
+    p = sim.ee_pose()[:3, 3]
+    sim.d.mocap_pos[sim._mocap] = (p[0] - 1e-4 + SPHERE_RADIUS) * sc.plane.normal
+    mujoco.mj_forward(sim.m, sim.d)
+    k_s, b_s = -sim.m.geom_solref[sim.sphere_geom]
+    d = IMPEDANCE
+    assert k_s == pytest.approx(sc.plane.stiffness * (1 - d) * sim.a_hat, rel=1e-12)
+    assert b_s == pytest.approx(300.0 * (1 - d) * sim.a_hat, rel=1e-12)
+    K, B, imp = sim.d.efc_KBIP[0][:3]
+    assert K == pytest.approx(k_s / d**2, rel=1e-9)
+    assert B == pytest.approx(b_s / d, rel=1e-9)
+    assert imp == pytest.approx(d, rel=1e-12)
+    assert sim.d.efc_R[0] == pytest.approx((1 - d) / d * sim.a_hat, rel=1e-9)
+
+
+@pytest.mark.parametrize("label", NATIVE)
+def test_a_diverging_native_run_says_so_and_when(label):
+    # the KUKA impedance law's task-space damping sampled at 10 kHz on a 1e-5 kg m^2 wrist:
+    # unstable in any explicit step; recorded, not retried
+    r = run_scenario(load_scenario("kuka-impedance"), label)
+    assert r.status == "diverged"
+    assert "at t =" in r.reason
+    t = float(r.reason.split("at t = ")[1].split()[0])
+    assert 0.0 < t < 0.01
+    assert math.isfinite(r.stats["cpu_s"])
+
+
+# ------------------------------------------------------------------ the gate sees regressions
+def _gate_failures(label: str, rp_reference) -> list[str]:
+    from reports.gate import load_profile
+    from reports.summary import deviations
+
+    r = run_scenario(load_scenario("rp-stiffness"), label)
+    if r.status != "ok":
+        return [f"status {r.status}"]
+    d = deviations(r.trajectory, rp_reference.trajectory)
+    bounds = load_profile().bounds("rp-stiffness", label)
+    return [q for q, b in bounds.items() if not d[q] <= b]
+
+
+def test_the_profile_passes_the_right_mujoco_run(rp_reference):
+    assert _gate_failures("mujoco-native", rp_reference) == []
+
+
+def test_a_wrong_contact_mapping_fails_the_gate(monkeypatch, rp_reference):
+    import scenarios.loops.native.mujoco_sim as ms
+
+    right = ms.solref_of
+    monkeypatch.setattr(ms, "solref_of", lambda K, c, a, d=ms.IMPEDANCE: right(2.0 * K, c, a, d))
+    assert _gate_failures("mujoco-native", rp_reference)
+
+
+def test_the_profile_passes_the_right_pybullet_run(rp_reference):
+    if "pybullet-native" not in NATIVE:
+        pytest.skip("pybullet-native is not available here")
+    assert _gate_failures("pybullet-native", rp_reference) == []
+
+
+def test_pybullets_series_spring_mistake_fails_the_gate(monkeypatch, rp_reference):
+    # K_E on the plane body too: Bullet puts the two springs in series, K_E / 2 (the first
+    # version of pybullet_sim.py did this)
+    if "pybullet-native" not in NATIVE:
+        pytest.skip("pybullet-native is not available here")
+    import scenarios.loops.native.pybullet_sim as ps
+
+    sc = load_scenario("rp-stiffness")
+    monkeypatch.setattr(ps, "PLANE_STIFFNESS", sc.plane.stiffness)
+    assert _gate_failures("pybullet-native", rp_reference)
+
+
+def test_a_wrong_force_sign_fails_the_gate(monkeypatch, rp_reference):
+    import scenarios.loops.native.mujoco_sim as ms
+
+    right = ms.MujocoSim.contact_force
+
+    def flipped(self):
+        f, active = right(self)
+        return -f, active
+
+    monkeypatch.setattr(ms.MujocoSim, "contact_force", flipped)
+    assert _gate_failures("mujoco-native", rp_reference)
+
+
+@pytest.mark.parametrize("label", NATIVE)
+def test_a_torque_on_the_wrong_joint_fails_the_gate(monkeypatch, label, rp_reference):
+    import importlib
+
+    engine = label.removesuffix("-native")
+    mod = importlib.import_module(f"scenarios.loops.native.{engine}_sim")
+    cls = next(v for k, v in vars(mod).items() if k.endswith("Sim"))
+    right = cls.step
+    monkeypatch.setattr(cls, "step", lambda self, t, tau, f: right(self, t, tau[::-1].copy(), f))
+    assert _gate_failures(label, rp_reference)
+
+
+def test_a_measured_status_passes_only_when_it_recurs():
+    import pandas as pd
+
+    from reports.gate import ToleranceError, evaluate, load_profile, parse_profile
+
+    prof = load_profile()
+    assert prof.expected_status("kuka-hybrid", "mujoco-native") == "diverged"
+    assert prof.expected_status("kuka-hybrid", "mujoco") == "ok"
+
+    def status_check(status, backend="mujoco-native"):
+        row = {"scenario": "kuka-hybrid", "backend": backend, "status": status, "reason": "r"}
+        return next(c for c in evaluate(pd.DataFrame([row]), prof) if c.quantity == "status")
+
+    assert status_check("diverged").passed is True
+    assert status_check("ok").passed is False  # outgrown: re-measure
+    assert status_check("error").passed is False
+    assert status_check("diverged", "mujoco").passed is False  # only where measured
+    with pytest.raises(ToleranceError, match=r"backend\.x\.status: must be one of"):
+        parse_profile({"backend": {"x": {"status": "fine"}}}, "p.toml")
+
+
+def test_native_labels_run_through_the_cli_into_summary_and_report(tmp_path):
+    import pandas as pd
+    from cli_helpers import cli
+
+    from reports.summary import SUMMARY_COLUMNS
+
+    src = (Path(__file__).parents[1] / "scenarios/library/rp-stiffness.toml").read_text()
+    scen = tmp_path / "rp-short.toml"
+    scen.write_text(
+        src.replace('name = "rp-stiffness"', 'name = "rp-short"').replace(
+            "duration = 1.0", "duration = 0.45"
+        )
+    )
+    out = tmp_path / "out"
+    args = ["matrix", "--scenario", str(scen), "--out", str(out), "--gate"]
+    res = cli(*args, "--backend", "mujoco-native", "--backend", "pybullet-native")
+    assert res.returncode == 0, res.stdout + res.stderr
+    df = pd.read_csv(out / "summary.csv")
+    # the new columns come after the existing ones, in the issue's order
+    assert list(df.columns[-4:]) == [
+        "contact_t_err",
+        "max_penetration",
+        "force_err_final",
+        "cpu_per_sim_s",
+    ]
+    assert list(df.columns) == SUMMARY_COLUMNS
+    nat = df[df["backend"].str.endswith("-native")].set_index("backend")
+    assert set(nat.index) == set(NATIVE)
+    assert (nat["status"] == "ok").all()
+    ref = df[df["backend"] == "denoc"].iloc[0]
+    for _, row in nat.iterrows():
+        assert row["contact_t_err"] == pytest.approx(row["contact_t"] - ref["contact_t"])
+        assert row["force_err_final"] == pytest.approx(row["final_force"] - ref["final_force"])
+        assert row["cpu_per_sim_s"] == pytest.approx(row["cpu_s"] / row["sim_s"])
+        assert 0.0 < row["max_penetration"] < 1e-3  # m: 25 N on 9e5 N/m is 3e-5 m
+    html = (out / "report.html").read_text()
+    assert "Each engine&#x27;s own simulator" in html or "Each engine's own simulator" in html
+
+
+@pytest.mark.parametrize("label", NATIVE)
+def test_a_sampled_scenario_has_an_exact_rate_reference(label):
+    # rp-stiffness with the law sampled at 500 Hz (every 20 engine steps), bench contact: the
+    # native run is compared with the shared loop sampled at the same rate, which leaves only
+    # the engine's own stepping; against the continuous run the 500 Hz hold itself shows
+    from reports.summary import deviations
+
+    sampled = {"control": {"rate_hz": 500.0}}
+    ref = run_scenario(load_scenario("rp-stiffness", sampled), "denoc")
+    cont = run_scenario(load_scenario("rp-stiffness"), "denoc")
+    sc = load_scenario("rp-stiffness", {**sampled, "native": {"contact": "bench"}})
+    r = run_scenario(sc, label)
+    assert r.status == "ok" and ref.status == "ok", (r.reason, ref.reason)
+    assert r.stats["rhs_evals"] == 500 + 1  # law samples: t = 0, 2 ms, ..., 1 s
+    to_ref = deviations(r.trajectory, ref.trajectory)["dev_ee_max"]
+    to_cont = deviations(r.trajectory, cont.trajectory)["dev_ee_max"]
+    # measured 1.1e-6 m (MuJoCo) and 2.1e-6 m (PyBullet) against 1.5e-5 and 1.4e-5 m
+    assert to_ref <= 5e-6, to_ref
+    assert to_ref <= 0.2 * to_cont, (to_ref, to_cont)
+
+
+def test_mujocos_own_warning_ends_the_run_with_its_text(capfd):
+    # with the runaway check out of the way, MuJoCo's bad-qacc warning is what stops the run
+    # (MuJoCo resets its state after it: the run must not step on); its text goes to the
+    # reason, nothing to the terminal
+    if "mujoco-native" not in NATIVE:
+        pytest.skip("mujoco-native is not available here")
+    import mujoco
+
+    before = mujoco.get_mju_user_warning()
+    sc = load_scenario("kuka-impedance", {"integrator": {"max_joint_rate": 1e300}})
+    r = run_scenario(sc, "mujoco-native")
+    assert r.status == "diverged"
+    assert "mjWARN_BADQACC" in r.reason and "QACC" in r.reason and "from t = " in r.reason
+    assert capfd.readouterr().err == ""
+    assert mujoco.get_mju_user_warning() is before
+
+
+@pytest.mark.parametrize("label", NATIVE)
+def test_a_control_period_off_the_engine_steps_is_refused_with_the_field(label):
+    # 300 Hz on the default 1e-4 s step: 33.3 steps per sample; the run says which field to set
+    # rather than sampling at 303 Hz against a 300 Hz reference
+    engine = label.removesuffix("-native")
+    r = run_scenario(load_scenario("rp-stiffness", {"control": {"rate_hz": 300.0}}), label)
+    assert r.status == "error"
+    assert f"native.{engine}.dt" in r.reason and "control.rate_hz" in r.reason
