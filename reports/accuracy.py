@@ -24,33 +24,68 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Knob:
-    """A loop's accuracy knob: the ``--set`` key it is, its values (most to least accurate
-    last), the methods it is turned for, and the extra overrides each value brings."""
+    """A loop's accuracy knob: the ``--set`` key it is, its values (least accurate first), the
+    methods it is turned for, and the ``--set`` key that picks the method.  ``{engine}`` in a
+    key is the backend's engine, and ``methods`` may be {engine: methods}
+    (:meth:`for_engine` resolves both)."""
 
     key: str
     name: str
     values: tuple[float, ...]
-    methods: tuple[str, ...]
-    #: the --set key that picks the method
-    method_key: str = "integrator.method"
+    methods: tuple[str, ...] | dict[str, tuple[str, ...]]
+    #: the --set key that picks the method ({engine: key} where it differs; "" where the
+    #: method is not a setting: one integrator)
+    method_key: str | dict[str, str] = "integrator.method"
+
+    def for_engine(self, engine: str) -> Knob:
+        """This knob for one engine (its keys and methods), or the knob itself."""
+        import dataclasses
+
+        methods = self.methods.get(engine, ()) if isinstance(self.methods, dict) else self.methods
+        mk = self.method_key
+        mk = mk.get(engine, "") if isinstance(mk, dict) else mk
+        return dataclasses.replace(
+            self, key=self.key.format(engine=engine), method_key=mk.format(engine=engine),
+            methods=tuple(methods),
+        )  # fmt: skip
 
     def overrides(self, method: str, value: float) -> tuple[tuple[str, str], ...]:
-        pairs = [(self.method_key, f'"{method}"'), (self.key, repr(value))]
+        pairs = [(self.key, repr(value))]
+        if self.method_key:
+            pairs.insert(0, (self.method_key, f'"{method}"'))
         if self.name == "rtol":
             # atol scaled with rtol at the library files' ratio (rtol 1e-8, atol 1e-10): the
             # absolute part matters only for states below 1 % of 1 (m, rad, m/s)
-            pairs.append(("integrator.atol", repr(value * ATOL_RATIO)))
+            pairs.append(("integrator.atol", repr(float(f"{value * ATOL_RATIO:.6g}"))))
         return tuple(pairs)
 
 
 ATOL_RATIO = 1e-2
+
+
+def _native_integrators() -> tuple[dict[str, tuple[str, ...]], dict[str, str]]:
+    """({engine: its integrators}, {engine: the key that picks one}) of the native loop; an
+    engine whose integrator is not a setting (PyBullet's one) turns dt only."""
+    from scenarios.native_table import ENGINE_KEYS, NATIVE_INTEGRATORS
+
+    keys = {e: "native.{engine}.integrator" for e in NATIVE_INTEGRATORS
+            if "integrator" in ENGINE_KEYS.get(e, ())}  # fmt: skip
+    return dict(NATIVE_INTEGRATORS), keys
+
+
 RTOLS = tuple(10.0**-k for k in range(3, 11))  # 1e-3 .. 1e-10
 #: the knob of each loop (scenarios.loops.LOOPS' names).  The compiled loop ports RK45, RK23,
-#: DOP853 and Radau (BDF and LSODA would run as Radau there: not repeated).  The native loops
-#: join with one entry when they exist, e.g.
-#: "native": Knob("native.dt", "dt", (1e-2, 1e-3, 1e-4, 1e-5), (their integrators...),
-#:                method_key="native.integrator")
+#: DOP853 and Radau (BDF and LSODA would run as Radau there: not repeated).  The native loop
+#: turns each engine's own step over 1e-2 .. 1e-5 s for each of its integrators
+#: (scenarios/native_table.py); a loop that joins is one more entry
 KNOBS: dict[str, Knob] = {
+    "native": Knob(
+        "native.{engine}.dt",
+        "dt",
+        (1e-2, 1e-3, 1e-4, 1e-5),
+        _native_integrators()[0],
+        method_key=_native_integrators()[1],
+    ),
     "shared": Knob(
         "integrator.rtol", "rtol", RTOLS, ("RK45", "DOP853", "RK23", "Radau", "BDF", "LSODA")
     ),
@@ -91,11 +126,13 @@ COLUMNS = [
 
 
 def knob_of(label: str) -> Knob | None:
-    """The knob of backend ``label``'s loop (None: the loop has none in :data:`KNOBS`)."""
+    """The knob of backend ``label``'s loop, for its engine (None: the loop has none in
+    :data:`KNOBS`)."""
     from scenarios.loops import parse_label
 
     b = parse_label(label)
-    return KNOBS.get(b.loop) if b is not None else None
+    k = KNOBS.get(b.loop) if b is not None else None
+    return k.for_engine(b.engine) if k is not None else None
 
 
 def errors(traj, contact_t: float, ref, ref_contact_t: float) -> dict[str, float]:

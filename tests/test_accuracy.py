@@ -97,8 +97,29 @@ def test_pareto_and_cheapest():
     assert cheapest(df, "e", 1e-9) is None  # a diverged run does not count
 
 
-def test_a_loop_joins_the_study_with_one_knob():
-    """The knob table is data: a native loop's dt knob is one entry (here a stand-in, removed)."""
-    k = Knob("native.dt", "dt", (1e-2, 1e-3), ("euler",), method_key="native.integrator")
-    assert k.overrides("euler", 1e-3) == (("native.integrator", '"euler"'), ("native.dt", "0.001"))
-    assert set(KNOBS) == {"shared", "compiled"}
+def test_each_loop_has_its_knob():
+    """The knob table is data keyed by loop: rtol for the shared and compiled loops (atol =
+    rtol / 100), each engine's own dt for the native loop, with that engine's integrators and
+    the key that picks one (none for PyBullet's single integrator)."""
+    from reports.accuracy import knob_of
+
+    assert set(KNOBS) == {"shared", "compiled", "native"}
+    k = knob_of("denoc-compiled")
+    assert k.overrides("Radau", 1e-6) == (
+        ("integrator.method", '"Radau"'), ("integrator.rtol", "1e-06"),
+        ("integrator.atol", "1e-08"),
+    )  # fmt: skip
+    m = knob_of("mujoco-native")
+    assert m.values == (1e-2, 1e-3, 1e-4, 1e-5) and "RK4" in m.methods
+    assert m.overrides("RK4", 1e-4) == (
+        ("native.mujoco.integrator", '"RK4"'), ("native.mujoco.dt", "0.0001"),
+    )  # fmt: skip
+    p = knob_of("pybullet-native")
+    assert p.overrides(p.methods[0], 1e-3) == (("native.pybullet.dt", "0.001"),)
+    # every override a knob makes is a key the schema takes
+    for label in ("denoc", "denoc-compiled", "mujoco-native", "pybullet-native"):
+        kn = knob_of(label)
+        for meth in kn.methods:
+            pairs = kn.overrides(meth, kn.values[-1])
+            load_with_overrides("rp-stiffness", [f"{a}={b}" for a, b in pairs])
+    assert Knob("x.y", "dt", (1.0,), ("a",)).for_engine("e").key == "x.y"

@@ -91,6 +91,15 @@ ROUND_TRIPS = [
     ("rp-stiffness", "desired.pose=[0.33, 0.38]", lambda sc: sc.setup.x_D, np.array([0.33, 0.38])),
     ("rp-stiffness", "desired.twist=[0.0, 0.01]", lambda sc: sc.setup.xd_D, np.array([0.0, 0.01])),
     ("rp-stiffness", 'name="renamed"', lambda sc: sc.name, "renamed"),
+    ("rp-stiffness", "control.rate_hz=1000.0", lambda sc: sc.control.rate_hz, 1000.0),
+    ("rp-stiffness", "native.mujoco.dt=1e-5", lambda sc: sc.native.of("mujoco").dt, 1e-5),
+    (
+        "rp-stiffness",
+        'native.mujoco.integrator="RK4"',
+        lambda sc: sc.native.of("mujoco").integrator,
+        "RK4",
+    ),  # fmt: skip
+    ("rp-stiffness", "native.pybullet.dt=5e-4", lambda sc: sc.native.of("pybullet").dt, 5e-4),
 ]
 
 
@@ -124,7 +133,10 @@ BAD = [
     ("controller.gains.K_pp=3", "controller.gains.K_pp", "did you mean 'K_p'"),
     ("plane.stifness=1e5", "plane.stifness", "did you mean 'stiffness'"),
     ("integrater.rtol=1e-6", "integrater", "did you mean 'integrator'"),
-    ("native.dt=1e-3", "native", "unknown field"),
+    ("native.dt=1e-3", "native.dt", "unknown field"),
+    ('native.mujoco.integrator="RK5"', "native.mujoco.integrator", "must be one of"),
+    ("native.mujoco.dt=3e-4", "native.mujoco.dt", "must divide output.dt"),
+    ("control.rate_hz=-1", "control.rate_hz", "must not be negative"),
     ("controller.gains.K_p=[1.0, 2.0, 3.0]", "controller.gains.K_p", "got 3 entries"),
     ("controller.gains.K_p=[[1.0, 2.0]]", "controller.gains.K_p", "must be 2x2"),
     ("controller.gains.K_p[2]=1.0", "controller.gains.K_p[2]", "out of range"),
