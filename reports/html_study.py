@@ -41,6 +41,9 @@ def _study_figure(sub, measure: str, unit: str, floor: float | None):
     finite = _num(sub[measure]).to_numpy()
     finite = finite[np.isfinite(finite) & (finite > 0)]
     top = float(finite.max()) * 10 if len(finite) else 1.0
+    costs = _num(sub["cpu_per_sim_s"]).to_numpy()
+    costs = costs[np.isfinite(costs) & (costs > 0)]
+    left = float(costs.min()) / 2 if len(costs) else 1.0
     curves = list(dict.fromkeys(zip(sub["backend"], sub["method"], strict=True)))
     backends = list(dict.fromkeys(sub["backend"]))
     dashes = ["solid", "dot", "dash", "dashdot", "longdash", "longdashdot"]
@@ -59,10 +62,14 @@ def _study_figure(sub, measure: str, unit: str, floor: float | None):
         )  # fmt: skip
         bad = c[~ok]
         if len(bad):
+            # a run that left nothing to judge (refused, no sample) sits on the top edge, and
+            # one that cost nothing measurable on the left edge: shown, not dropped
             y = _num(bad[measure]).to_numpy()
             y = np.where(np.isfinite(y) & (y > 0), y, top)
+            x = _num(bad["cpu_per_sim_s"]).to_numpy()
+            x = np.where(np.isfinite(x) & (x > 0), x, left)
             fig.add_trace(
-                go.Scatter(x=bad["cpu_per_sim_s"].fillna(0).replace(0, np.nan), y=y,
+                go.Scatter(x=x, y=y,
                            mode="markers", name=f"{b} {m}: not ok",
                            marker={"symbol": "x", "size": 11, "color": color,
                                    "line": {"color": "#d62728", "width": 2}},
