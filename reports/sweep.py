@@ -28,14 +28,11 @@ from pathlib import Path
 import numpy as np
 
 from .executors import HARD_LIMIT_GRACE_S
-from .summary import SUMMARY_COLUMNS
+from .summary import STAT_COLUMNS
 from .sweep_design import SweepError, design, variant_id  # noqa: F401  (re-exported)
 
-#: the run stats of summary.csv a sweep row carries: its columns sim_s .. final_force, method
-RUN_STATS = (
-    *SUMMARY_COLUMNS[SUMMARY_COLUMNS.index("sim_s") : SUMMARY_COLUMNS.index("final_force") + 1],
-    "method",
-)
+#: the run stats of summary.csv a sweep row carries (its stat columns), and the method
+RUN_STATS = (*STAT_COLUMNS, "method")
 #: variants per worker task
 CHUNK = 25
 
