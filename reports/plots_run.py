@@ -22,18 +22,13 @@ from __future__ import annotations
 import numpy as np
 
 from .figures import REFERENCE, aligned, columns, deviation_series
+from .plotly_text import plotly_text
 
 #: deviations below this (and exact zeros) are drawn at it: a log axis has no zero
 FLOOR = 1e-17
 #: points per trace for display: two per bucket (its min and max), so spikes survive
 N_DISPLAY = 500
 AXES = ("x", "y", "z")
-
-
-def esc(v) -> str:
-    from html import escape
-
-    return escape(str(v), quote=True)
 
 
 def display_indices(series: list[np.ndarray], n_max: int = N_DISPLAY) -> np.ndarray:
@@ -72,12 +67,12 @@ def _panel_traces(fig, runs, t, values, row, col, colors, label, shown, unit):
                 x=rounded(t[idx], 7),
                 y=rounded(values[b][idx]),
                 mode="lines",
-                name=esc(b),
-                legendgroup=esc(b),
+                name=plotly_text(b),
+                legendgroup=plotly_text(b),
                 showlegend=b not in shown,
                 line={"color": colors[b], "width": 2.6 if b == REFERENCE else 1.6},
-                hovertemplate=f"{esc(b)} {esc(label)}: %{{y:.6g}} {unit} at t=%{{x:.4f}} s"
-                "<extra></extra>",
+                hovertemplate=f"{plotly_text(b)} {plotly_text(label)}: %{{y:.6g}} {unit} "
+                "at t=%{x:.4f} s<extra></extra>",
             ),
             row=row,
             col=col,
@@ -87,7 +82,7 @@ def _panel_traces(fig, runs, t, values, row, col, colors, label, shown, unit):
 
 def _layout(fig, title: str, height: int) -> None:
     fig.update_layout(
-        title={"text": esc(title)},
+        title={"text": plotly_text(title)},
         height=height,
         margin={"l": 80, "r": 20, "t": 80, "b": 50},
         template="plotly_white",
@@ -210,11 +205,11 @@ def deviation_figure(name: str, runs, colors: dict[str, str]):
                     x=rounded(t[idx], 7),
                     y=rounded(v[b][idx], 3),
                     mode="lines",
-                    name=esc(b),
-                    legendgroup=esc(b),
+                    name=plotly_text(b),
+                    legendgroup=plotly_text(b),
                     showlegend=b not in shown,
                     line={"color": colors[b], "width": 1.6},
-                    hovertemplate=f"{esc(b)} Δ{key}: %{{y:.3g}} {unit} at t=%{{x:.4f}} s"
+                    hovertemplate=f"{plotly_text(b)} Δ{key}: %{{y:.3g}} {unit} at t=%{{x:.4f}} s"
                     "<extra></extra>",
                 ),
                 row=row,

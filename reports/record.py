@@ -7,8 +7,10 @@ one (as a dict: it is pickled or sent to a Dask worker), the matrix writes it as
 anything wrong.
 
 Schema history: 1 (before engines and loops were two axes) had no ``engine``, ``loop`` or
-``traceback``; 2 adds them.  A record of another schema is *rejected*: ``matrix`` and ``run``
-treat its run as not finished and run it again (overwriting the record), ``report`` and
+``traceback``; 2 adds them, and later the optional ``overrides`` (the ``--set`` KEY: value
+pairs of the run; a schema-2 record without it ran the file as it is, so it still reads).
+A record of another schema is *rejected*: ``matrix`` and ``run`` treat its run as not
+finished and run it again (overwriting the record), ``report`` and
 ``gate`` leave it out and say so.
 """
 
@@ -62,6 +64,8 @@ class RunRecord:
     finished: str | None = None
     csv: str | None = None  # the trajectory file's name beside the record, None: no samples
     traceback: str = ""  # of a run that ended in error, when there is one
+    #: the ``--set`` overrides the run's scenario was loaded with, {KEY: TOML value}
+    overrides: dict[str, Any] = field(default_factory=dict)
     schema: int = SCHEMA
     #: the record's directory name in DIR (set when read back; not written)
     dir: str = field(default="", compare=False)
@@ -115,6 +119,7 @@ class RunRecord:
                 and isinstance(e[1], str)
             ):
                 raise RecordError(source, f"events[{i}]", f"must be [time, text], got {e!r}")
+        _check_values(data, source)
         rec = cls(**{k: v for k, v in data.items() if k in known})
         rec.stats = {k: (math.nan if v is None else v) for k, v in rec.stats.items()}
         return rec
@@ -150,7 +155,30 @@ _TYPES: dict[str, tuple[type, ...]] = {
     "warnings": (list,),
     "events": (list,),
     "paper": (dict,),
+    "overrides": (dict,),
 }
+
+
+def _check_values(data: dict, source: str) -> None:
+    """Values a reader relies on: a known status, names that are not empty, a trajectory
+    file named as a plain file beside the record (never a path out of its directory), numbers
+    in ``paper``."""
+    status = data.get("status", "error")
+    if status not in STATUSES:
+        raise RecordError(source, "status", f"must be one of {', '.join(STATUSES)}, got {status!r}")
+    for k in ("scenario", "backend"):
+        if not data[k].strip():
+            raise RecordError(source, k, "must not be empty")
+    csv = data.get("csv")
+    if csv is not None and (
+        "/" in csv or "\\" in csv or csv.startswith(".") or not csv.endswith(".csv")
+    ):
+        raise RecordError(
+            source, "csv", f"must be a file name NAME.csv beside the record, got {csv!r}"
+        )
+    for k, v in (data.get("paper") or {}).items():
+        if not _is(v, (int, float, type(None))):
+            raise RecordError(source, f"paper.{k}", f"must be a number or null, got {v!r}")
 
 
 def _is(v, kinds: tuple[type, ...]) -> bool:

@@ -18,17 +18,12 @@ from __future__ import annotations
 import numpy as np
 
 from .figures import aligned, columns
+from .plotly_text import plotly_text
 
 #: frames of the replay: enough for the eye, few enough that the page stays light
 MAX_FRAMES = 80
 #: ms per frame when playing
 FRAME_MS = 60
-
-
-def esc(v) -> str:
-    from html import escape
-
-    return escape(str(v), quote=True)
 
 
 def chain_points(model, q: np.ndarray) -> np.ndarray:
@@ -117,19 +112,20 @@ def replay_figure(name: str, runs, colors: dict[str, str], scenario):
             go.Scatter3d(
                 **chain(b, 0),
                 mode="lines+markers",
-                name=esc(b),
-                legendgroup=esc(b),
+                name=plotly_text(b),
+                legendgroup=plotly_text(b),
                 line={"color": colors[b], "width": 6},
                 marker={"color": colors[b], "size": sizes[:nj]},
-                hovertemplate=f"{esc(b)}: (%{{x:.3f}}, %{{y:.3f}}, %{{z:.3f}}) m<extra></extra>",
+                hovertemplate=f"{plotly_text(b)}: "
+                "(%{x:.3f}, %{y:.3f}, %{z:.3f}) m<extra></extra>",
             )
         )
         data.append(
             go.Scatter3d(
                 **arrow(b, 0),
                 mode="lines+markers",
-                name=esc(f"{b} force"),
-                legendgroup=esc(b),
+                name=plotly_text(f"{b} force"),
+                legendgroup=plotly_text(b),
                 showlegend=False,
                 line={"color": colors[b], "width": 4},
                 marker={"color": colors[b], "size": [0, 5], "symbol": "diamond"},
@@ -168,7 +164,7 @@ def replay_figure(name: str, runs, colors: dict[str, str], scenario):
     ]
     fig = go.Figure(data=data, frames=frames)
     fig.update_layout(
-        title={"text": esc(f"{name}: replay")},
+        title={"text": plotly_text(f"{name}: replay")},
         height=620,
         margin={"l": 10, "r": 10, "t": 60, "b": 10},
         scene=scene,

@@ -4,9 +4,9 @@ What the runs of the scenario simulated, read from the scenario file at report t
 (:func:`load_setup`): the robot (name, dof, joint types, source file), the law and its gains
 with their units (the law's own :class:`~scenarios.controllers.base.Gain` declarations), the
 plane (start position along its normal, normal, motion, stiffness, damping), the integrator,
-the control rate and the output step, the overrides a record carries (none: records do not
-store any today) and links to the scenario's CSV files.  A scenario file that can no longer be
-loaded (moved or edited since the run) gives a card that says so.
+the control rate and the output step, the ``--set`` overrides the runs were loaded with (the
+card shows the scenario with them applied) and links to the scenario's CSV files.  A scenario
+file that can no longer be loaded (moved or edited since the run) gives a card that says so.
 """
 
 from __future__ import annotations
@@ -23,12 +23,13 @@ def esc(v) -> str:
 
 def load_setup(rec):
     """(Scenario or None, problem text): the scenario of record ``rec`` loaded from its
-    source (a library name or a file)."""
-    from scenarios import load_scenario
+    source (a library name or a file), with the ``--set`` overrides the run was loaded with."""
+    from scenarios.overrides import format_value, load_with_overrides
 
     src = rec.source or rec.scenario
+    sets = [f"{k}={format_value(v)}" for k, v in (getattr(rec, "overrides", None) or {}).items()]
     try:
-        return load_scenario(src), ""
+        return load_with_overrides(src, sets), ""
     except Exception as exc:  # a file moved or edited since the run: the card says so
         return None, f"{src}: {exc}"
 

@@ -10,6 +10,7 @@ import json
 from pathlib import Path
 
 from .bench import growth_exponents
+from .plotly_text import plotly_text
 
 
 def _esc(v) -> str:
@@ -29,12 +30,12 @@ def scenario_time_figure(summary, backends: list[str], colors: dict[str, str]):
     for b in backends:
         rows = ok[ok["backend"].astype(str) == b].set_index("scenario")
         fig.add_scatter(
-            name=_esc(b),
-            x=scenarios,
+            name=plotly_text(b),
+            x=[plotly_text(s) for s in scenarios],
             y=[float(rows.loc[s, "cpu_s"]) if s in rows.index else None for s in scenarios],
             mode="markers",
             marker={"color": colors.get(b), "size": 11, "line": {"width": 1, "color": "#fff"}},
-            hovertemplate=f"{_esc(b)} %{{x}}: %{{y:.4g}} CPU s<extra></extra>",
+            hovertemplate=f"{plotly_text(b)} %{{x}}: %{{y:.4g}} CPU s<extra></extra>",
         )
     fig.update_layout(
         title="CPU time per scenario (s, log axis; one dot per backend)",
@@ -70,8 +71,8 @@ def scaling_figure(records: list[dict], colors: dict[str, str]):
                 x=[p[0] for p in pts],
                 y=[p[1] for p in pts],
                 mode="lines+markers",
-                name=b,
-                legendgroup=b,
+                name=plotly_text(b),
+                legendgroup=plotly_text(b),
                 showlegend=k == 1,
                 line={"color": colors.get(b)},
                 row=1,

@@ -17,6 +17,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
+from ._args import add_set, sets_line, with_sets
 from ._jit import warm_up_loops
 from .gate_cmd import add_tolerance_argument, load_profile_or_exit, report_gate
 
@@ -107,6 +108,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="ADDRESS",
         help="send the runs to an existing Dask distributed scheduler (e.g. tcp://host:8786)",
     )
+    add_set(p)
 
 
 def add_traceback_argument(p: argparse.ArgumentParser) -> None:
@@ -135,6 +137,24 @@ def run_line(task, rec, traceback: bool = False) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Check --out (writable) and --dask-scheduler (an address) before any work, hold DIR's
+    lock for the whole matrix (reports.lock), and turn a failed write into one line."""
+    from ._guard import guarded_out
+
+    def check() -> None:
+        if args.dask_scheduler:
+            from ..errors import UserError
+            from ..executors import validate_dask_address
+
+            try:
+                validate_dask_address(args.dask_scheduler)
+            except ConnectionError as exc:
+                raise UserError(f"--dask-scheduler: {exc}") from None
+
+    return guarded_out(args.out, "matrix", lambda: _run(args), check)
+
+
+def _run(args: argparse.Namespace) -> int:
     from ..executors import DaskExecutor, LocalExecutor
     from ..matrix import MatrixError, plan_matrix, run_matrix, select_backends, select_scenarios
     from ..paths import PathError
@@ -153,11 +173,20 @@ def run(args: argparse.Namespace) -> int:
         scenarios = select_scenarios(args.scenario, args.robot, args.controller)
         backends = select_backends(args.backend)
         plan = plan_matrix(out, scenarios, backends, rerun=args.rerun, timeout_s=args.timeout)
+        plan = with_sets(plan, out, scenarios, args.sets, rerun=args.rerun)
     except (MatrixError, PathError) as exc:
         err.print(f"denoc-bench matrix: error: {exc}", markup=False)
         return 2
+    if line := sets_line(args.sets):
+        con.print(line, markup=False)
     if plan.added_reference:
         con.print("note: denoc, the reference of every deviation, is run too", markup=False)
+    if plan.crashed:
+        con.print(
+            f"note: {len(plan.crashed)} run(s) recorded as lost to a crashed worker (a failure "
+            "of the bench, not a result) are run again",
+            markup=False,
+        )
     n_total = len(plan.tasks) + len(plan.skipped)
     runs_backends = sorted({t.backend for t in plan.tasks + plan.skipped})
     con.print(
