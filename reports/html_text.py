@@ -1,0 +1,33 @@
+"""Text of the report pages: HTML escaping and the tables' number format."""
+
+from __future__ import annotations
+
+import html
+import math
+
+
+def esc(v) -> str:
+    """Escape anything for HTML text or attribute content."""
+    return html.escape(str(v), quote=True)
+
+
+def fmt(v, digits: int = 4) -> str:
+    """A number for a table cell ('' for missing)."""
+    if v is None:
+        return ""
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return esc(v)
+    if math.isnan(x):
+        return ""
+    if x != 0 and (abs(x) < 1e-3 or abs(x) >= 1e5):
+        return f"{x:.{digits - 1}e}"
+    return f"{x:.{digits}g}"
+
+
+def _isnum(v) -> bool:
+    try:
+        return not math.isnan(float(v))
+    except (TypeError, ValueError):
+        return False
