@@ -55,7 +55,7 @@ def _gains(sc) -> str:
             if kind in ("task", "selection")
             else "joints 1.." + str(sc.robot_model.dof)
         )
-        unit = f' <span class="note">[{esc(g.units)}; rows: {esc(over)}]</span>' if g else ""
+        unit = f' <span class="note">[units {esc(g.units)}; rows {esc(over)}]</span>' if g else ""
         rows.append(f"<code>{esc(name)}</code> = {esc(val)}{unit}")
     return "<br>".join(rows) or "none"
 

@@ -370,3 +370,35 @@ def test_replay_kinematics_match_the_recorded_end_effector(ur5_report, report_di
             assert pts.shape == (len(rows), model.dof + 2, 3)
             ee = rows[["ee_x", "ee_y", "ee_z"]].to_numpy()
             assert np.max(np.abs(pts[:, -1] - ee)) < 1e-9, (scen, b)
+
+
+def test_deviation_plot_draws_exact_agreement_at_the_floor(report_dir):
+    """A run identical to the reference has deviation 0 everywhere: drawn at the 1e-17 floor
+    (not dropped: a log axis has no 0), every point of it."""
+    import pandas as pd
+
+    from reports.plots_run import FLOOR, deviation_figure
+
+    ref = pd.read_csv(report_dir / "rp-stiffness" / "denoc.csv")
+    other = pd.read_csv(report_dir / "rp-stiffness" / "pinocchio.csv")
+    runs = [("denoc", ref), ("copy", ref.copy()), ("pinocchio", other)]
+    fig = deviation_figure("rp", runs, {"denoc": "#000", "copy": "#111", "pinocchio": "#222"})
+    copy = [t for t in fig.data if t.name == "copy"]
+    assert len(copy) == 3 and all(set(t.y) == {FLOOR} for t in copy)
+    pin = [t for t in fig.data if t.name == "pinocchio"]
+    assert all(max(t.y) > FLOOR for t in pin)  # pinocchio does not agree to the last bit
+    assert fig.layout.yaxis.type == "log" and fig.layout.yaxis.range[0] < -17
+
+
+def test_display_thinning_keeps_every_series_spike():
+    import numpy as np
+
+    from reports.plots_run import display_indices
+
+    n = 100_000
+    a = np.sin(np.linspace(0, 6, n))
+    b = a.copy()
+    b[54_321] = 50.0  # one backend's one-sample spike, absent from the other
+    idx = display_indices([a, b], n_max=500)
+    assert len(idx) <= 2 * 500 + 2 and 54_321 in idx
+    assert idx[0] == 0 and idx[-1] == n - 1 and np.all(np.diff(idx) > 0)
