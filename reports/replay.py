@@ -124,9 +124,10 @@ def replay_figure(name: str, runs, colors: dict[str, str], scenario):
             go.Scatter3d(
                 **arrow(b, 0),
                 mode="lines+markers",
-                name=plotly_text(f"{b} force"),
-                legendgroup=plotly_text(b),
-                showlegend=False,
+                # one legend entry for every arrow (clicking it hides them all)
+                name="contact force (arrows, in each backend's colour)",
+                legendgroup="force",
+                showlegend=b == runs[0][0],
                 line={"color": colors[b], "width": 4},
                 marker={"color": colors[b], "size": [0, 5], "symbol": "diamond"},
                 hoverinfo="skip",
@@ -147,6 +148,8 @@ def replay_figure(name: str, runs, colors: dict[str, str], scenario):
         for i, a in enumerate("xyz")
     }
     scene["aspectmode"] = "cube"
+    if float(np.ptp(allp[:, 2])) < 1e-9:  # a planar robot (the RP): look down on its plane
+        scene["camera"] = {"eye": {"x": 0.0, "y": -0.35, "z": 2.0}, "up": {"x": 0, "y": 1, "z": 0}}
     steps = [
         {
             "method": "animate",
@@ -226,6 +229,6 @@ def replay_figure(name: str, runs, colors: dict[str, str], scenario):
         f"each run's q) and the end-effector point (large marker). Arrow from the end-effector: "
         f"the contact force on it, {scale * 1e3:.3g} mm per N. Grey: the plane, moving along "
         f"its normal. {len(idx)} frames of {len(t)} samples; playing is {slow:.3g}x slower "
-        "than real time. Click a legend entry to hide a backend."
+        "than real time. Click a legend entry to hide a backend, the arrows or the plane."
     )
     return fig, caption
