@@ -2,8 +2,9 @@
 
 References: the RP closed forms of Udai & Saha 2018 eq 29-35 (NOTES.md), the dense numpy
 DeNOC reference of tests/conftest.py (armature and damping, gravity by eq 45), physical
-identities (damping only in forward dynamics, armature only on the diagonal, Drake's bias term
-free of gravity), the finalised MultibodyPlant itself (what Drake was given), and denoc through
+identities (damping only in forward dynamics, armature only on the diagonal: those and the
+dense reference are tests/engine_checks.py, shared by the engines; Drake's bias term free of
+gravity), the finalised MultibodyPlant itself (what Drake was given), and denoc through
 the CLI's ``check`` on rp, kuka_kr5_arc, the UR5 and the Panda of example-robot-data and seeded
 random robots.  The in-process agreement over 50 states per robot is tests/test_agreement.py,
 which is parametrised over every registered engine, drake included (checked below).
@@ -21,7 +22,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from cli_helpers import ROOT, cli
-from conftest import DenseReference, random_state
+from conftest import random_state
+from engine_checks import DENSE_RTOL, RP_RTOL, EngineChecks, damped_robot, rel
 from pydrake.multibody.tree import (
     JacobianWrtVariable,
     PrismaticJoint,
@@ -38,23 +40,19 @@ from backends.urdf_writer import to_urdf
 from denoc.generate import random_robot
 from denoc.model import PRISMATIC, REVOLUTE
 
-# 2-joint closed forms against a double-precision engine: only rounding separates them
-RP_RTOL = 1e-13
-# dense reference (explicit 6n matrices, LU solve) against Drake on a 7-joint robot
-DENSE_RTOL = 1e-12
-
-
-def _rel(got, want) -> float:
-    got, want = np.asarray(got), np.asarray(want)
-    return float(np.max(np.abs(got - want)) / max(np.max(np.abs(want)), 1e-300))
-
 
 @pytest.fixture(scope="module")
 def damped():
-    model = random_robot(7, 11, armature=True, damping=True)
-    assert all(j.armature > 0 and j.damping > 0 for j in model.joints)
-    assert {j.type for j in model.joints} == {REVOLUTE, PRISMATIC}
-    return model, make_plant("drake", model), DenseReference(model)
+    return damped_robot("drake")
+
+
+class TestDrakeChecks(EngineChecks):
+    """tests/engine_checks.py on Drake: the dense reference; damping only in the forward
+    dynamics (Drake's joint damping, in its continuous dynamics, never in CalcBiasTerm);
+    armature only on the diagonal (Drake's reflected rotor inertia, gear ratio 1); M symmetric
+    and the caller's; g unchanged by a bias_forces call; bad input."""
+
+    engine = "drake"
 
 
 def test_engine_version():
@@ -103,7 +101,7 @@ def test_model_is_built_through_drakes_api():
         np.testing.assert_allclose(si.get_com(), link.com, rtol=0, atol=1e-16)
         # the inertia about the com, from Drake's inertia about the body origin
         I_com = si.Shift(si.get_com()).CalcRotationalInertia().CopyToFullMatrix3()
-        assert _rel(I_com, link.inertia) < 1e-13, link.name
+        assert rel(I_com, link.inertia) < 1e-13, link.name
     for joint in model.joints:
         act = plant.GetJointActuatorByName(f"denoc.actuator.{joint.name}")
         assert act.default_rotor_inertia() == joint.armature and act.default_gear_ratio() == 1.0
@@ -118,19 +116,6 @@ def test_rp_closed_forms():
     check_plant_against_closed_forms(make_plant("drake", model), model, RP_RTOL)
 
 
-def test_against_dense_reference(damped, rng):
-    model, plant, ref = damped
-    for _ in range(10):
-        q, qd = random_state(model, rng)
-        tau = rng.normal(size=model.dof)
-        assert _rel(plant.mass_matrix(q), ref.mass_matrix(q)) < DENSE_RTOL
-        assert _rel(plant.bias_forces(q, qd), ref.bias_forces(q, qd)) < DENSE_RTOL
-        assert _rel(plant.gravity_torques(q), ref.gravity_eq45(q)) < DENSE_RTOL
-        assert _rel(plant.forward_dynamics(q, qd, tau), ref.forward_dynamics(q, qd, tau)) < (
-            DENSE_RTOL
-        )
-
-
 def test_sign_conventions_of_drakes_own_calls(damped, rng):
     """What the adapter relies on: Drake's CalcBiasTerm is C(q, v) v without gravity (zero at
     rest though gravity acts), and CalcGravityGeneralizedForces is the force *of* gravity, the
@@ -143,52 +128,11 @@ def test_sign_conventions_of_drakes_own_calls(damped, rng):
     np.testing.assert_array_equal(p.CalcBiasTerm(ctx), np.zeros(model.dof))
     g = ref.gravity_eq45(q)
     assert np.max(np.abs(g)) > 1.0
-    assert _rel(-p.CalcGravityGeneralizedForces(ctx), g) < DENSE_RTOL
+    assert rel(-p.CalcGravityGeneralizedForces(ctx), g) < DENSE_RTOL
     J = p.CalcJacobianSpatialVelocity(
         ctx, JacobianWrtVariable.kV, plant.ee_frame, np.zeros(3), p.world_frame(), p.world_frame()
     )
     np.testing.assert_array_equal(J, plant.jacobian(q))  # angular rows first, as given
-
-
-def test_damping_only_in_forward_dynamics(damped, rng):
-    """h excludes damping; M qdd + h + g + D qd = tau holds for the returned qdd."""
-    model, plant, _ = damped
-    undamped = make_plant(
-        "drake",
-        dataclasses.replace(
-            model, joints=tuple(dataclasses.replace(j, damping=0.0) for j in model.joints)
-        ),
-    )
-    D = np.array([j.damping for j in model.joints])
-    for _ in range(5):
-        q, qd = random_state(model, rng)
-        tau = rng.normal(size=model.dof)
-        np.testing.assert_array_equal(plant.bias_forces(q, qd), undamped.bias_forces(q, qd))
-        qdd = plant.forward_dynamics(q, qd, tau)
-        residual = (
-            plant.mass_matrix(q) @ qdd
-            + plant.bias_forces(q, qd)
-            + plant.gravity_torques(q)
-            + D * qd
-            - tau
-        )
-        assert np.max(np.abs(residual)) < 1e-12 * max(np.max(np.abs(tau)), 1.0)
-        # and the damping is really there: without it the acceleration differs
-        assert _rel(undamped.forward_dynamics(q, qd, tau), qdd) > 1e-6
-
-
-def test_armature_only_on_the_diagonal(damped, rng):
-    """Drake's reflected rotor inertia (gear ratio 1) is the armature, on M's diagonal."""
-    model, plant, _ = damped
-    bare = make_plant(
-        "drake",
-        dataclasses.replace(
-            model, joints=tuple(dataclasses.replace(j, armature=0.0) for j in model.joints)
-        ),
-    )
-    q, _ = random_state(model, rng)
-    diff = plant.mass_matrix(q) - bare.mass_matrix(q)
-    np.testing.assert_allclose(diff, np.diag([j.armature for j in model.joints]), atol=1e-14)
 
 
 def test_calls_do_not_depend_on_order(damped, rng):
@@ -220,21 +164,6 @@ def test_calls_do_not_depend_on_order(damped, rng):
     np.testing.assert_array_equal(
         plant.forward_dynamics(q1, qd2, 3 * tau), fresh.forward_dynamics(q1, qd2, 3 * tau)
     )
-
-
-@pytest.mark.parametrize(
-    ("args", "match"),
-    [
-        ((np.zeros(3), np.zeros(7), np.zeros(7)), r"q must have shape \(7,\)"),
-        ((np.zeros(7), np.zeros(8), np.zeros(7)), r"qd must have shape"),
-        ((np.zeros(7), np.zeros(7), [np.nan] * 7), "non-finite value in tau"),
-        ((["a"] * 7, np.zeros(7), np.zeros(7)), "q must be 7 numbers"),
-    ],
-)
-def test_bad_input(damped, args, match):
-    _, plant, _ = damped
-    with pytest.raises(ValueError, match=match):
-        plant.forward_dynamics(*args)
 
 
 # -- refusals ----------------------------------------------------------------------------------

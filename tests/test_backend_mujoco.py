@@ -2,7 +2,8 @@
 
 References: the RP closed forms of Udai & Saha 2018 eq 29-35 (NOTES.md), the dense numpy
 DeNOC reference of tests/conftest.py (armature and damping), physical identities (damping only
-in forward dynamics; armature only on the diagonal), the compiled MuJoCo model itself (what
+in forward dynamics; armature only on the diagonal; those and the dense reference are
+tests/engine_checks.py, shared by the engines), the compiled MuJoCo model itself (what
 MuJoCo was given), and denoc for a 1000-body chain.  Agreement over many robots and states is
 tests/test_agreement.py.
 """
@@ -14,7 +15,8 @@ import dataclasses
 import mujoco
 import numpy as np
 import pytest
-from conftest import DenseReference, random_state
+from conftest import random_state
+from engine_checks import RP_RTOL, EngineChecks, damped_robot, rel
 from test_rp_closed_form import check_plant_against_closed_forms
 
 import denoc
@@ -29,21 +31,11 @@ from backends.mjcf import (
 from backends.mujoco_backend import MujocoPlant
 from denoc.generate import chain, random_robot
 
-# 2-joint closed forms against a double-precision engine: only rounding separates them
-RP_RTOL = 1e-13
-# dense reference (explicit 6n matrices, LU solve) against MuJoCo on a 7-joint robot
-DENSE_RTOL = 1e-12
-
 
 def _quat_matrix(q: np.ndarray) -> np.ndarray:
     R = np.empty(9)
     mujoco.mju_quat2Mat(R, np.asarray(q, dtype=float))
     return R.reshape(3, 3)
-
-
-def _rel(got, want) -> float:
-    got, want = np.asarray(got), np.asarray(want)
-    return float(np.max(np.abs(got - want)) / max(np.max(np.abs(want)), 1e-300))
 
 
 # -- what MuJoCo is given ----------------------------------------------------------------------
@@ -71,7 +63,7 @@ def test_compiled_inertia_is_the_link_inertia():
         for i, link in enumerate(model.links, start=1):
             R = _quat_matrix(m.body_iquat[i])
             rebuilt = R @ np.diag(m.body_inertia[i]) @ R.T
-            assert _rel(rebuilt, link.inertia) < 1e-14, link.name
+            assert rel(rebuilt, link.inertia) < 1e-14, link.name
             np.testing.assert_allclose(m.body_ipos[i], link.com, rtol=0, atol=1e-16)
             assert m.body_mass[i] == link.mass
 
@@ -92,7 +84,7 @@ def test_fullinertia_order_agrees_with_principal_axes():
     body.add_joint()
     m = spec.compile()
     R = _quat_matrix(m.body_iquat[1])
-    assert _rel(R @ np.diag(m.body_inertia[1]) @ R.T, I) < 1e-13
+    assert rel(R @ np.diag(m.body_inertia[1]) @ R.T, I) < 1e-13
 
 
 def test_rp_rods_need_the_inertia_floor():
@@ -143,99 +135,26 @@ def test_rp_closed_forms():
 
 
 # -- armature, damping, the (q, qd, tau) conventions -------------------------------------------
-@pytest.fixture
-def rng() -> np.random.Generator:
-    return np.random.default_rng(20180101)
-
-
 @pytest.fixture(scope="module")
 def damped():
-    model = random_robot(7, 11, armature=True, damping=True)
-    assert all(j.armature > 0 and j.damping > 0 for j in model.joints)
-    return model, make_plant("mujoco", model), DenseReference(model)
+    return damped_robot("mujoco")
 
 
-def test_against_dense_reference(damped, rng):
-    model, plant, ref = damped
-    for _ in range(10):
-        q, qd = random_state(model, rng)
-        tau = rng.normal(size=model.dof)
-        assert _rel(plant.mass_matrix(q), ref.mass_matrix(q)) < DENSE_RTOL
-        assert _rel(plant.bias_forces(q, qd), ref.bias_forces(q, qd)) < DENSE_RTOL
-        assert _rel(plant.gravity_torques(q), ref.gravity_eq45(q)) < DENSE_RTOL
-        assert _rel(plant.forward_dynamics(q, qd, tau), ref.forward_dynamics(q, qd, tau)) < (
-            DENSE_RTOL
-        )
+class TestMujocoChecks(EngineChecks):
+    """tests/engine_checks.py on MuJoCo: the dense reference; damping only in the forward
+    dynamics (dof_damping, applied in qfrc_passive, which mj_rne's bias term leaves out);
+    armature only on the diagonal (dof_armature); M symmetric and the caller's; g unchanged by
+    a bias_forces call; bad input."""
 
-
-def test_damping_only_in_forward_dynamics(damped, rng):
-    """h excludes damping; M qdd + h + g + D qd = tau holds for the returned qdd."""
-    model, plant, _ = damped
-    undamped = make_plant(
-        "mujoco",
-        dataclasses.replace(
-            model, joints=tuple(dataclasses.replace(j, damping=0.0) for j in model.joints)
-        ),
-    )
-    D = np.array([j.damping for j in model.joints])
-    for _ in range(5):
-        q, qd = random_state(model, rng)
-        tau = rng.normal(size=model.dof)
-        np.testing.assert_array_equal(plant.bias_forces(q, qd), undamped.bias_forces(q, qd))
-        qdd = plant.forward_dynamics(q, qd, tau)
-        residual = (
-            (plant.mass_matrix(q) @ qdd + plant.bias_forces(q, qd) + plant.gravity_torques(q))
-            + D * qd
-            - tau
-        )
-        assert np.max(np.abs(residual)) < 1e-12 * max(np.max(np.abs(tau)), 1.0)
-
-
-def test_armature_only_on_the_diagonal(damped, rng):
-    model, plant, _ = damped
-    bare = make_plant(
-        "mujoco",
-        dataclasses.replace(
-            model, joints=tuple(dataclasses.replace(j, armature=0.0) for j in model.joints)
-        ),
-    )
-    q, _ = random_state(model, rng)
-    diff = plant.mass_matrix(q) - bare.mass_matrix(q)
-    np.testing.assert_allclose(diff, np.diag([j.armature for j in model.joints]), atol=1e-14)
-
-
-def test_mass_matrix_symmetric_and_fresh(damped, rng):
-    model, plant, _ = damped
-    q, _ = random_state(model, rng)
-    M = plant.mass_matrix(q)
-    np.testing.assert_array_equal(M, M.T)
-    M[0, 0] = -1.0  # a returned array is the caller's
-    assert plant.mass_matrix(q)[0, 0] > 0
+    engine = "mujoco"
 
 
 def test_state_calls_do_not_leak(damped, rng):
-    """bias_forces disables gravity for its call only; results do not depend on call order."""
+    """bias_forces disables gravity for its call only (g after it: TestMujocoChecks)."""
     model, plant, _ = damped
     q, qd = random_state(model, rng)
-    g1 = plant.gravity_torques(q)
     plant.bias_forces(q, qd)
-    np.testing.assert_array_equal(plant.gravity_torques(q), g1)
     assert not plant.mj_model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY
-
-
-@pytest.mark.parametrize(
-    ("args", "match"),
-    [
-        ((np.zeros(3), np.zeros(7), np.zeros(7)), r"q must have shape \(7,\)"),
-        ((np.zeros(7), np.zeros(8), np.zeros(7)), r"qd must have shape"),
-        ((np.zeros(7), np.zeros(7), [np.nan] * 7), "non-finite value in tau"),
-        ((["a"] * 7, np.zeros(7), np.zeros(7)), "q must be 7 numbers"),
-    ],
-)
-def test_bad_input(damped, args, match):
-    _, plant, _ = damped
-    with pytest.raises(ValueError, match=match):
-        plant.forward_dynamics(*args)
 
 
 # -- size and export ---------------------------------------------------------------------------
@@ -245,7 +164,7 @@ def test_1000_body_chain_compiles():
     plant = make_plant("mujoco", model)
     assert plant.mj_model.nbody == 1001 and plant.mj_model.nv == 1000
     q = np.random.default_rng(0).uniform(-1, 1, 1000)
-    assert _rel(plant.ee_pose(q), denoc.Robot(model).ee_pose(q)) < 1e-12
+    assert rel(plant.ee_pose(q), denoc.Robot(model).ee_pose(q)) < 1e-12
     with pytest.raises(ValueError, match="nesting|depth|DEPTH"):
         mujoco.MjModel.from_xml_string(to_mjcf_xml(model))
 

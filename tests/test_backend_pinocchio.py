@@ -1,14 +1,14 @@
 """The Pinocchio adapter (backends/pinocchio_backend.py) on its own.
 
 References: the RP closed forms of Udai & Saha 2018 eq 29-35 (NOTES.md), the dense numpy
-DeNOC reference of tests/conftest.py (armature and damping), physical identities, and
-Pinocchio's own behaviour that the adapter relies on (``aba`` ignores ``model.damping``; Data
-memory grows as n^3).  Agreement over many robots and states is tests/test_agreement.py.
+DeNOC reference of tests/conftest.py (armature and damping) and physical identities, both
+checked by tests/engine_checks.py (shared by the engines), and Pinocchio's own behaviour that
+the adapter relies on (``aba`` ignores ``model.damping``; Data memory grows as n^3).
+Agreement over many robots and states is tests/test_agreement.py.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import importlib.metadata
 import warnings
 from pathlib import Path
@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import DenseReference, random_state
+from conftest import random_state
+from engine_checks import RP_RTOL, EngineChecks, damped_robot, rel
 from test_rp_closed_form import check_plant_against_closed_forms
 
 import denoc
@@ -33,28 +34,20 @@ from backends.pinocchio_backend import (
 from denoc.generate import chain, random_robot
 from denoc.model import PRISMATIC, REVOLUTE
 
-# 2-joint closed forms against a double-precision engine: only rounding separates them
-RP_RTOL = 1e-13
-# dense reference (explicit 6n matrices, LU solve) against Pinocchio on a 7-joint robot
-DENSE_RTOL = 1e-12
-
-
-def _rel(got, want) -> float:
-    got, want = np.asarray(got), np.asarray(want)
-    return float(np.max(np.abs(got - want)) / max(np.max(np.abs(want)), 1e-300))
-
-
-@pytest.fixture
-def rng() -> np.random.Generator:
-    return np.random.default_rng(20180101)
-
 
 @pytest.fixture(scope="module")
 def damped():
-    model = random_robot(7, 11, armature=True, damping=True)
-    assert all(j.armature > 0 and j.damping > 0 for j in model.joints)
-    assert {j.type for j in model.joints} == {REVOLUTE, PRISMATIC}
-    return model, make_plant("pinocchio", model), DenseReference(model)
+    return damped_robot("pinocchio")
+
+
+class TestPinocchioChecks(EngineChecks):
+    """tests/engine_checks.py on Pinocchio: the dense reference; damping only in the forward
+    dynamics (applied by the adapter, as aba ignores model.damping: see
+    test_aba_ignores_model_damping); armature only on the diagonal (model.armature, which crba
+    and aba include); M symmetric and the caller's; g unchanged by a bias_forces call; bad
+    input."""
+
+    engine = "pinocchio"
 
 
 def test_engine_version():
@@ -65,19 +58,6 @@ def test_rp_closed_forms():
     """Pinocchio against eq 29-35."""
     model = denoc.load_robot("rp").model
     check_plant_against_closed_forms(make_plant("pinocchio", model), model, RP_RTOL)
-
-
-def test_against_dense_reference(damped, rng):
-    model, plant, ref = damped
-    for _ in range(10):
-        q, qd = random_state(model, rng)
-        tau = rng.normal(size=model.dof)
-        assert _rel(plant.mass_matrix(q), ref.mass_matrix(q)) < DENSE_RTOL
-        assert _rel(plant.bias_forces(q, qd), ref.bias_forces(q, qd)) < DENSE_RTOL
-        assert _rel(plant.gravity_torques(q), ref.gravity_eq45(q)) < DENSE_RTOL
-        assert _rel(plant.forward_dynamics(q, qd, tau), ref.forward_dynamics(q, qd, tau)) < (
-            DENSE_RTOL
-        )
 
 
 def test_aba_ignores_model_damping(damped, rng):
@@ -94,43 +74,6 @@ def test_aba_ignores_model_damping(damped, rng):
     np.testing.assert_array_equal(
         pin.aba(pm, pm.createData(), q, qd, tau), pin.aba(bare, bare.createData(), q, qd, tau)
     )
-
-
-def test_damping_only_in_forward_dynamics(damped, rng):
-    model, plant, _ = damped
-    D = np.array([j.damping for j in model.joints])
-    undamped = make_plant(
-        "pinocchio",
-        dataclasses.replace(
-            model, joints=tuple(dataclasses.replace(j, damping=0.0) for j in model.joints)
-        ),
-    )
-    for _ in range(5):
-        q, qd = random_state(model, rng)
-        tau = rng.normal(size=model.dof)
-        np.testing.assert_array_equal(plant.bias_forces(q, qd), undamped.bias_forces(q, qd))
-        qdd = plant.forward_dynamics(q, qd, tau)
-        residual = (
-            plant.mass_matrix(q) @ qdd
-            + plant.bias_forces(q, qd)
-            + plant.gravity_torques(q)
-            + D * qd
-            - tau
-        )
-        assert np.max(np.abs(residual)) < 1e-12 * max(np.max(np.abs(tau)), 1.0)
-
-
-def test_armature_only_on_the_diagonal(damped, rng):
-    model, plant, _ = damped
-    bare = make_plant(
-        "pinocchio",
-        dataclasses.replace(
-            model, joints=tuple(dataclasses.replace(j, armature=0.0) for j in model.joints)
-        ),
-    )
-    q, _ = random_state(model, rng)
-    diff = plant.mass_matrix(q) - bare.mass_matrix(q)
-    np.testing.assert_allclose(diff, np.diag([j.armature for j in model.joints]), atol=1e-14)
 
 
 def test_mass_matrix_is_symmetric(damped, rng):
@@ -179,9 +122,9 @@ def test_aligned_and_unaligned_joints_agree(rng):
     for _ in range(5):
         q, qd = random_state(model, rng)
         M = np.array(pin.crba(pm, data, q))
-        assert _rel(np.triu(M), np.triu(plant.mass_matrix(q))) < 1e-14
+        assert rel(np.triu(M), np.triu(plant.mass_matrix(q))) < 1e-14
         tau = pin.rnea(pm, data, q, qd, np.zeros(6))  # h + g
-        assert _rel(tau, plant.bias_forces(q, qd) + plant.gravity_torques(q)) < 1e-14
+        assert rel(tau, plant.bias_forces(q, qd) + plant.gravity_torques(q)) < 1e-14
 
 
 # -- memory guard ------------------------------------------------------------------------------
@@ -234,27 +177,11 @@ def test_plant_refuses_before_allocating(monkeypatch):
 
 
 def test_bias_forces_restore_gravity(damped, rng):
+    """The model's gravity is back after bias_forces (g after it: TestPinocchioChecks)."""
     model, plant, _ = damped
     q, qd = random_state(model, rng)
-    g1 = plant.gravity_torques(q)
     plant.bias_forces(q, qd)
-    np.testing.assert_array_equal(plant.gravity_torques(q), g1)
     np.testing.assert_array_equal(plant.pin_model.gravity.linear, model.gravity)
-
-
-@pytest.mark.parametrize(
-    ("args", "match"),
-    [
-        ((np.zeros(3), np.zeros(7), np.zeros(7)), r"q must have shape \(7,\)"),
-        ((np.zeros(7), np.zeros(8), np.zeros(7)), r"qd must have shape"),
-        ((np.zeros(7), np.zeros(7), [np.inf] * 7), "non-finite value in tau"),
-        ((["a"] * 7, np.zeros(7), np.zeros(7)), "q must be 7 numbers"),
-    ],
-)
-def test_bad_input(damped, args, match):
-    _, plant, _ = damped
-    with pytest.raises(ValueError, match=match):
-        plant.forward_dynamics(*args)
 
 
 def test_model_is_built_directly():

@@ -8,9 +8,11 @@ max|a - b| / max|b| over one state.
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator
 from dataclasses import replace
 
 import numpy as np
@@ -18,6 +20,7 @@ import pinocchio as pin
 import pybullet as p
 import pytest
 from conftest import random_state
+from engine_checks import rel
 
 import denoc
 from backends import pybullet_backend as pbb
@@ -54,15 +57,6 @@ def _models():
 
 
 MODELS = _models()
-
-
-@pytest.fixture
-def rng() -> np.random.Generator:
-    return np.random.default_rng(20180101)
-
-
-def rel(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.max(np.abs(np.asarray(a) - b)) / np.max(np.abs(b)))
 
 
 def test_robot_set_covers_prismatic_and_damping():
@@ -156,14 +150,22 @@ def _step_error(plant: PybulletPlant, robot: denoc.Robot, rng) -> float:
     return worst
 
 
-def test_pybullet_step_solves_the_same_equation(rng):
+@contextlib.contextmanager
+def _stepped_robot() -> Iterator[tuple[PybulletPlant, denoc.Robot]]:
+    """The damped 6-joint robot of the integrator tests: PyBullet's plant (closed on exit)
+    and denoc's robot."""
     model = random_robot(6, 13, damping=True)
-    plant, robot = PybulletPlant(model), denoc.Robot(model)
+    plant = PybulletPlant(model)
     try:
-        # cancellation in qd1 - qd: |qd| ~ 150 against dt qdd ~ 1e-2, so ~1e-12 is rounding
-        assert _step_error(plant, robot, rng) < 1e-9
+        yield plant, denoc.Robot(model)
     finally:
         plant.close()
+
+
+def test_pybullet_step_solves_the_same_equation(rng):
+    with _stepped_robot() as (plant, robot):
+        # cancellation in qd1 - qd: |qd| ~ 150 against dt qdd ~ 1e-2, so ~1e-12 is rounding
+        assert _step_error(plant, robot, rng) < 1e-9
 
 
 @pytest.mark.parametrize(
@@ -177,38 +179,29 @@ def test_pybullet_step_solves_the_same_equation(rng):
 )
 def test_each_neutralised_setting_matters(setting, rng):
     """Undo one setting: PyBullet's step then no longer solves denoc's equation."""
-    model = random_robot(6, 13, damping=True)
-    plant, robot = PybulletPlant(model), denoc.Robot(model)
-    try:
-        for link in range(model.dof):
+    with _stepped_robot() as (plant, robot):
+        for link in range(plant.dof):
             p.changeDynamics(plant.body, link, physicsClientId=plant.client, **setting)
         assert _step_error(plant, robot, rng) > 1e-4
-    finally:
-        plant.close()
 
 
 def test_default_velocity_motors_matter(rng):
     """A velocity motor left on acts even under TORQUE_CONTROL, so the plant zeroes it."""
-    model = random_robot(6, 13, damping=True)
-    plant, robot = PybulletPlant(model), denoc.Robot(model)
-    try:
+    with _stepped_robot() as (plant, robot):
         p.setJointMotorControlArray(
             plant.body,
-            list(range(model.dof)),
+            list(range(plant.dof)),
             p.VELOCITY_CONTROL,
-            forces=[1.0] * model.dof,
+            forces=[1.0] * plant.dof,
             physicsClientId=plant.client,
         )
         assert _step_error(plant, robot, rng) > 1e-4
-    finally:
-        plant.close()
 
 
 def test_torque_control_lasts_one_step(rng):
-    model = random_robot(6, 13, damping=True)
-    plant, robot = PybulletPlant(model), denoc.Robot(model)
-    joints = list(range(model.dof))
-    try:
+    with _stepped_robot() as (plant, robot):
+        model = plant.model
+        joints = list(range(model.dof))
         q, qd = random_state(model, rng)
         tau = 10.0 * rng.normal(size=model.dof)
         q1, qd1 = plant.step(q, qd, tau, DT)
@@ -219,8 +212,6 @@ def test_torque_control_lasts_one_step(rng):
         free = robot.forward_dynamics(q1, qd1, np.zeros(model.dof))
         assert rel((qd2 - qd1) / DT, free) < 1e-9  # rounding in qd2 - qd1, as above
         assert rel((qd2 - qd1) / DT, robot.forward_dynamics(q1, qd1, tau)) > 1e-3
-    finally:
-        plant.close()
 
 
 # -- limits ------------------------------------------------------------------------------------
