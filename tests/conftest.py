@@ -205,6 +205,13 @@ def random_state(model: RobotModel, rng: np.random.Generator) -> tuple[np.ndarra
     return q, rng.normal(size=model.dof)
 
 
+def rel(got, want) -> float:
+    """Normwise relative error max|got - want| / max|want| over all entries (want == 0
+    everywhere gives max|got| / 1e-300: exact agreement passes, anything else fails)."""
+    got, want = np.asarray(got), np.asarray(want)
+    return float(np.max(np.abs(got - want)) / max(float(np.max(np.abs(want))), 1e-300))
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     """A seeded generator, fresh for each test (used by the backend tests too)."""

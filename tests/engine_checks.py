@@ -16,7 +16,7 @@ engine-specific tests (sign conventions, what the engine is given) use too::
     class TestMujocoChecks(EngineChecks):
         engine = "mujoco"
 
-The ``rng`` fixture is tests/conftest.py's (seeded, fresh for each test).
+The ``rng`` fixture and ``rel`` (the normwise relative error) are tests/conftest.py's.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 import pytest
-from conftest import DenseReference, random_state
+from conftest import DenseReference, random_state, rel
 
 from backends import make_plant
 from denoc.generate import random_robot
@@ -46,13 +46,6 @@ BAD_INPUTS = [
     ((["a"] * 7, np.zeros(7), np.zeros(7)), "q must be 7 numbers"),
 ]
 BAD_INPUT_IDS = ["q-shape", "qd-shape", "tau-nan", "tau-inf", "q-not-numbers"]
-
-
-def rel(got: Any, want: Any) -> float:
-    """Normwise relative error max|got - want| / max|want| over all entries (want == 0
-    everywhere gives max|got| / 1e-300: exact agreement passes, anything else fails)."""
-    got, want = np.asarray(got), np.asarray(want)
-    return float(np.max(np.abs(got - want)) / max(float(np.max(np.abs(want))), 1e-300))
 
 
 class Damped(NamedTuple):

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import importlib.metadata
 import json
 import os
 import subprocess
@@ -32,6 +31,7 @@ from functools import cache
 from pathlib import Path
 
 import pytest
+from robot_helpers import robot_data_file
 
 import denoc
 from backends import BACKENDS, BackendUnavailable, make_plant
@@ -64,23 +64,15 @@ RANDOM = [
 ]
 
 
-def _robot_data_file(suffix: str) -> str:
-    """A file of the installed example-robot-data package (located from its metadata)."""
-    files = importlib.metadata.files("example-robot-data") or []
-    hits = [f for f in files if str(f).endswith(suffix)]
-    assert len(hits) == 1, f"example-robot-data has {len(hits)} files ending in {suffix}"
-    return str(hits[0].locate())
-
-
 ROBOTS = {
     "rp": lambda: denoc.load_robot("rp").model,
     "kuka_kr5_arc": lambda: denoc.load_robot("kuka_kr5_arc").model,
     "ur5": lambda: (
-        denoc.load_robot(_robot_data_file("ur_description/urdf/ur5_robot.urdf"), "tool0").model
+        denoc.load_robot(robot_data_file("ur_description/urdf/ur5_robot.urdf"), "tool0").model
     ),
     # fingers off the chain, locked at 0 by the loader and merged into the hand
     "panda": lambda: (
-        denoc.load_robot(_robot_data_file("panda_description/urdf/panda.urdf"), "panda_hand").model
+        denoc.load_robot(robot_data_file("panda_description/urdf/panda.urdf"), "panda_hand").model
     ),
     **{
         f"random{n}_s{seed}": (

@@ -22,14 +22,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from cli_helpers import ROOT, cli
-from conftest import random_state
-from engine_checks import DENSE_RTOL, RP_RTOL, EngineChecks, damped_robot, rel
+from conftest import random_state, rel
+from engine_checks import DENSE_RTOL, RP_RTOL, EngineChecks, damped_robot
 from pydrake.multibody.tree import (
     JacobianWrtVariable,
     PrismaticJoint,
     RevoluteJoint,
 )
-from test_agreement import ENGINES, ROBOTS, _robot_data_file
+from robot_helpers import robot_data_file
+from test_agreement import ENGINES, ROBOTS
 from test_rp_closed_form import check_plant_against_closed_forms
 
 import denoc
@@ -236,7 +237,7 @@ def _check(tmp_path: Path, robot: str, *extra: str) -> list[dict]:
     ids=["rp", "kuka_kr5_arc", "ur5", "panda"],
 )
 def test_check_passes_on_the_named_robots(tmp_path, robot, ee_link):
-    path = robot if ee_link is None else _robot_data_file(robot)
+    path = robot if ee_link is None else robot_data_file(robot)
     records = _check(tmp_path, path, *(("--ee-link", ee_link) if ee_link else ()))
     assert [r["quantity"] for r in records] == list(QUANTITIES)
     assert all(r["backend"] == "drake" and r["passed"] for r in records), records

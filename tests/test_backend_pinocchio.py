@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import random_state
-from engine_checks import RP_RTOL, EngineChecks, damped_robot, rel
+from conftest import random_state, rel
+from engine_checks import RP_RTOL, EngineChecks, damped_robot
 from test_rp_closed_form import check_plant_against_closed_forms
 
 import denoc

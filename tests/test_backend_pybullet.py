@@ -19,8 +19,7 @@ import numpy as np
 import pinocchio as pin
 import pybullet as p
 import pytest
-from conftest import random_state
-from engine_checks import rel
+from conftest import random_state, rel
 
 import denoc
 from backends import pybullet_backend as pbb

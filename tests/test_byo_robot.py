@@ -14,23 +14,21 @@
 from __future__ import annotations
 
 import functools
-import importlib.metadata
 import math
 import shutil
-import subprocess
-import sys
 import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import ROOT, cli
+from robot_helpers import SLIDER_MASS, robot_data_file, slider_toml
 
 from reports.cli import main
 from reports.gate import load_profile
 from reports.summary import deviations
 from scenarios import ScenarioError, load_scenario, run_scenario
 
-ROOT = Path(__file__).resolve().parents[1]
 LAWS = ("stiffness", "impedance", "admittance", "hybrid")
 DURATION = 0.3  # s: contact at ~0.1 s (a third of it), keeps the 40 runs to seconds
 ROBOTS = {
@@ -41,25 +39,6 @@ ROBOTS = {
 }
 
 
-def _robot_data_file(suffix: str) -> Path:
-    """A file of the installed example-robot-data package (located from its metadata)."""
-    files = importlib.metadata.files("example-robot-data") or []
-    hits = [f for f in files if str(f).endswith(suffix)]
-    assert len(hits) == 1, f"example-robot-data has {len(hits)} files ending in {suffix}"
-    return Path(str(hits[0].locate()))
-
-
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    """`denoc-bench ARGS` in a fresh interpreter, as a user runs it."""
-    return subprocess.run(
-        [sys.executable, "-m", "reports.cli", *args],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-
-
 @pytest.fixture(scope="module")
 def workdir(tmp_path_factory) -> Path:
     """robots/ (copies of the URDFs) and scenarios/ (files written by init-scenario)."""
@@ -67,7 +46,7 @@ def workdir(tmp_path_factory) -> Path:
     (base / "robots").mkdir()
     (base / "scenarios").mkdir()
     for name, (suffix, _) in ROBOTS.items():
-        shutil.copy(_robot_data_file(suffix), base / "robots" / f"{name}.urdf")
+        shutil.copy(robot_data_file(suffix), base / "robots" / f"{name}.urdf")
     return base
 
 
@@ -75,7 +54,7 @@ def workdir(tmp_path_factory) -> Path:
 def _generated(base: Path, robot: str, law: str) -> Path:
     out = base / "scenarios" / f"{robot}-{law}.toml"
     _, ee = ROBOTS[robot]
-    res = _cli(
+    res = cli(
         "init-scenario",
         str(base / "robots" / f"{robot}.urdf"),
         "--ee-link",
@@ -86,6 +65,7 @@ def _generated(base: Path, robot: str, law: str) -> Path:
         str(DURATION),
         "-o",
         str(out),
+        timeout=120,
     )
     assert res.returncode == 0, res.stdout + res.stderr
     assert f"denoc-bench run {out}" in res.stdout
@@ -340,26 +320,12 @@ def test_generated_scenario_runs_and_agrees_on_every_engine(workdir, robot, law)
 
 
 # ------------------------------------------------------------------------- the gain rule
-ONE_DOF = """
-name = "slider"
-gravity = [0.0, 0.0, -9.81]
-[[joints]]
-name = "slide"
-type = "prismatic"
-a = 0.0
-alpha = 0.0
-damping = {damping}
-[joints.link]
-mass = 2.5
-com = [0.0, 0.0, 0.0]
-inertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]
-"""
-MASS = 2.5  # kg: the task-space inertia of the slider along z, Lambda = m exactly
+MASS = SLIDER_MASS  # kg: the task-space inertia of the slider along z, Lambda = m exactly
 
 
 def _slider(tmp_path: Path, damping: float, law: str) -> Path:
     robot = tmp_path / "slider.toml"
-    robot.write_text(ONE_DOF.format(damping=damping))
+    robot.write_text(slider_toml(damping))
     out = tmp_path / f"slider-{law}.toml"
     argv = ["init-scenario", str(robot), "--axis", "z", "--controller", law, "-o", str(out)]
     assert main([*argv, "--bandwidth", "4", "--duration", "0.5"]) == 0

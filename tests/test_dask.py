@@ -5,26 +5,13 @@ local runs, and resume the same way."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from cli_helpers import cli
 
-ROOT = Path(__file__).resolve().parents[1]
 TWO = ["--scenario", "rp-stiffness", "--scenario", "rp-impedance", "--backend", "denoc"]
-
-
-def cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "reports.cli", *args],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
 
 
 @pytest.fixture(scope="module")

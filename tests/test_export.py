@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 import pybullet as p
 import pytest
-from conftest import random_state
+from conftest import random_state, rel
 
 import denoc
 from backends.urdf_writer import URDF_GRAVITY, to_urdf
@@ -24,15 +24,6 @@ from denoc.generate import random_robot
 from reports.cli import main
 
 ROBOT_DIR = Path(denoc.__file__).parent / "robots"
-
-
-@pytest.fixture
-def rng() -> np.random.Generator:
-    return np.random.default_rng(20180101)
-
-
-def rel(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.max(np.abs(np.asarray(a) - b)) / np.max(np.abs(b)))
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:

@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import DenseReference, random_state
+from conftest import DenseReference, random_state, rel
 
 from denoc.generate import random_robot
 from denoc.kernels import layout
@@ -102,10 +102,6 @@ def _states(count: int, seed: int):
         yield q, qd, rng.normal(scale=3.0, size=MODEL.dof)
 
 
-def _rel(got: np.ndarray, want: np.ndarray) -> float:
-    return float(np.max(np.abs(got - want)) / max(float(np.max(np.abs(want))), 1e-300))
-
-
 def test_pack_detects_every_shortcut():
     S = Robot(MODEL)._S
     np.testing.assert_array_equal(S[:-1, P_AXK], [j[3] for j in JOINTS])
@@ -130,19 +126,19 @@ def test_shortcuts_agree_with_the_general_path():
         cond = np.linalg.cond(want["mass_matrix"])
         for name in got:
             rtol = 100 * cond * EPS if name == "forward_dynamics" else 1e-13
-            assert _rel(got[name], want[name]) <= rtol, (name, _rel(got[name], want[name]))
+            assert rel(got[name], want[name]) <= rtol, (name, rel(got[name], want[name]))
 
 
 def test_shortcut_robot_against_dense_reference():
     """Same bound as tests/test_dense_reference.py (1e-10 relative; observed ~1e-15)."""
     robot, ref = Robot(MODEL), DenseReference(MODEL)
     for q, qd, tau in _states(3, seed=2):
-        assert _rel(robot.mass_matrix(q), ref.mass_matrix(q)) <= 1e-10
-        assert _rel(robot.bias_forces(q, qd), ref.bias_forces(q, qd)) <= 1e-10
-        assert _rel(robot.gravity_torques(q), ref.gravity_eq45(q)) <= 1e-10
+        assert rel(robot.mass_matrix(q), ref.mass_matrix(q)) <= 1e-10
+        assert rel(robot.bias_forces(q, qd), ref.bias_forces(q, qd)) <= 1e-10
+        assert rel(robot.gravity_torques(q), ref.gravity_eq45(q)) <= 1e-10
         want = ref.forward_dynamics(q, qd, tau)
         rtol = max(1e-10, 100 * np.linalg.cond(ref.mass_matrix(q)) * EPS)
-        assert _rel(robot.forward_dynamics(q, qd, tau), want) <= rtol
+        assert rel(robot.forward_dynamics(q, qd, tau), want) <= rtol
 
 
 def test_results_do_not_depend_on_earlier_calls():

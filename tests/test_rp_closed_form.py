@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import rel
 
 import denoc
 
@@ -95,10 +96,6 @@ def check_plant_against_closed_forms(plant, model, rtol: float) -> None:
     """
     m1, m2 = model.links[0].mass, model.links[1].mass
     g = -model.gravity[1]
-
-    def rel(got, want) -> float:
-        got, want = np.asarray(got), np.asarray(want)
-        return float(np.max(np.abs(got - want)) / max(np.max(np.abs(want)), 1e-300))
 
     for q, qd, rng in _states(29):
         M = closed_gim(m1, m2, q)

@@ -8,25 +8,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from robot_helpers import SLIDER_MASS, slider_toml
 from scipy.linalg import expm
 
 from scenarios import ScenarioError, load_scenario, run_scenario
 
-ROBOT = """
-name = "slider"
-gravity = [0.0, 0.0, -9.81]
-[[joints]]
-name = "slide"
-type = "prismatic"
-a = 0.0
-alpha = 0.0
-damping = 0.0
-[joints.link]
-mass = 2.5
-com = [0.0, 0.0, 0.0]
-inertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]
-"""
-MASS = 2.5  # kg, the slider's joint-space (and task-space) inertia
+MASS = SLIDER_MASS  # kg, the slider's joint-space (and task-space) inertia
 K_P = 2000.0  # N/m
 C = 5.0  # N s/m, K_vq: the continuous inner damping
 STEP = 0.01  # m, the set-point step
@@ -34,7 +21,7 @@ RATE = 100.0  # Hz: omega T = sqrt(K_P / MASS) / RATE = 0.28, far from continuou
 
 
 def _scenario(tmp_path: Path, rate_hz: float | None) -> Path:
-    (tmp_path / "slider.toml").write_text(ROBOT)
+    (tmp_path / "slider.toml").write_text(slider_toml(damping=0.0))
     control = "" if rate_hz is None else f"[control]\nrate_hz = {rate_hz!r}\n"
     text = f"""
 name = "slider-sampled"

@@ -14,12 +14,13 @@
 
 from __future__ import annotations
 
-import importlib.metadata
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import rel
+from robot_helpers import robot_data_file
 from scipy.spatial.transform import Rotation
 
 import denoc
@@ -33,18 +34,6 @@ N_STATES = 20
 # seen are ~2e-15, and 1e-12 relative still leaves room for rounding on other BLAS/CPUs while
 # lying far below any modelling error (a finger 1 mm off already gives ~1e-5).
 PIN_RTOL = 1e-12
-
-
-def _robot_data_file(suffix: str) -> str:
-    """A file of the installed example-robot-data package (located from its metadata)."""
-    files = importlib.metadata.files("example-robot-data") or []
-    hits = [f for f in files if str(f).endswith(suffix)]
-    assert len(hits) == 1, f"example-robot-data has {len(hits)} files ending in {suffix}"
-    return str(hits[0].locate())
-
-
-def _rel(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
 # -- Pinocchio comparison --------------------------------------------------------------------
@@ -120,7 +109,7 @@ def _compare_with_pinocchio(
             ("qdd", robot.forward_dynamics(q, qd, tau), qdd),
             ("ee", robot.ee_pose(q), ee),
         ):
-            worst[key] = max(worst[key], _rel(ours, ref))
+            worst[key] = max(worst[key], rel(ours, ref))
     return worst
 
 
@@ -133,13 +122,13 @@ def _assert_pin(worst: dict[str, float]) -> None:
 def test_ur5_matches_pinocchio(ee_link):
     _assert_pin(
         _compare_with_pinocchio(
-            _robot_data_file("ur_description/urdf/ur5_robot.urdf"), ee_link, None, {}, seed=5
+            robot_data_file("ur_description/urdf/ur5_robot.urdf"), ee_link, None, {}, seed=5
         )
     )
 
 
 def test_panda_matches_pinocchio_with_fingers_locked():
-    path = _robot_data_file("panda_description/urdf/panda.urdf")
+    path = robot_data_file("panda_description/urdf/panda.urdf")
     # finger_joint2 mimics finger_joint1 (multiplier 1), so both sit at 0.03 m
     locked_pin = {"panda_finger_joint1": 0.03, "panda_finger_joint2": 0.03}
     worst = _compare_with_pinocchio(
@@ -247,7 +236,7 @@ def _assert_same_dynamics(a: denoc.Robot, b: denoc.Robot, rng, rtol: float) -> N
             ("ee_pose", (q,)),
         ):
             ours, ref = getattr(a, f)(*args), getattr(b, f)(*args)
-            assert _rel(ours, ref) <= rtol, f"{f}: {_rel(ours, ref)}"
+            assert rel(ours, ref) <= rtol, f"{f}: {rel(ours, ref)}"
 
 
 def test_fixed_joint_merge_matches_hand_merged_robot(tmp_path, rng):
@@ -327,27 +316,25 @@ def test_inertial_rpy_closed_form(tmp_path):
 def test_tilted_prismatic_closed_form(tmp_path):
     # one prismatic joint: M = m, g = -m g0 . (R a), ee moves by q (R a)
     xyz, rpy, mass = np.array([0.1, 0.2, 0.3]), (0.4, -0.7, 0.2), 2.5
-    p = _write(
-        tmp_path,
-        "slide",
-        _link("base"),
-        _link("s", mass, (0.1, 0.2, 0), (0.3, 0, 0)),
-        _joint("j", "prismatic", "base", "s", xyz, rpy, (0.6, 0, 0.8)),
-    )
-    robot = denoc.load_robot(p)
+
+    def slide(name: str, axis: tuple) -> Path:
+        return _write(
+            tmp_path,
+            name,
+            _link("base"),
+            _link("s", mass, (0.1, 0.2, 0), (0.3, 0, 0)),
+            _joint("j", "prismatic", "base", "s", xyz, rpy, axis),
+        )
+
+    robot = denoc.load_robot(slide("slide", (0.6, 0, 0.8)))
     world_axis = Rotation.from_euler("xyz", rpy).as_matrix() @ np.array([0.6, 0.0, 0.8])
     assert robot.mass_matrix([0.2])[0, 0] == pytest.approx(mass, rel=1e-14)
     assert robot.gravity_torques([0.2])[0] == pytest.approx(mass * 9.81 * world_axis[2], rel=1e-14)
     np.testing.assert_allclose(robot.ee_pose([0.2])[:3, 3], xyz + 0.2 * world_axis, atol=1e-15)
     # a non-unit axis is normalized: "3 0 4" is the same joint as "0.6 0 0.8"
-    p2 = _write(
-        tmp_path,
-        "slide2",
-        _link("base"),
-        _link("s", mass, (0.1, 0.2, 0), (0.3, 0, 0)),
-        _joint("j", "prismatic", "base", "s", xyz, rpy, (3, 0, 4)),
+    np.testing.assert_allclose(
+        load_urdf(slide("slide2", (3, 0, 4))).joints[0].axis, [0.6, 0.0, 0.8], atol=1e-16
     )
-    np.testing.assert_allclose(load_urdf(p2).joints[0].axis, [0.6, 0.0, 0.8], atol=1e-16)
 
 
 def test_continuous_joint_is_a_plain_angle(tmp_path, rng):
@@ -432,7 +419,7 @@ def test_ee_on_fixed_child_is_the_fixed_transform(tmp_path):
 
 
 def test_normal_files_print_nothing(capfd):
-    load_urdf(_robot_data_file("panda_description/urdf/panda.urdf"), ee_link="panda_hand")
+    load_urdf(robot_data_file("panda_description/urdf/panda.urdf"), ee_link="panda_hand")
     load_urdf(BRANCHY, ee_link="tcp")
     assert capfd.readouterr() == ("", "")
 

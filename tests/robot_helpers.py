@@ -1,0 +1,40 @@
+"""Robots shared by test modules: files of example-robot-data, and the 1-dof slider.
+
+The slider is a prismatic joint along z carrying 2.5 kg: its joint-space and task-space
+inertia are both that mass exactly, so closed loops on it have closed forms
+(tests/test_sampled_control.py, the gain rule of tests/test_byo_robot.py).
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+
+#: the slider's robot file (TOML); ``{damping}`` is its joint damping, N s/m
+SLIDER_TOML = """
+name = "slider"
+gravity = [0.0, 0.0, -9.81]
+[[joints]]
+name = "slide"
+type = "prismatic"
+a = 0.0
+alpha = 0.0
+damping = {damping!r}
+[joints.link]
+mass = 2.5
+com = [0.0, 0.0, 0.0]
+inertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]
+"""
+SLIDER_MASS = 2.5  # kg, the slider's joint-space (and task-space, along z) inertia
+
+
+def slider_toml(damping: float = 0.0) -> str:
+    """The slider's robot file with joint damping ``damping`` (N s/m)."""
+    return SLIDER_TOML.format(damping=float(damping))
+
+
+def robot_data_file(suffix: str) -> str:
+    """A file of the installed example-robot-data package (located from its metadata)."""
+    files = importlib.metadata.files("example-robot-data") or []
+    hits = [f for f in files if str(f).endswith(suffix)]
+    assert len(hits) == 1, f"example-robot-data has {len(hits)} files ending in {suffix}"
+    return str(hits[0].locate())
