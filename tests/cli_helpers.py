@@ -1,4 +1,5 @@
-"""Shared by the reports' test modules: the CLI in a fresh interpreter, and one small matrix."""
+"""Shared by the test modules: the CLI in a fresh interpreter (``python -m`` or the installed
+entry point), and one small matrix."""
 
 from __future__ import annotations
 
@@ -22,6 +23,13 @@ def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
         text=True,
         timeout=timeout,
     )
+
+
+def installed_cli(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    """The installed ``denoc-bench`` entry point (the console script next to the interpreter)
+    with ARGS, as a user runs it after ``pip install``."""
+    exe = Path(sys.executable).with_name("denoc-bench")
+    return subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=timeout)
 
 
 def shared_matrix(tmp_path_factory) -> Path:

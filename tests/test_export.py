@@ -6,8 +6,6 @@ Errors are normwise relative, max|a - b| / max|b| over one state.
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 from dataclasses import replace
 from pathlib import Path
@@ -16,6 +14,7 @@ import mujoco
 import numpy as np
 import pybullet as p
 import pytest
+from cli_helpers import installed_cli
 from conftest import random_state, rel
 
 import denoc
@@ -24,11 +23,6 @@ from denoc.generate import random_robot
 from reports.cli import main
 
 ROBOT_DIR = Path(denoc.__file__).parent / "robots"
-
-
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    exe = Path(sys.executable).with_name("denoc-bench")
-    return subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=120)
 
 
 def _pybullet_mass_matrices(path: Path, states: list[np.ndarray]) -> list[np.ndarray]:
@@ -47,7 +41,7 @@ def _pybullet_mass_matrices(path: Path, states: list[np.ndarray]) -> list[np.nda
 
 def test_export_urdf_from_the_command_line(tmp_path, rng):
     out = tmp_path / "kuka.urdf"
-    res = _cli("export", "kuka_kr5_arc", "--format", "urdf", "-o", str(out))
+    res = installed_cli("export", "kuka_kr5_arc", "--format", "urdf", "-o", str(out))
     assert res.returncode == 0, res.stderr
     assert str(out) in res.stdout and "Traceback" not in res.stderr
     root = ET.parse(out).getroot()
@@ -98,7 +92,7 @@ def test_format_from_suffix(tmp_path):
 
 
 def test_unknown_robot_exits_2_without_traceback(tmp_path):
-    res = _cli("export", "no_such_robot", "-o", str(tmp_path / "x.urdf"))
+    res = installed_cli("export", "no_such_robot", "-o", str(tmp_path / "x.urdf"))
     assert res.returncode == 2
     assert "Traceback" not in res.stderr
     assert "no_such_robot" in res.stderr and "not a built-in robot" in " ".join(res.stderr.split())

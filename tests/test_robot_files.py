@@ -10,12 +10,11 @@ from __future__ import annotations
 
 import math
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import installed_cli
 from conftest import fk
 
 import denoc
@@ -393,20 +392,15 @@ def test_plain_lists_are_accepted(rp):
 
 
 # -- the CLI prints no traceback ----------------------------------------------------------------
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    exe = Path(sys.executable).with_name("denoc-bench")
-    return subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=120)
-
-
 def test_cli_list_runs():
-    res = _cli("list")
+    res = installed_cli("list")
     assert res.returncode == 0, res.stderr
     assert "Traceback" not in res.stdout + res.stderr
     assert "kuka_kr5_arc" in res.stdout and "rp" in res.stdout
 
 
 def test_cli_unknown_command_is_one_usage_error():
-    res = _cli("no-such-command")
+    res = installed_cli("no-such-command")
     assert res.returncode == 2
     assert "Traceback" not in res.stdout + res.stderr
     assert "invalid choice" in res.stderr
