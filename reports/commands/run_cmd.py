@@ -14,6 +14,7 @@ HELP = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from ._args import add_set
     from .matrix_cmd import add_traceback_argument
 
     p.add_argument(
@@ -38,6 +39,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="wall-clock limit per run in seconds (default: the scenario's)",
     )
     add_traceback_argument(p)
+    add_set(p)
 
 
 def _fmt(v, spec: str) -> str:
@@ -75,6 +77,7 @@ def _run(args: argparse.Namespace) -> int:
         write_summary,
     )
     from ..paths import PathError
+    from ._args import sets_line, with_sets
     from ._jit import warm_up_loops
     from .matrix_cmd import run_line
 
@@ -96,11 +99,14 @@ def _run(args: argparse.Namespace) -> int:
             timeout_s=args.wall_limit,
             add_reference=False,
         )
+        plan = with_sets(plan, out, scenarios, args.sets, rerun=True)
     except (MatrixError, PathError) as exc:
         raise UserError(str(exc)) from None
 
     # a pipe or log file gets the full table instead of rich's 80 columns
     con = Console(highlight=False, width=None if sys.stdout.isatty() else 150)
+    if line := sets_line(args.sets):
+        con.print(line, markup=False)
     warm_up_loops(con, [t.backend for t in plan.tasks])
     mine: list[tuple[str, str]] = []
 
