@@ -2,17 +2,19 @@
 
 The slider is a prismatic joint along z carrying 2.5 kg: its joint-space and task-space
 inertia are both that mass exactly, so closed loops on it have closed forms
-(tests/test_sampled_control.py, the gain rule of tests/test_byo_robot.py).
+(tests/test_sampled_control.py, the gain rule of tests/test_byo_robot.py, the metrics of
+tests/test_metrics.py).
 """
 
 from __future__ import annotations
 
 import importlib.metadata
 
-#: the slider's robot file (TOML); ``{damping}`` is its joint damping, N s/m
+#: the slider's robot file (TOML); ``{damping}`` is its joint damping (N s/m), ``{gravity_z}``
+#: the gravity along z (m/s^2)
 SLIDER_TOML = """
 name = "slider"
-gravity = [0.0, 0.0, -9.81]
+gravity = [0.0, 0.0, {gravity_z!r}]
 [[joints]]
 name = "slide"
 type = "prismatic"
@@ -27,9 +29,10 @@ inertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]
 SLIDER_MASS = 2.5  # kg, the slider's joint-space (and task-space, along z) inertia
 
 
-def slider_toml(damping: float = 0.0) -> str:
-    """The slider's robot file with joint damping ``damping`` (N s/m)."""
-    return SLIDER_TOML.format(damping=float(damping))
+def slider_toml(damping: float = 0.0, gravity_z: float = -9.81) -> str:
+    """The slider's robot file with joint damping ``damping`` (N s/m) and gravity
+    ``(0, 0, gravity_z)`` (m/s^2)."""
+    return SLIDER_TOML.format(damping=float(damping), gravity_z=float(gravity_z))
 
 
 def robot_data_file(suffix: str) -> str:

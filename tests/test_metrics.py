@@ -20,32 +20,21 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from robot_helpers import SLIDER_MASS, slider_toml
 from scipy.optimize import brentq
 
 from scenarios import run_scenario
 from scenarios.metrics import SETTLE_BAND, force_metrics, trajectory_metrics
 from scenarios.overrides import load_with_overrides
 
-M, K, KP, E = 2.5, 1.0e4, 1.0e3, 0.01  # kg, N/m, N/m, m
+M, K, KP, E = SLIDER_MASS, 1.0e4, 1.0e3, 0.01  # kg, N/m, N/m, m
 ZETA = 0.2
 OMEGA = math.sqrt((KP + K) / M)
 KV = 2.0 * ZETA * math.sqrt(M * (KP + K))
 F_SS = K * KP * E / (KP + K)
 T_END = 1.0
 
-SLIDER = """
-name = "slider"
-gravity = [0.0, 0.0, 0.0]
-[[joints]]
-name = "slide"
-type = "prismatic"
-a = 0.0
-alpha = 0.0
-[joints.link]
-mass = 2.5
-com = [0.0, 0.0, 0.0]
-inertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]
-"""
+SLIDER = slider_toml(damping=0.0, gravity_z=0.0)  # no gravity: the closed form has none
 
 SCENARIO = f"""
 name = "msd"

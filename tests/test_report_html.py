@@ -85,18 +85,25 @@ def test_cpu_table_has_the_papers_numbers(report_dir):
     assert "<td>2.84</td><td>4.03</td>" in section
 
 
-def test_report_renders_in_a_browser(report_dir, browser):
-    page, errors, urls = open_page(browser, report_dir / "report.html")
+def plots_drawn(page, timeout_ms: float) -> tuple[int, int]:
+    """(plotly figures on the page, those drawn as SVG), once every figure is drawn or
+    ``timeout_ms`` has passed (then playwright raises)."""
     page.wait_for_function(
         "Array.from(document.querySelectorAll('.js-plotly-plot'))"
         ".every(d => d.querySelector('svg.main-svg'))",
-        timeout=30000,
+        timeout=timeout_ms,
     )
     n = page.evaluate("document.querySelectorAll('.js-plotly-plot').length")
     drawn = page.evaluate(
         "Array.from(document.querySelectorAll('.js-plotly-plot'))"
         ".filter(d => d.querySelector('svg.main-svg')).length"
     )
+    return n, drawn
+
+
+def test_report_renders_in_a_browser(report_dir, browser):
+    page, errors, urls = open_page(browser, report_dir / "report.html")
+    n, drawn = plots_drawn(page, timeout_ms=30000)
     # the speed section's CPU-time figure, then one figure per scenario
     assert n == 3 and drawn == 3
     # every backend is overlaid: each scenario figure has traces of both (legend entries)

@@ -12,24 +12,14 @@ import pandas as pd
 import pytest
 from cli_helpers import cli
 from test_metrics import SCENARIO, SLIDER
-from test_report_html import browser, open_page  # noqa: F401  (the browser fixture)
+from test_report_html import browser, open_page, plots_drawn  # noqa: F401  (the fixture)
 
 # rp-admittance: A[0] = 3 m/(N s) with K_pa[0] = 3000 runs away (measured: diverged at 0.019 s)
 ADM = ["sweep", "rp-admittance"]
 
 
 def _drawn(page) -> tuple[int, int]:
-    page.wait_for_function(
-        "Array.from(document.querySelectorAll('.js-plotly-plot'))"
-        ".every(d => d.querySelector('svg.main-svg'))",
-        timeout=60000,
-    )
-    n = page.evaluate("document.querySelectorAll('.js-plotly-plot').length")
-    drawn = page.evaluate(
-        "Array.from(document.querySelectorAll('.js-plotly-plot'))"
-        ".filter(d => d.querySelector('svg.main-svg')).length"
-    )
-    return n, drawn
+    return plots_drawn(page, timeout_ms=60000)
 
 
 def _only_own_file(urls: list[str], path: Path) -> None:
