@@ -87,14 +87,27 @@ def spatial_inertia(model: RobotModel, link: Link) -> SpatialInertia:
         ) from None
 
 
-def build_plant(model: RobotModel) -> tuple[MultibodyPlant, FixedOffsetFrame, list]:
-    """The finalised continuous ``MultibodyPlant`` of ``model``, its ``ee`` frame and its
-    joints in chain order."""
-    plant = MultibodyPlant(time_step=0.0)
+def add_robot(
+    plant: MultibodyPlant,
+    model: RobotModel,
+    *,
+    instance=None,
+    extra_damping=None,
+) -> tuple[FixedOffsetFrame, list]:
+    """Add ``model``'s bodies, joints (with their actuators) and ``ee`` frame to ``plant`` (not
+    finalised; any time step, with or without a SceneGraph), in model instance ``instance``
+    (the default instance when None), and set the plant's gravity to the model's; returns the
+    ``ee`` frame and the joints in chain order.  ``extra_damping`` (n,) N m s/rad or N s/m is
+    added to each joint's own damping (the native loop's K_vq, docs/native.md)."""
     parent = plant.world_frame()
     joints = []
-    for joint, link in zip(model.joints, model.links, strict=True):
-        body = plant.AddRigidBody(link.name, spatial_inertia(model, link))
+    extra = np.zeros(model.dof) if extra_damping is None else np.asarray(extra_damping, float)
+    for i, (joint, link) in enumerate(zip(model.joints, model.links, strict=True)):
+        inertia = spatial_inertia(model, link)
+        if instance is None:
+            body = plant.AddRigidBody(link.name, inertia)
+        else:
+            body = plant.AddRigidBody(link.name, instance, inertia)
         # the joint's parent-side frame F at Joint.origin; the child-side frame M is the body
         # frame itself, so that at q = 0 the body frame is denoc's link frame
         on_parent = plant.AddFrame(
@@ -111,7 +124,7 @@ def build_plant(model: RobotModel) -> tuple[MultibodyPlant, FixedOffsetFrame, li
                 on_parent,
                 body.body_frame(),
                 np.asarray(joint.axis, dtype=float),
-                damping=float(joint.damping),
+                damping=float(joint.damping) + float(extra[i]),
             )
         )
         actuator = plant.AddJointActuator(f"denoc.actuator.{joint.name}", dj)
@@ -123,6 +136,14 @@ def build_plant(model: RobotModel) -> tuple[MultibodyPlant, FixedOffsetFrame, li
         FixedOffsetFrame(EE_FRAME, parent, RigidTransform(np.asarray(model.ee, float)))
     )
     plant.mutable_gravity_field().set_gravity_vector(np.asarray(model.gravity, dtype=float))
+    return ee, joints
+
+
+def build_plant(model: RobotModel) -> tuple[MultibodyPlant, FixedOffsetFrame, list]:
+    """The finalised continuous ``MultibodyPlant`` of ``model``, its ``ee`` frame and its
+    joints in chain order."""
+    plant = MultibodyPlant(time_step=0.0)
+    ee, joints = add_robot(plant, model)
     plant.Finalize()
     return plant, ee, joints
 

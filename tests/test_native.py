@@ -13,18 +13,20 @@ import pytest
 from scenarios import load_scenario, run_scenario
 from scenarios.loops import available_labels
 
-NATIVE = [lab for lab in ("mujoco-native", "pybullet-native") if lab in available_labels()]
+NATIVE = [
+    lab for lab in ("mujoco-native", "pybullet-native", "drake-native") if lab in available_labels()
+]
 ZEROS = {2: [0.0, 0.0], 6: [0.0] * 6}
 QD0 = {2: [1.0, 0.2], 6: [0.5, -0.4, 0.3, 0.8, -0.6, 1.0]}
 
 
-def _swing(name: str, engine: str, dt: float, integrator: str | None):
+def _swing(name: str, engine: str, dt: float, integrator: str | None, **native):
     """Free swing: every gain 0 (tau = g_hat(q_k) held over each step), the plane 10 m away,
     a start rate; the controller sampled at each engine step on both loops, so that the
     reference (DOP853 at rtol 1e-12 restarted at each sample) is the exact ZOH motion and the
     difference is the engine's integrator alone."""
     n = 2 if name.startswith("rp") else 6
-    nat: dict = {"dt": dt}
+    nat: dict = {"dt": dt, **native}
     if integrator is not None:
         nat["integrator"] = integrator
     return load_scenario(
@@ -42,9 +44,10 @@ def _swing(name: str, engine: str, dt: float, integrator: str | None):
     )
 
 
-def _q_err(name: str, label: str, dt: float, integrator: str | None) -> float:
+def _q_err(name: str, label: str, dt: float, integrator: str | None, **native) -> float:
+    """max |q - q_ref| (rad, m) of the free swing; ``native``: more [native.ENGINE] keys."""
     engine = label.removesuffix("-native")
-    sc = _swing(name, engine, dt, integrator)
+    sc = _swing(name, engine, dt, integrator, **native)
     ref, r = run_scenario(sc, "denoc"), run_scenario(sc, label)
     assert ref.status == "ok", ref.reason
     assert r.status == "ok", r.reason
@@ -61,6 +64,9 @@ ORDERS = [
     # RK4: 4e-3 .. 1e-3 (at 5e-4 the RP's error reaches round-off, 3e-14)
     ("mujoco-native", "RK4", 4.0, (4e-3, 2e-3, 1e-3), 1e-11),
     ("pybullet-native", None, 1.0, (4e-3, 2e-3, 1e-3, 5e-4), 5e-4),
+    # Drake's discrete plant: semi-implicit Euler, first order (its error-controlled integrators
+    # have no fixed order in dt: test_drake_free_swing_error_follows_the_target_accuracy)
+    ("drake-native", "discrete", 1.0, (4e-3, 2e-3, 1e-3, 5e-4), 5e-4),
 ]
 
 
@@ -123,9 +129,11 @@ def test_bench_contact_steady_force_within_a_step_of_lag(label, rp_reference):
 
 # the engine contact's measured steady-force error on rp-stiffness at the default dt 1e-4 s
 # (docs/native.md): 4.5e-4 N and 4.3e-3 N; the bounds are about twice that
-ENGINE_FORCE_BOUND = {"mujoco-native": 1e-3, "pybullet-native": 1e-2}
-# and of its contact onset, s (measured 1e-5 and 3.1e-4: Bullet reports the contact late)
-ENGINE_ONSET_BOUND = {"mujoco-native": 1e-4, "pybullet-native": 7e-4}
+# and Drake's (runge_kutta3, its compliant point contact) 1.5e-4 N: the hold of one step alone
+ENGINE_FORCE_BOUND = {"mujoco-native": 1e-3, "pybullet-native": 1e-2, "drake-native": 3e-4}
+# and of its contact onset, s (measured 1e-5, 3.1e-4 and 8.6e-6: Bullet reports the contact
+# late; the others at the first step in contact)
+ENGINE_ONSET_BOUND = {"mujoco-native": 1e-4, "pybullet-native": 7e-4, "drake-native": 1e-4}
 
 
 @pytest.mark.parametrize("label", NATIVE)

@@ -88,7 +88,7 @@ LOOPS: dict[str, LoopSpec] = {
             "native",
             "the engine's own time stepping and contact, the controller sampled (docs/native.md)",
             "scenarios.loops.native:run_native",
-            engines=("mujoco", "pybullet"),
+            engines=("mujoco", "pybullet", "drake"),
             own_stepping=True,
         ),
     )

@@ -35,6 +35,7 @@ from ..shared import ClosedLoop
 ENGINES = {
     "mujoco": "scenarios.loops.native.mujoco_sim:MujocoSim",
     "pybullet": "scenarios.loops.native.pybullet_sim:PybulletSim",
+    "drake": "scenarios.loops.native.drake_sim:DrakeSim",
 }
 
 
