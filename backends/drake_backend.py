@@ -5,7 +5,10 @@ frame for the first joint) at ``Joint.origin``, a ``RigidBody`` whose body frame
 link frame ``i``, with ``SpatialInertia.MakeFromCentralInertia(mass, com, RotationalInertia
 about the com)``, and a ``RevoluteJoint`` / ``PrismaticJoint`` from that offset frame to the
 body frame about ``Joint.axis``.  The end-effector is a ``FixedOffsetFrame`` ``denoc.ee`` at
-``RobotModel.ee`` on the last body.  docs/backends.md lists each choice; in short:
+``RobotModel.ee`` on the last body.  :func:`add_robot` adds these to any plant (the native
+loop's, with a SceneGraph and a time step: scenarios/loops/native/drake_sim.py);
+:func:`build_plant` is it on a finalised continuous plant.  docs/backends.md lists each
+choice; in short:
 
 * Continuous plant (``time_step = 0``): the forward dynamics is Drake's articulated-body
   ``CalcForwardDynamics`` read from the generalized-acceleration output port, with ``tau`` on the
