@@ -98,8 +98,9 @@ def test_engine_point_contact_without_dissipation_is_the_bench_plane():
     eng, bench = _rp("engine"), _rp("bench")
     cols = ["f_x", "f_y"]
     df = np.abs(eng.trajectory[cols].to_numpy() - bench.trajectory[cols].to_numpy()).max()
-    # measured 2.5e-8 N at the end, max over the run (the impact included) below
-    assert df <= 1e-5, df
+    # measured 3.6e-8 N over the run (the impact included), 2.5e-8 N at the end: the
+    # integrator's accuracy 1e-6 on a 25 N force
+    assert df <= 1e-6, df
     assert abs(eng.stats["final_force"] - bench.stats["final_force"]) <= 1e-6
     assert eng.stats["contact_t"] == bench.stats["contact_t"]
 

@@ -27,7 +27,7 @@ plant), added to a plant made by ``AddMultibodyPlantSceneGraph``, with:
   The plane body is the prescribed motion: a body of mass :data:`PLANE_MASS` on a prismatic
   joint along the normal, in a model instance without gravity, its joint set to (s(t) + r,
   s'(t)) before each step and driven by M s''(t) inside it (the contact force moves it by
-  f dt^2 / 2M, 1e-14 m); Drake's continuous plant has no kinematic body, so this is the
+  f dt^2 / 2M, 1e-13 m for 25 N); Drake's continuous plant has no kinematic body, so this is the
   prescribed motion both plants support.  The sensed force is the plant's contact-results
   output (the point pair's ``contact_force``, signed onto the end-effector).
 
@@ -60,7 +60,7 @@ SPHERE_RADIUS = 1e-3
 #: 1e-12 relative
 PLANE_STIFFNESS = 1e18
 #: the plane body's mass (kg): large enough that a contact force of tens of N moves it by
-#: 1e-14 m over a 1e-4 s step between the resets of its state
+#: 1e-13 m over a 1e-4 s step between the resets of its state
 PLANE_MASS = 1e6
 #: the plane body's box (m): 20 m wide (every library end-effector lies within 1 m of the
 #: normal through the origin), 2 m deep (no end-effector reaches through it)
@@ -289,8 +289,11 @@ class DrakeSim:
         bench force is the diagram's :class:`BenchPlaneForce`, evaluated at every state the
         integrator visits).  Returns Drake's message when it refuses the step ("" else)."""
         self._act.FixValue(self.ctx, np.asarray(tau, float))
+        # to the next point of the driver's grid i dt exactly (t + dt may fall an ulp short of
+        # the discrete plant's periodic update, which would then slip to the next call)
+        t_next = (round(t / self._dt) + 1) * self._dt
         try:
-            self.simulator.AdvanceTo(t + self._dt)
+            self.simulator.AdvanceTo(t_next)
         except RuntimeError as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             return f"Drake: {first}"
