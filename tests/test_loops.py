@@ -42,7 +42,7 @@ def test_labels_are_engine_for_shared_and_engine_loop_otherwise():
 
 def test_resolve_for_runs_and_for_dynamics():
     run = [b.label for b in resolve_backends(purpose="run")]
-    native = {f"{e}-native" for e in ("mujoco", "pybullet") if e in available_engines()}
+    native = {f"{e}-native" for e in ("mujoco", "pybullet", "drake") if e in available_engines()}
     assert set(run) == set(available_engines()) | {"denoc-compiled"} | native
     dyn = [b.label for b in resolve_backends(purpose="dynamics")]
     assert dyn == available_engines()

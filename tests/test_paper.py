@@ -46,6 +46,7 @@ def test_every_backend_is_tested():
         "drake",
         "mujoco-native",  # each engine stepping itself (docs/native.md): held to the paper too
         "pybullet-native",
+        "drake-native",
     }
 
 
