@@ -68,15 +68,20 @@ def build_result(
     NaN if none), contact_events, peak_force and final_force (N, norm of the contact force over
     the samples / at the last; NaN without samples), max_penetration (m), and method.
     """
-    fn = np.hypot.reduce(traj[["f_x", "f_y", "f_z"]].to_numpy(), axis=1) if len(traj) else []
-    pen = (
-        traj[["ee_x", "ee_y", "ee_z"]].to_numpy() @ sc.plane.normal - traj["plane_pos"].to_numpy()
-        if len(traj)
-        else []
-    )
+    # one conversion of the table, then columns by position: a pandas column selection costs
+    # ~0.5 ms a call, a sweep's whole per-variant budget is a few ms (docs/sweeps.md)
+    fn: np.ndarray | list = []
+    pen: np.ndarray | list = []
+    if len(traj):
+        A = traj.to_numpy()
+        names = traj.columns.tolist()
+        k = {c: names.index(c) for c in ("t", "f_x", "f_y", "f_z", "ee_x", "ee_y", "ee_z")}
+        k["plane_pos"] = names.index("plane_pos")
+        fn = np.linalg.norm(A[:, [k["f_x"], k["f_y"], k["f_z"]]], axis=1)
+        pen = A[:, [k["ee_x"], k["ee_y"], k["ee_z"]]] @ sc.plane.normal - A[:, k["plane_pos"]]
     onsets = [te for te, what in events if what == "contact onset"]
     stats = {
-        "sim_s": float(traj["t"].iloc[-1]) if len(traj) else 0.0,
+        "sim_s": float(A[-1, k["t"]]) if len(traj) else 0.0,
         **timing,
         "contact_t": onsets[0] if onsets else math.nan,
         "contact_events": len(events),

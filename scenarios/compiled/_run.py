@@ -326,7 +326,8 @@ def run_compiled(scenario, *, wall_limit_s: float | None = None, packed: tuple |
     n = sc.robot_model.dof
     cols = columns(n, states)
     data = run.samples if run is not None else np.zeros((0, len(cols)))
-    traj = pd.DataFrame(data.copy(), columns=cols)
+    # the run's own sample rows (a fresh workspace per call): no copy
+    traj = pd.DataFrame(data, columns=cols, copy=False)
     events = run.events if run is not None else []
     if run is not None:
         warnings += flag_warnings(run.flags(), sc.setup.sigma_min)
