@@ -21,8 +21,9 @@ Mapping (MuJoCo body frame ``i`` = denoc link frame ``i``):
   For the RP robot this changes nothing: both rods turn about z1, perpendicular to them, so
   their axial moments do not enter M, h or g (checked in tests/test_backend_mujoco.py).
 * an end-effector site ``ee`` at ``RobotModel.ee`` in the last body.
-* compiler: ``inertiafromgeom`` false (there are no geoms, but a geom would otherwise replace
-  the inertial), ``balanceinertia`` false and ``boundmass``/``boundinertia`` 0 so that the
+* compiler: ``inertiafromgeom`` false (the plant has no geoms; the exported file's visual
+  geoms, :func:`to_mjcf_xml` with ``visuals``, would otherwise replace the inertial),
+  ``balanceinertia`` false and ``boundmass``/``boundinertia`` 0 so that the
   compiler keeps the inertia it is given, angles in radians.  Options: contacts and all
   constraints disabled, ``gravity`` = ``RobotModel.gravity``, the Euler integrator with its
   implicit damping off (only ``mj_forward`` is called, so neither changes a result; they are
@@ -39,8 +40,15 @@ import numpy as np
 from denoc.geometry import principal_axes
 from denoc.model import PRISMATIC, RobotModel
 
+from .visuals import BASE, Scene, Shape, robot_scene, z_to
+
 #: name of the end-effector site
 EE_SITE = "ee"
+
+#: geom group of the visual geometry (the viewer and mujoco.Renderer draw groups 0-2)
+VISUAL_GROUP = 2
+#: name of the overview camera of an exported file with visuals
+CAMERA = "overview"
 
 #: Smallest principal moment of inertia (kg m^2) given to MuJoCo: ten times its mjMINVAL.
 MIN_PRINCIPAL_MOMENT = 1e-14
@@ -140,38 +148,154 @@ def _tag(name: str, attrs: dict[str, str], close: bool) -> str:
     return f"<{name} {text}{' />' if close else '>'}"
 
 
-def to_mjcf_xml(model: RobotModel) -> str:
+def _geom(shape: Shape) -> str:
+    """A visual-only ``<geom>``: no contact (contype = conaffinity = 0), group
+    :data:`VISUAL_GROUP`, outside the compiler's ``inertiagrouprange``."""
+    attrs = {"name": shape.name, "type": shape.kind}
+    if shape.kind == "capsule":
+        attrs["fromto"] = _vec(np.concatenate([shape.start, shape.end]))
+        attrs["size"] = _num(shape.radius)
+    else:
+        attrs["pos"] = _vec(shape.start)
+        attrs["size"] = _num(shape.radius)
+    attrs |= {
+        "material": shape.material,
+        "contype": "0",
+        "conaffinity": "0",
+        "group": str(VISUAL_GROUP),
+    }
+    return _tag("geom", attrs, close=True)
+
+
+def _scene_head(scene: Scene) -> list[str]:
+    """``statistic``, ``visual`` and ``asset`` elements of a file with visuals."""
+    materials = {s.material: s.rgba for s in scene.shapes}
+    lines = [
+        # the viewer's free camera stands about 1.5 extents from the centre with a 45 deg view
+        "  "
+        + _tag(
+            "statistic", {"center": _vec(scene.center), "extent": _num(2.0 * scene.extent)}, True
+        ),
+        "  <visual>",
+        "    " + _tag("headlight", {"ambient": "0.3 0.3 0.3", "diffuse": "0.5 0.5 0.5"}, True),
+        "  </visual>",
+        "  <asset>",
+        "    "
+        + _tag(
+            "texture",
+            {
+                "name": "visual_floor",
+                "type": "2d",
+                "builtin": "checker",
+                "rgb1": "0.78 0.8 0.82",
+                "rgb2": "0.62 0.64 0.67",
+                "width": "256",
+                "height": "256",
+            },
+            True,
+        ),
+        "    "
+        + _tag(
+            "texture",
+            {
+                "name": "visual_sky",
+                "type": "skybox",
+                "builtin": "gradient",
+                "rgb1": "0.55 0.7 0.85",
+                "rgb2": "0.1 0.12 0.15",
+                "width": "64",
+                "height": "256",
+            },
+            True,
+        ),
+        "    "
+        + _tag(
+            "material",
+            {"name": "visual_floor", "texture": "visual_floor", "texrepeat": "8 8"},
+            True,
+        ),
+    ]
+    for name, rgba in materials.items():
+        lines.append("    " + _tag("material", {"name": name, "rgba": _vec(rgba)}, True))
+    lines.append("  </asset>")
+    return lines
+
+
+def _scene_world(scene: Scene) -> list[str]:
+    """Light, floor, overview camera and the base's shapes, in ``worldbody``."""
+    light = {
+        "name": "visual_light",
+        "directional": "true",
+        "castshadow": "false",
+        "pos": _vec(scene.center + 3.0 * scene.extent * scene.up),
+        "dir": _vec(-scene.up),
+        "diffuse": "0.6 0.6 0.6",
+    }
+    floor = {
+        "name": "visual_floor",
+        "type": "plane",
+        "pos": _vec(scene.floor_point),
+        "quat": _vec(_quat(z_to(scene.up))),
+        "size": f"{_num(scene.floor_half_size)} {_num(scene.floor_half_size)} "
+        f"{_num(scene.floor_half_size / 8.0)}",
+        "material": "visual_floor",
+        "contype": "0",
+        "conaffinity": "0",
+        "group": str(VISUAL_GROUP),
+    }
+    camera = {
+        "name": CAMERA,
+        "pos": _vec(scene.camera_pos),
+        "xyaxes": _vec(scene.camera_xyaxes),
+        "fovy": _num(scene.camera_fovy_deg),
+    }
+    lines = [_tag("light", light, True), _tag("geom", floor, True), _tag("camera", camera, True)]
+    lines += [_geom(s) for s in scene.shapes if s.link == BASE]
+    return ["    " + line for line in lines]
+
+
+def to_mjcf_xml(model: RobotModel, *, visuals: bool = False) -> str:
     """MJCF text of ``model``, every number written to full double precision.
 
     The same mapping as :func:`build_spec` (tests/test_backend_mujoco.py checks that both
     compile to the same model).  ``MjSpec.to_xml`` is not used: it writes 6 significant digits.
     MuJoCo's XML parser loads at most about 500 nested bodies.  The text is assembled line by
     line, not with a recursive XML library, so that a deep chain can still be written.
+
+    visuals: add the visual-only geometry of :func:`backends.visuals.robot_scene` (capsules,
+    an end-effector sphere, a floor, a light, an overview camera named :data:`CAMERA`) so that
+    MuJoCo's viewer and renderer show the robot.  The geoms have no contact, are in group
+    :data:`VISUAL_GROUP`, which the compiler's ``inertiagrouprange`` "0 1" leaves out, and the
+    compiler's ``inertiafromgeom`` is false: the dynamics are exactly those without them
+    (tests/test_export_visuals.py).
     """
+    scene = robot_scene(model) if visuals else None
+    compiler = {
+        "angle": "radian",
+        "inertiafromgeom": "false",
+        "balanceinertia": "false",
+        "boundmass": "0",
+        "boundinertia": "0",
+    }
+    if scene is not None:
+        compiler["inertiagrouprange"] = "0 1"
     lines = [
         _tag("mujoco", {"model": model.name}, close=False),
-        "  "
-        + _tag(
-            "compiler",
-            {
-                "angle": "radian",
-                "inertiafromgeom": "false",
-                "balanceinertia": "false",
-                "boundmass": "0",
-                "boundinertia": "0",
-            },
-            close=True,
-        ),
+        "  " + _tag("compiler", compiler, close=True),
         "  " + _tag("option", {"gravity": _vec(model.gravity), "integrator": "Euler"}, False),
         "    "
         + _tag(
             "flag", {"contact": "disable", "constraint": "disable", "eulerdamp": "disable"}, True
         ),
         "  </option>",
-        "  <worldbody>",
     ]
+    if scene is not None:
+        lines += _scene_head(scene)
+    lines.append("  <worldbody>")
+    if scene is not None:
+        lines += _scene_world(scene)
     depth = 2
-    for joint, link in zip(model.joints, model.links, strict=True):
+    for i, (joint, link) in enumerate(zip(model.joints, model.links, strict=True)):
         T = np.asarray(joint.origin, dtype=float)
         pad = "  " * depth
         lines.append(
@@ -200,6 +324,8 @@ def to_mjcf_xml(model: RobotModel) -> str:
             "limited": "false",
         }
         lines.append(pad + "  " + _tag("joint", jattrs, close=True))
+        if scene is not None:
+            lines += [pad + "  " + _geom(s) for s in scene.shapes if s.link == i]
         depth += 1
     ee = np.asarray(model.ee, dtype=float)
     site = {"name": EE_SITE, "pos": _vec(ee[:3, 3]), "quat": _vec(_quat(ee[:3, :3]))}

@@ -18,6 +18,10 @@ Layout of the file (docs/export.md gives the reasons for each choice):
   model's gravity is written in a comment only, see :func:`gravity_is_standard`;
 * no armature: URDF has no element for it, so a model with armature is refused unless
   ``drop_armature`` is given;
+* optionally (``visuals=True``) the visual-only shapes of :func:`backends.visuals.robot_scene`
+  as ``<visual>`` elements (no ``<collision>``): URDF has no capsule, so a capsule is a
+  cylinder and a sphere at each end; a material per colour.  No floor or light: URDF describes
+  the robot, not the scene;
 * optionally (``ee=True``, the default) a fixed joint to an end-effector link
   (``model.ee_link``) at ``model.ee``, with an explicit all-zero ``<inertial>``: a link without
   ``<inertial>`` is given 1 kg by PyBullet, so the zero must be written out.
@@ -37,6 +41,8 @@ import numpy as np
 from denoc.geometry import principal_axes
 from denoc.geometry import rpy_from_matrix as matrix_to_rpy
 from denoc.model import PRISMATIC, RobotModel
+
+from .visuals import BASE, Shape, robot_scene, z_to
 
 __all__ = ["ArmatureNotRepresentable", "matrix_to_rpy", "principal_axes", "to_urdf"]
 
@@ -97,6 +103,30 @@ def _inertial(mass: float, com, inertia, principal: bool = False) -> list[str]:
     ]
 
 
+def _visual(shape: Shape) -> list[str]:
+    """``<visual>`` elements of one shape (a capsule: a cylinder and two end spheres)."""
+
+    def one(name: str, xyz, rpy, geometry: str) -> list[str]:
+        return [
+            f"    <visual name={quoteattr(name)}>",
+            f'      <origin xyz="{_vec(xyz)}" rpy="{_vec(rpy)}"/>',
+            f"      <geometry>{geometry}</geometry>",
+            f"      <material name={quoteattr(shape.material)}/>",
+            "    </visual>",
+        ]
+
+    sphere = f'<sphere radius="{_f(shape.radius)}"/>'
+    if shape.kind == "sphere":
+        return one(shape.name, shape.start, np.zeros(3), sphere)
+    rpy = matrix_to_rpy(z_to(shape.end - shape.start))
+    cylinder = f'<cylinder radius="{_f(shape.radius)}" length="{_f(shape.length)}"/>'
+    return [
+        *one(shape.name, 0.5 * (shape.start + shape.end), rpy, cylinder),
+        *one(f"{shape.name}_start", shape.start, np.zeros(3), sphere),
+        *one(f"{shape.name}_end", shape.end, np.zeros(3), sphere),
+    ]
+
+
 def _unique(name: str, taken: set[str]) -> str:
     out, k = name, 1
     while out in taken:
@@ -113,6 +143,7 @@ def to_urdf(
     ee: bool = True,
     principal_inertia: bool = False,
     drop_armature: bool = False,
+    visuals: bool = False,
 ) -> str:
     """The URDF text (str) of ``model``'s serial chain.
 
@@ -127,6 +158,8 @@ def to_urdf(
     drop_armature: URDF has no element for rotor armature.  A model with non-zero armature
         raises :class:`ArmatureNotRepresentable` (a ValueError) unless this is true, in which
         case the armature is left out of the file.
+    visuals: add ``<visual>`` elements (:func:`backends.visuals.robot_scene`; no
+        ``<collision>``, so no reader's dynamics or contacts change) for viewers.
 
     Link and joint names are the model's; a name that would appear twice (e.g. an end-effector
     link named like a chain link) gets a ``_2`` suffix so the file stays valid.
@@ -143,6 +176,12 @@ def to_urdf(
     link_names = [_unique(link.name, links_taken) for link in model.links]
     joint_names = [_unique(j.name, joints_taken) for j in model.joints]
 
+    scene = robot_scene(model) if visuals else None
+    shapes = scene.shapes if scene is not None else ()
+
+    def visual_lines(link: int) -> list[str]:
+        return [line for s in shapes if s.link == link for line in _visual(s)]
+
     lines = [
         '<?xml version="1.0"?>',
         # "--" may not appear inside an XML comment
@@ -150,14 +189,26 @@ def to_urdf(
         f"<!-- gravity {_vec(model.gravity)} m/s^2 in the base frame: URDF has no field for "
         "it, readers assume 0 0 -9.81 -->",
         f"<robot name={quoteattr(name or model.name)}>",
+    ]
+    for material, rgba in {s.material: s.rgba for s in shapes}.items():
+        lines += [
+            f"  <material name={quoteattr(material)}>",
+            f'    <color rgba="{_vec(rgba)}"/>',
+            "  </material>",
+        ]
+    lines += [
         f"  <link name={quoteattr(base)}>",
         *_inertial(0.0, np.zeros(3), np.zeros((3, 3))),
+        *visual_lines(BASE),
         "  </link>",
     ]
     parent = base
-    for j, link, jn, ln in zip(model.joints, model.links, joint_names, link_names, strict=True):
+    for i, (j, link, jn, ln) in enumerate(
+        zip(model.joints, model.links, joint_names, link_names, strict=True)
+    ):
         lines.append(f"  <link name={quoteattr(ln)}>")
         lines += _inertial(link.mass, link.com, link.inertia, principal_inertia)
+        lines += visual_lines(i)
         lines.append("  </link>")
         jtype = "prismatic" if j.type == PRISMATIC else "revolute"
         lines += [

@@ -34,12 +34,25 @@ def _load(name: str):
         raise
 
 
+def version() -> str:
+    """``denoc-bench X.Y.Z``: the installed package's version (its metadata, from
+    pyproject.toml), or ``unknown`` when the package is not installed."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as dist_version
+
+    try:
+        return f"denoc-bench {dist_version('denoc-bench')}"
+    except PackageNotFoundError:
+        return "denoc-bench unknown (not installed: pip install -e .)"
+
+
 def build_parser() -> tuple[argparse.ArgumentParser, dict]:
     parser = argparse.ArgumentParser(
         prog="denoc-bench",
         description="Force-control simulation bench for serial robots: DeNOC dynamics "
         "cross-validated against Pinocchio, MuJoCo and PyBullet (Udai & Saha 2018).",
     )
+    parser.add_argument("--version", action="version", version=version())
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     mods = {}
     for name in COMMANDS:

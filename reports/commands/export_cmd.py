@@ -40,6 +40,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="URDF only: write each inertia in its principal axes (needed by PyBullet for "
         "full precision, see docs/export.md)",
     )
+    p.add_argument(
+        "--no-visuals",
+        action="store_true",
+        help="leave out the visual-only geometry (capsules, end-effector sphere; in MJCF also "
+        "floor, light and camera) that lets viewers show the robot; dynamics are the same",
+    )
 
 
 def _format(args: argparse.Namespace) -> str:
@@ -57,16 +63,27 @@ def _format(args: argparse.Namespace) -> str:
 
 
 def export_text(
-    model, fmt: str, *, principal_inertia: bool = False, drop_armature: bool = False
+    model,
+    fmt: str,
+    *,
+    principal_inertia: bool = False,
+    drop_armature: bool = False,
+    visuals: bool = True,
 ) -> str:
-    """The file text of ``model`` in format ``fmt`` ("urdf" or "mjcf")."""
+    """The file text of ``model`` in format ``fmt`` ("urdf" or "mjcf"), with the visual-only
+    geometry of :mod:`backends.visuals` unless ``visuals`` is false."""
     from ..errors import UserError
 
     if fmt == "urdf":
         from backends.urdf_writer import ArmatureNotRepresentable, to_urdf
 
         try:
-            return to_urdf(model, principal_inertia=principal_inertia, drop_armature=drop_armature)
+            return to_urdf(
+                model,
+                principal_inertia=principal_inertia,
+                drop_armature=drop_armature,
+                visuals=visuals,
+            )
         except ArmatureNotRepresentable as exc:
             raise UserError(f"{exc} (--format mjcf, or --drop-armature)") from None
     for flag, given in (
@@ -81,7 +98,7 @@ def export_text(
         raise UserError(
             f"--format mjcf needs MuJoCo ({exc}); pip install 'denoc-bench[mujoco]'"
         ) from None
-    return to_mjcf_xml(model)
+    return to_mjcf_xml(model, visuals=visuals)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -93,7 +110,11 @@ def run(args: argparse.Namespace) -> int:
     fmt = _format(args)
     model = denoc.load_robot(args.robot, ee_link=args.ee_link).model
     text = export_text(
-        model, fmt, principal_inertia=args.principal_inertia, drop_armature=args.drop_armature
+        model,
+        fmt,
+        principal_inertia=args.principal_inertia,
+        drop_armature=args.drop_armature,
+        visuals=not args.no_visuals,
     )
     out = Path(args.output)
     try:

@@ -1,0 +1,32 @@
+"""`denoc-bench --version`: the version of the installed package, as pyproject.toml states it."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from reports.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _declared() -> str:
+    return tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+
+
+def test_version_of_the_installed_command():
+    exe = Path(sys.executable).with_name("denoc-bench")
+    res = subprocess.run([str(exe), "--version"], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout == f"denoc-bench {_declared()}\n" and res.stderr == ""
+
+
+def test_version_in_process(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"denoc-bench {_declared()}"
