@@ -1,6 +1,7 @@
 # denoc-bench: `make report` runs the main job, `make test` the test suite.
 # Both build a local virtual environment (.venv) from pyproject.toml first, after the system
-# packages the tests need (Debian's chromium for the real-browser test of the report).
+# packages the tests need (Debian's chromium for the real-browser test of the report, Mesa's
+# EGL and OSMesa for the offscreen render of an exported MJCF file).
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
@@ -9,7 +10,9 @@ OUT ?= out
 .PHONY: setup system-deps report test lint bench clean
 
 # Debian packages the tests use; installed with apt-get when missing (as root, or via sudo).
-SYSTEM_PACKAGES := chromium
+# libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri: MUJOCO_GL=egl (Mesa's software renderer
+# where there is no GPU); libosmesa6: MUJOCO_GL=osmesa, the fallback (tests/test_export_visuals.py)
+SYSTEM_PACKAGES := chromium libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri libosmesa6
 
 system-deps:
 	@bash scripts/system-deps.sh $(SYSTEM_PACKAGES)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Install the Debian packages named on the command line that are missing, and say which.
 # Used by `make test` (and so by CI): a fresh machine has nothing, and a test that needs a
-# system package (chromium for the browser test of report.html) must not fail for want of it.
+# system package (chromium for the browser test of report.html, Mesa's EGL or OSMesa for the
+# offscreen render of an exported MJCF file) must not fail for want of it.
 set -euo pipefail
 missing=()
 for pkg in "$@"; do
