@@ -150,9 +150,36 @@ def _pinocchio(path: Path, model, states) -> tuple[list, int, int]:
         h = pin.nonLinearEffects(pm, data, s.q, s.qd).copy() - g
         J = pin.computeFrameJacobian(pm, data, s.q, fid, pin.LOCAL_WORLD_ALIGNED)
         out.append((M.copy(), h, g, J[[3, 4, 5, 0, 1, 2]].copy()))
-    n_vis = pin.buildGeomFromUrdf(pm, str(path), pin.GeometryType.VISUAL).ngeoms
+    visual = pin.buildGeomFromUrdf(pm, str(path), pin.GeometryType.VISUAL)
     n_col = pin.buildGeomFromUrdf(pm, str(path), pin.GeometryType.COLLISION).ngeoms
-    return out, n_vis, n_col
+    return out, visual, n_col
+
+
+def _check_placements(visual, model) -> None:
+    """Pinocchio's visual geometry is where robot_scene put it: each cylinder's axis, from its
+    placement (URDF rpy read back), spans the capsule's segment; spheres sit at its ends."""
+    by_link: dict[int, list] = {}
+    for o in visual.geometryObjects:  # parent joint 0 is the base (world), i + 1 link i
+        by_link.setdefault(o.parentJoint - 1, []).append(o)
+    for link in range(-1, model.dof):
+        parts = []
+        for shape in (s for s in robot_scene(model).shapes if s.link == link):
+            if shape.kind == "capsule":
+                parts += [("cyl", shape), ("sph", shape.start, shape), ("sph", shape.end, shape)]
+            else:
+                parts.append(("sph", shape.start, shape))
+        objs = by_link.get(link, [])
+        assert len(objs) == len(parts), link
+        for o, part in zip(objs, parts, strict=True):
+            shape = part[-1]
+            assert o.geometry.radius == shape.radius
+            T = o.placement.homogeneous
+            if part[0] == "cyl":
+                half = o.geometry.halfLength * T[:3, 2]
+                np.testing.assert_allclose(T[:3, 3] - half, shape.start, atol=1e-15)
+                np.testing.assert_allclose(T[:3, 3] + half, shape.end, atol=1e-15)
+            else:
+                np.testing.assert_array_equal(T[:3, 3], part[1])
 
 
 def _rel(a, b) -> float:
@@ -171,9 +198,10 @@ def test_urdf_visuals_leave_the_dynamics_unchanged(tmp_path):
     states = sample_states(model, 10, seed=5)
     robot = denoc.Robot(model)
 
-    pin_v, n_vis, n_col = _pinocchio(vis, model, states)
+    pin_v, visual, n_col = _pinocchio(vis, model, states)
     pin_b, _, _ = _pinocchio(bare, model, states)
-    assert (n_vis, n_col) == (expected, 0)
+    assert (visual.ngeoms, n_col) == (expected, 0)
+    _check_placements(visual, model)
     for s, a, b in zip(states, pin_v, pin_b, strict=True):
         for x, y in zip(a, b, strict=True):
             np.testing.assert_array_equal(x, y)
