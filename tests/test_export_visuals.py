@@ -282,3 +282,15 @@ def test_exported_kuka_renders_offscreen(tmp_path):
         c, r = int(round(col)), int(round(row))
         assert 1 <= c < w - 1 and 1 <= r < h - 1, (col, row)
         assert np.any(np.isin(seg[r - 1 : r + 2, c - 1 : c + 2], list(robot))), (col, row)
+
+
+def test_export_says_what_it_wrote_and_how_to_view_it(tmp_path, capsys):
+    out = tmp_path / "kuka.xml"
+    assert main(["export", "kuka_kr5_arc", "-o", str(out)]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "6 joints, with visual geometry" in text
+    assert f"view it: python -m mujoco.viewer --mjcf {out}" in text
+    assert main(["export", "kuka_kr5_arc", "-o", str(out), "--no-visuals"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "no visuals" in text and "mujoco.viewer" not in text
+    assert "<geom" not in out.read_text()

@@ -121,9 +121,13 @@ def run(args: argparse.Namespace) -> int:
         write_text_atomic(out, text)
     except OSError as exc:
         raise UserError(f"-o: cannot write '{out}': {exc.strerror or exc}") from None
-    Console(highlight=False).print(
-        f"wrote {out} ({fmt}, robot '{model.name}', {model.dof} joints)", markup=False
+    visuals = "no visuals" if args.no_visuals else "with visual geometry"
+    con = Console(highlight=False, soft_wrap=True)
+    con.print(
+        f"wrote {out} ({fmt}, robot '{model.name}', {model.dof} joints, {visuals})", markup=False
     )
+    if fmt == "mjcf" and not args.no_visuals:
+        con.print(f"view it: python -m mujoco.viewer --mjcf {out}", markup=False)
     if fmt == "urdf":
         from backends.urdf_writer import URDF_GRAVITY, gravity_is_standard
 
