@@ -152,7 +152,7 @@ def _geom(shape: Shape) -> str:
     """A visual-only ``<geom>``: no contact (contype = conaffinity = 0), group
     :data:`VISUAL_GROUP`, outside the compiler's ``inertiagrouprange``."""
     attrs = {"name": shape.name, "type": shape.kind}
-    if shape.kind == "capsule":
+    if shape.kind in ("capsule", "cylinder"):
         attrs["fromto"] = _vec(np.concatenate([shape.start, shape.end]))
         attrs["size"] = _num(shape.radius)
     else:

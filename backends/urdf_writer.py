@@ -42,7 +42,7 @@ from denoc.geometry import principal_axes
 from denoc.geometry import rpy_from_matrix as matrix_to_rpy
 from denoc.model import PRISMATIC, RobotModel
 
-from .visuals import BASE, Shape, robot_scene, z_to
+from .visuals import BASE, Shape, robot_scene, unique_name, z_to
 
 __all__ = ["ArmatureNotRepresentable", "matrix_to_rpy", "principal_axes", "to_urdf"]
 
@@ -104,7 +104,8 @@ def _inertial(mass: float, com, inertia, principal: bool = False) -> list[str]:
 
 
 def _visual(shape: Shape) -> list[str]:
-    """``<visual>`` elements of one shape (a capsule: a cylinder and two end spheres)."""
+    """``<visual>`` elements of one shape (URDF has no capsule: a cylinder and two end
+    spheres)."""
 
     def one(name: str, xyz, rpy, geometry: str) -> list[str]:
         return [
@@ -120,20 +121,14 @@ def _visual(shape: Shape) -> list[str]:
         return one(shape.name, shape.start, np.zeros(3), sphere)
     rpy = matrix_to_rpy(z_to(shape.end - shape.start))
     cylinder = f'<cylinder radius="{_f(shape.radius)}" length="{_f(shape.length)}"/>'
+    body = one(shape.name, 0.5 * (shape.start + shape.end), rpy, cylinder)
+    if shape.kind == "cylinder":
+        return body
     return [
-        *one(shape.name, 0.5 * (shape.start + shape.end), rpy, cylinder),
+        *body,
         *one(f"{shape.name}_start", shape.start, np.zeros(3), sphere),
         *one(f"{shape.name}_end", shape.end, np.zeros(3), sphere),
     ]
-
-
-def _unique(name: str, taken: set[str]) -> str:
-    out, k = name, 1
-    while out in taken:
-        k += 1
-        out = f"{name}_{k}"
-    taken.add(out)
-    return out
 
 
 def to_urdf(
@@ -172,9 +167,9 @@ def to_urdf(
         )
     links_taken: set[str] = set()
     joints_taken: set[str] = set()
-    base = _unique(model.base_link or "base", links_taken)
-    link_names = [_unique(link.name, links_taken) for link in model.links]
-    joint_names = [_unique(j.name, joints_taken) for j in model.joints]
+    base = unique_name(model.base_link or "base", links_taken)
+    link_names = [unique_name(link.name, links_taken) for link in model.links]
+    joint_names = [unique_name(j.name, joints_taken) for j in model.joints]
 
     scene = robot_scene(model) if visuals else None
     shapes = scene.shapes if scene is not None else ()
@@ -224,8 +219,8 @@ def to_urdf(
         ]
         parent = ln
     if ee:
-        een = _unique(model.ee_link or "ee", links_taken)
-        eej = _unique(f"{een}_fixed", joints_taken)
+        een = unique_name(model.ee_link or "ee", links_taken)
+        eej = unique_name(f"{een}_fixed", joints_taken)
         lines += [
             f"  <link name={quoteattr(een)}>",
             *_inertial(0.0, np.zeros(3), np.zeros((3, 3))),

@@ -20,8 +20,8 @@ The rule (lengths in m, masses in kg):
 * a sphere of radius ``max(EE_RADIUS * reach, 1.2 r_last)`` at the end-effector (in the last
   link frame);
 * a floor perpendicular to gravity (normal ``-g / |g|``, +z when g = 0), at the base origin or,
-  when the robot reaches lower at q = 0, just below its lowest visual point; a pedestal capsule
-  from the floor up to the base origin when the floor is lower than the base;
+  when the robot reaches lower at q = 0, just below its lowest visual point; a pedestal
+  cylinder from the floor up to the base origin when the floor is lower than the base;
 * the bounding sphere of the shapes at q = 0 (``center``, ``extent``) and an overview camera
   looking at its centre from above and to the side, far enough for the sphere to fit its
   :data:`CAMERA_FOVY_DEG` field of view.
@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from denoc.model import RobotModel
+from denoc.model import RobotModel, link_frames, rot_axis
 
 #: density (kg/m^3) that turns a link's mass and length into a capsule radius: aluminium
 DENSITY = 2700.0
@@ -61,7 +61,8 @@ BASE = -1
 class Shape:
     """One visual primitive, in the frame of link ``link`` (:data:`BASE` for the base).
 
-    kind: "capsule" (from ``start`` to ``end``) or "sphere" (at ``start``, ``end == start``);
+    kind: "capsule" or "cylinder" (from ``start`` to ``end``) or "sphere" (at ``start``,
+    ``end == start``);
     start, end: (3,) m; radius: m; rgba: colour; material: the colour's name in the file.
     """
 
@@ -117,17 +118,6 @@ def _segments(model: RobotModel) -> list[np.ndarray]:
     return ends
 
 
-def _frames_at_zero(model: RobotModel) -> list[np.ndarray]:
-    """Link frames (4, 4) in the base frame at q = 0: the product of the joint origins (a
-    joint at q = 0 adds no motion)."""
-    T = np.eye(4)
-    out = []
-    for joint in model.joints:
-        T = T @ np.asarray(joint.origin, dtype=float)
-        out.append(T)
-    return out
-
-
 def _perpendicular(u: np.ndarray) -> np.ndarray:
     """A unit vector perpendicular to the unit vector ``u``."""
     a = np.eye(3)[int(np.argmin(np.abs(u)))]
@@ -140,16 +130,16 @@ def z_to(direction: np.ndarray) -> np.ndarray:
     from +z (used for URDF cylinders and the MJCF floor)."""
     d = np.asarray(direction, dtype=float)
     d = d / np.linalg.norm(d)
-    z = np.array([0.0, 0.0, 1.0])
-    c = float(d @ z)
-    if c < -1.0 + 1e-12:  # opposite: half a turn about x
-        return np.diag([1.0, -1.0, -1.0])
-    v = np.cross(z, d)
-    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return np.eye(3) + K + K @ K / (1.0 + c)
+    axis = np.cross([0.0, 0.0, 1.0], d)
+    sin = float(np.linalg.norm(axis))
+    if sin < 1e-12:  # along +z or -z: none, or half a turn about x
+        return np.eye(3) if d[2] > 0.0 else np.diag([1.0, -1.0, -1.0])
+    return rot_axis(axis / sin, math.atan2(sin, float(d[2])))
 
 
-def _unique(name: str, taken: set[str]) -> str:
+def unique_name(name: str, taken: set[str]) -> str:
+    """``name``, or ``name_2``, ``name_3``, ... the first not in ``taken``; added to ``taken``
+    (the writers' element names must be unique in a file)."""
     out, k = name, 1
     while out in taken:
         k += 1
@@ -173,7 +163,7 @@ def robot_scene(model: RobotModel) -> Scene:
         start = np.zeros(3)
         shapes.append(
             Shape(
-                name=_unique(f"visual_{link.name}", taken),
+                name=unique_name(f"visual_{link.name}", taken),
                 link=i,
                 kind="sphere" if short else "capsule",
                 start=start,
@@ -186,7 +176,7 @@ def robot_scene(model: RobotModel) -> Scene:
     ee = np.asarray(model.ee, dtype=float)[:3, 3].copy()
     shapes.append(
         Shape(
-            name=_unique("visual_ee", taken),
+            name=unique_name("visual_ee", taken),
             link=model.dof - 1,
             kind="sphere",
             start=ee,
@@ -199,7 +189,7 @@ def robot_scene(model: RobotModel) -> Scene:
 
     g = np.asarray(model.gravity, dtype=float)
     up = -g / np.linalg.norm(g) if np.any(g) else np.array([0.0, 0.0, 1.0])
-    frames = _frames_at_zero(model)
+    frames = link_frames(model, np.zeros(model.dof))  # q = 0
 
     def world(s: Shape, p: np.ndarray) -> np.ndarray:
         T = frames[s.link]
@@ -213,9 +203,9 @@ def robot_scene(model: RobotModel) -> Scene:
         shapes.insert(
             0,
             Shape(
-                name=_unique("visual_pedestal", taken),
+                name=unique_name("visual_pedestal", taken),
                 link=BASE,
-                kind="capsule",
+                kind="cylinder",
                 start=floor_point.copy(),
                 end=np.zeros(3),
                 radius=radii[0],

@@ -166,6 +166,8 @@ def _check_placements(visual, model) -> None:
         for shape in (s for s in robot_scene(model).shapes if s.link == link):
             if shape.kind == "capsule":
                 parts += [("cyl", shape), ("sph", shape.start, shape), ("sph", shape.end, shape)]
+            elif shape.kind == "cylinder":
+                parts.append(("cyl", shape))
             else:
                 parts.append(("sph", shape.start, shape))
         objs = by_link.get(link, [])
@@ -192,9 +194,10 @@ def test_urdf_visuals_leave_the_dynamics_unchanged(tmp_path):
     model = denoc.load_robot("kuka_kr5_arc").model
     vis = _export("kuka_kr5_arc", tmp_path / "vis.urdf", "--principal-inertia")
     bare = _export("kuka_kr5_arc", tmp_path / "bare.urdf", "--principal-inertia", "--no-visuals")
-    assert "<collision" not in vis.read_text() and vis.read_text().count("<visual ") == 20
+    assert "<collision" not in vis.read_text() and vis.read_text().count("<visual ") == 18
     scene = robot_scene(model)
     expected = sum(3 if s.kind == "capsule" else 1 for s in scene.shapes)  # capsule: 3 parts
+    assert expected == 18  # pedestal cylinder, 5 capsules, link-5 sphere, end-effector sphere
     states = sample_states(model, 10, seed=5)
     robot = denoc.Robot(model)
 
@@ -294,3 +297,44 @@ def test_export_says_what_it_wrote_and_how_to_view_it(tmp_path, capsys):
     text = " ".join(capsys.readouterr().out.split())
     assert "no visuals" in text and "mujoco.viewer" not in text
     assert "<geom" not in out.read_text()
+
+
+def test_the_size_rule_on_the_kuka():
+    """Radii by the documented rule: a solid cylinder (sphere at zero length) of the link's mass
+    at 2700 kg/m^3, clamped to 1 % .. 8 % of the reach (docs/export.md)."""
+    model = denoc.load_robot("kuka_kr5_arc").model
+    shapes = {s.name: s for s in robot_scene(model).shapes}
+    reach = 0.4386342439892262 + 0.6 + 0.12 + 0.62 + 0.0 + 0.115  # segment lengths, m
+    rho = 2700.0
+    link2, link3, link5, link6 = (shapes[f"visual_link{i}"] for i in (2, 3, 5, 6))
+    assert link2.kind == "capsule" and link2.length == 0.6
+    assert abs(np.pi * link2.radius**2 * 0.6 * rho / 15.92 - 1.0) < 1e-12  # its own mass
+    assert link5.kind == "sphere"  # joints 5 and 6 meet
+    assert abs(4.0 / 3.0 * np.pi * link5.radius**3 * rho / 1.615 - 1.0) < 1e-12
+    assert abs(link3.radius / (0.08 * reach) - 1.0) < 1e-12  # 26 kg over 0.12 m: clamped
+    assert abs(link6.radius / (0.01 * reach) - 1.0) < 1e-12  # the 16 g flange: clamped
+    ee = shapes["visual_ee"]
+    np.testing.assert_array_equal(ee.start, model.ee[:3, 3])
+    assert ee.link == model.dof - 1 and ee.radius == 0.025 * reach
+
+
+def test_the_floor_is_perpendicular_to_gravity_and_below_the_robot():
+    for name in ("kuka_kr5_arc", "rp"):
+        model = denoc.load_robot(name).model
+        scene = robot_scene(model)
+        g = model.gravity / np.linalg.norm(model.gravity)
+        np.testing.assert_allclose(scene.up, -g, atol=0)
+        # every shape above the floor at q = 0 (frames from denoc's numba kinematics)
+        frames = denoc.Robot(model).link_frames(np.zeros(model.dof))
+        floor = float(scene.floor_point @ scene.up)
+        assert floor <= 0.0
+        for s in scene.shapes:
+            T = np.eye(4) if s.link < 0 else frames[s.link]
+            if s.kind == "cylinder":  # the pedestal: upright, standing on the floor
+                axis = (s.end - s.start) / s.length
+                np.testing.assert_allclose(axis, scene.up, atol=1e-15)
+                assert abs(float(s.start @ scene.up) - floor) < 1e-15
+                continue
+            for p_ in (s.start, s.end):
+                height = float((T[:3, :3] @ p_ + T[:3, 3]) @ scene.up)
+                assert height - s.radius >= floor - 1e-12, (name, s.name)
