@@ -28,6 +28,7 @@ from backends.tolerances import compare, sample_states
 from backends.visuals import robot_scene
 from denoc.generate import random_robot
 from reports.cli import main
+from reports.commands.export_cmd import export_text
 
 HERE = Path(__file__).parent
 QUANTITIES = ("mass_matrix", "bias_forces", "gravity_torques", "jacobian", "ee_pose")
@@ -56,18 +57,6 @@ def _models():
     ]
 
 
-def _robot_arg(name, model, tmp_path) -> str:
-    """A robot argument for the CLI: the built-in name, or the model written as URDF text that
-    denoc reads back (random robots have no file)."""
-    if name in ("kuka_kr5_arc", "rp"):
-        return name
-    from backends.urdf_writer import to_urdf
-
-    path = tmp_path / f"{name}.urdf"
-    path.write_text(to_urdf(model, drop_armature=True))
-    return str(path)
-
-
 _DYNAMICS_FIELDS = (
     "body_parentid", "body_pos", "body_quat", "body_ipos", "body_iquat", "body_mass",
     "body_subtreemass", "body_inertia", "jnt_type", "jnt_axis", "jnt_pos", "dof_armature",
@@ -77,15 +66,17 @@ _DYNAMICS_FIELDS = (
 
 @pytest.mark.parametrize("name, model", _models(), ids=lambda x: x if isinstance(x, str) else "")
 def test_mjcf_visuals_leave_the_dynamics_unchanged(name, model, tmp_path):
-    robot = _robot_arg(name, model, tmp_path)
-    model = denoc.load_robot(robot).model  # what the CLI exports (armature dropped for random)
-    vis = _export(robot, tmp_path / "vis.xml")
-    bare = _export(robot, tmp_path / "bare.xml", "--no-visuals")
+    # the export command's own text (export_text), for a model in memory: a random robot has
+    # no file to name on the command line
+    vis, bare = tmp_path / "vis.xml", tmp_path / "bare.xml"
+    vis.write_text(export_text(model, "mjcf"))
+    bare.write_text(export_text(model, "mjcf", visuals=False))
     mv, mb = mujoco.MjModel.from_xml_path(str(vis)), mujoco.MjModel.from_xml_path(str(bare))
     assert mb.ngeom == 0 and mv.ngeom == len(robot_scene(model).shapes) + 1  # + the floor
     # every geom visual-only: no contact, the visual group, outside inertiagrouprange
     assert np.all(mv.geom_contype == 0) and np.all(mv.geom_conaffinity == 0)
     assert np.all(mv.geom_group == 2) and mv.ncam == 1 and mv.nlight == 1
+    assert name != "random9" or np.all(mv.dof_armature > 0)  # armature kept
     for field in _DYNAMICS_FIELDS:
         np.testing.assert_array_equal(getattr(mv, field), getattr(mb, field), err_msg=field)
     from backends import make_plant
@@ -94,12 +85,15 @@ def test_mjcf_visuals_leave_the_dynamics_unchanged(name, model, tmp_path):
     plant_v, plant_b = FileMujocoPlant(model, vis), FileMujocoPlant(model, bare)
     states = sample_states(model, 20, seed=3)
     # the file with visuals against denoc: the comparison and tolerances of `check`
-    for rec in compare(plant_v, ref_plant, states, QUANTITIES):
+    records = compare(plant_v, ref_plant, states)  # every quantity of `check`
+    assert {r["quantity"] for r in records} == set(QUANTITIES) | {"forward_dynamics"}
+    for rec in records:
         assert rec["passed"], rec
     # and exactly the numbers of the file without them
     for s in states:
-        for quantity in QUANTITIES:
-            args = (s.q, s.qd) if quantity == "bias_forces" else (s.q,)
+        for quantity in (*QUANTITIES, "forward_dynamics"):
+            args = {"bias_forces": (s.q, s.qd), "forward_dynamics": (s.q, s.qd, s.tau)}
+            args = args.get(quantity, (s.q,))
             a = getattr(plant_v, quantity)(*args)
             b = getattr(plant_b, quantity)(*args)
             np.testing.assert_array_equal(a, b, err_msg=quantity)
