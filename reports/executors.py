@@ -18,6 +18,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import re
 import socket
 import time
 import traceback
@@ -79,6 +80,50 @@ def base_record(task: RunTask) -> RunRecord:
         host=socket.gethostname(),
         pid=os.getpid(),
         started=_now(),
+    )
+
+
+#: the reason of a run whose worker process died begins so
+CRASH_REASON = "worker process crashed"
+#: ... and holds this when the worker was killed from outside (SIGKILL, the OOM killer, an exit
+#: code, an unknown cause): a failure of the bench, not the run's result; a resume reruns it.
+#: A worker dead of SIGSEGV, SIGBUS, SIGILL, SIGFPE or SIGABRT crashed *in the run* (an engine's
+#: fault): that is the run's result, kept like an engine error.
+KILLED_MARK = "killed from outside"
+_ENGINE_SIGNALS = {"SIGSEGV", "SIGBUS", "SIGILL", "SIGFPE", "SIGABRT"}
+
+
+def is_bench_failure(status: str, reason: str) -> bool:
+    """Whether a record's status and reason say the bench, not the run, failed: a worker killed
+    from outside, a lost Dask worker."""
+    reason = str(reason)
+    if status != "error":
+        return False
+    return (reason.startswith(CRASH_REASON) and KILLED_MARK in reason) or reason.startswith(
+        "dask: "
+    )
+
+
+def crash_reason(exitcodes: list[int | None], detail: str) -> str:
+    """The reason of a run whose worker died, from the exit codes of the pool's dead processes
+    (a negative code is a signal; -SIGTERM is the pool's own clean-up of the survivors)."""
+    import signal as _signal
+
+    names = []
+    for code in exitcodes:
+        if code is None or code == -_signal.SIGTERM or code == 0:
+            continue
+        try:
+            names.append(_signal.Signals(-code).name if code < 0 else f"exit code {code}")
+        except ValueError:
+            names.append(f"signal {-code}")
+    engine = [n for n in names if n in _ENGINE_SIGNALS]
+    if engine:
+        return f"{CRASH_REASON} ({engine[0]} in the run: the engine may have segfaulted; {detail})"
+    how = names[0] if names else "an unknown cause"
+    return (
+        f"{CRASH_REASON} ({KILLED_MARK} by {how}: a failure of the bench, not of the run; "
+        f"a resume runs it again; {detail})"
     )
 
 
@@ -220,7 +265,14 @@ class LocalExecutor(Executor):
         self._pool: cf.ProcessPoolExecutor | None = None
 
     def _new_pool(self) -> cf.ProcessPoolExecutor:
-        return cf.ProcessPoolExecutor(max_workers=self.jobs, mp_context=self.ctx)
+        from .worker_init import die_with_parent  # workers die with this process (kill -9)
+
+        return cf.ProcessPoolExecutor(
+            max_workers=self.jobs,
+            mp_context=self.ctx,
+            initializer=die_with_parent,
+            initargs=(os.getpid(),),
+        )
 
     def _submit(self, task: RunTask) -> cf.Future:
         """Submit to the pool, replacing a pool that broke while idle (a worker killed from
@@ -278,10 +330,9 @@ class LocalExecutor(Executor):
                         if not alone:
                             solo.append(task)
                             continue
+                        codes = _exit_codes(self._pool)
                         outcome = failure_outcome(
-                            task,
-                            f"worker process crashed (BrokenProcessPool: {exc}); "
-                            "the engine may have segfaulted",
+                            task, crash_reason(codes, f"BrokenProcessPool: {exc}")
                         )
                     except Exception as exc:  # e.g. an outcome that cannot be unpickled
                         outcome = failure_outcome(task, f"{type(exc).__name__}: {exc}")
@@ -320,6 +371,63 @@ class LocalExecutor(Executor):
             self._pool = None
 
 
+#: schemes of a Dask scheduler address (distributed.comm's registry)
+DASK_SCHEMES = ("tcp", "tls", "ws", "wss", "inproc", "ucx")
+_HOST_PORT = re.compile(r"^(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(?::(?P<port>\d{1,5}))?/?$")
+
+
+def validate_dask_address(address: str) -> tuple[str, str, int | None]:
+    """(scheme, host, port) of a scheduler address such as ``tcp://host:8786`` or
+    ``host:8786`` (``inproc://...`` and ``ucx://...`` are passed through with port None);
+    ConnectionError with one line when it is not one (checked before any connection:
+    distributed itself retries a malformed address until its timeout)."""
+    hint = "expected SCHEME://HOST:PORT, e.g. tcp://127.0.0.1:8786"
+    text = address.strip()
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    if not re.fullmatch(r"[a-z]+", scheme) or not rest or re.search(r"\s", rest):
+        raise ConnectionError(f"{address!r} is not a scheduler address ({hint})")
+    if scheme not in DASK_SCHEMES:
+        raise ConnectionError(
+            f"{address!r}: unknown scheme {scheme!r} (known: {', '.join(DASK_SCHEMES)}; {hint})"
+        )
+    if scheme in ("inproc", "ucx"):
+        return scheme, rest, None
+    m = _HOST_PORT.match(rest)
+    if m is None:
+        raise ConnectionError(f"{address!r} is not a scheduler address ({hint})")
+    port = int(m["port"]) if m["port"] else None
+    if port is not None and not 0 < port < 65536:
+        raise ConnectionError(f"{address!r}: port {port} out of range ({hint})")
+    if scheme in ("tcp", "tls") and port is None:
+        raise ConnectionError(f"{address!r}: no port ({hint})")
+    return scheme, m["host"].strip("[]"), port
+
+
+def _probe_tcp(host: str, port: int, timeout_s: float) -> None:
+    """A plain TCP connection to the scheduler: a refused or unroutable address fails here at
+    once and cleanly, instead of inside distributed's retry loop."""
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        raise ConnectionError(f"nothing answers at {host}:{port} ({exc.strerror or exc})") from None
+
+
+def _exit_codes(pool, wait_s: float = 5.0) -> list[int | None]:
+    """Exit codes of a broken pool's processes.  The pool's manager thread terminates and reaps
+    them while the future's error is already visible here; reading before it has reaped the dead
+    one can find no code yet, so wait (briefly) until every process has one."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    deadline = time.monotonic() + wait_s
+    while True:
+        codes = [p.exitcode for p in procs]
+        if all(c is not None for c in codes) or time.monotonic() > deadline:
+            return codes
+        time.sleep(0.05)
+
+
 class DaskExecutor(Executor):
     """Sends the runs to an existing Dask distributed cluster through a ``dask.distributed.Client``.
 
@@ -339,6 +447,14 @@ class DaskExecutor(Executor):
         connect_timeout_s: float = 10.0,
         poll_s: float = 0.5,
     ) -> None:
+        scheme, host, port = validate_dask_address(address)
+        if scheme in ("tcp", "tls") and port is not None:
+            try:
+                _probe_tcp(host, port, connect_timeout_s)
+            except ConnectionError as exc:
+                raise ConnectionError(
+                    f"cannot reach the Dask scheduler at '{address}': {exc}"
+                ) from None
         from distributed import Client
 
         self.address = address

@@ -26,7 +26,6 @@ or otherwise fails it, so the profile is re-measured rather than silently outgro
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -177,16 +176,18 @@ def load_profile(path: str | Path | None = None) -> Profile:
 
 
 def _read(path: Path) -> Profile:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ToleranceError(path, "(file)", "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ToleranceError(path, "(file)", f"cannot read: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ToleranceError(path, "(syntax)", f"not valid TOML: {exc}") from None
+    from denoc.limits import load_toml_file
+
+    if not path.exists():
+        raise ToleranceError(path, "(file)", "no such file")
+
+    # size-limited, UTF-8, depth-safe (denoc.limits)
+    def error(field: str, problem: str) -> ToleranceError:
+        if field == "TOML":  # this file's own wording, kept: "(syntax): not valid TOML"
+            return ToleranceError(path, "(syntax)", f"not valid TOML: {problem}")
+        return ToleranceError(path, f"({field})", problem)
+
+    data = load_toml_file(path, error)
     return parse_profile(data, path)
 
 
