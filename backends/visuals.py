@@ -14,14 +14,20 @@ The rule (lengths in m, masses in kg):
   mass ``m`` at :data:`DENSITY` (aluminium): ``r = sqrt(m / (pi DENSITY L))``; a segment
   shorter than :data:`ZERO_LENGTH` times the reach is a sphere of that mass and density,
   ``r = (3 m / (4 pi DENSITY))^(1/3)``;
+* the moving member of a prismatic joint is also drawn as a rod along the joint axis, from
+  the link origin to twice the mass centre's distance along the axis (a uniform rod through
+  the joint whose mass centre is the link's: the RP robot's 1 m sliding rod), sized by the
+  same cylinder rule from the link's mass and the rod's length;
 * every radius is clamped to [:data:`MIN_RADIUS`, :data:`MAX_RADIUS`] times the reach (the sum
-  of the segment lengths; 1 m when that sum is 0), so that a massless link stays visible and a
-  heavy, short one does not swallow the robot;
+  of the segment and rod lengths; 1 m when that sum is 0), so that a massless link stays
+  visible and a heavy, short one does not swallow the robot;
 * a sphere of radius ``max(EE_RADIUS * reach, 1.2 r_last)`` at the end-effector (in the last
   link frame);
 * a floor perpendicular to gravity (normal ``-g / |g|``, +z when g = 0), at the base origin or,
   when the robot reaches lower at q = 0, just below its lowest visual point; a pedestal
-  cylinder from the floor up to the base origin when the floor is lower than the base;
+  cylinder from the floor up to the base origin when the floor is lower than the base and the
+  first joint's axis is within 26 deg of vertical (a pedestal under a horizontal first axis,
+  as the RP robot's, would stand in the plane the arm swings through);
 * the bounding sphere of the shapes at q = 0 (``center``, ``extent``) and an overview camera
   looking at its centre from above and to the side, far enough for the sphere to fit its
   :data:`CAMERA_FOVY_DEG` field of view.
@@ -34,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from denoc.model import RobotModel, link_frames, rot_axis
+from denoc.model import PRISMATIC, RobotModel, link_frames, rot_axis
 
 #: density (kg/m^3) that turns a link's mass and length into a capsule radius: aluminium
 DENSITY = 2700.0
@@ -148,11 +154,23 @@ def unique_name(name: str, taken: set[str]) -> str:
     return out
 
 
+def _rods(model: RobotModel) -> list[np.ndarray | None]:
+    """End point (3,) of each prismatic link's rod in its own frame (from its origin), or None:
+    twice the mass centre's coordinate along the joint axis."""
+    out = []
+    for joint, link in zip(model.joints, model.links, strict=True):
+        axis = np.asarray(joint.axis, dtype=float)
+        along = float(np.asarray(link.com, dtype=float) @ axis)
+        out.append(2.0 * along * axis if joint.type == PRISMATIC and along != 0.0 else None)
+    return out
+
+
 def robot_scene(model: RobotModel) -> Scene:
     """The visual-only shapes of ``model`` and the placement of its floor, light and camera."""
     ends = _segments(model)
     lengths = [float(np.linalg.norm(e)) for e in ends]
-    reach = sum(lengths) or 1.0
+    rods = _rods(model)
+    reach = sum(lengths) + sum(float(np.linalg.norm(r)) for r in rods if r is not None) or 1.0
     taken = {link.name for link in model.links}
     shapes = []
     radii = []
@@ -173,6 +191,20 @@ def robot_scene(model: RobotModel) -> Scene:
                 material=f"visual_link_{'ab'[i % 2]}",
             )
         )
+        rod = rods[i]
+        if rod is not None and float(np.linalg.norm(rod)) >= ZERO_LENGTH * reach:
+            shapes.append(
+                Shape(
+                    name=unique_name(f"visual_{link.name}_rod", taken),
+                    link=i,
+                    kind="capsule",
+                    start=np.zeros(3),
+                    end=rod,
+                    radius=link_radius(link.mass, float(np.linalg.norm(rod)), reach),
+                    rgba=LINK_RGBA[i % 2],
+                    material=f"visual_link_{'ab'[i % 2]}",
+                )
+            )
     ee = np.asarray(model.ee, dtype=float)[:3, 3].copy()
     shapes.append(
         Shape(
@@ -199,7 +231,8 @@ def robot_scene(model: RobotModel) -> Scene:
     lowest = min(float(p @ up) - r for p, r in points)
     height = min(0.0, lowest - 0.02 * reach)
     floor_point = height * up
-    if height < 0.0:
+    axis1 = frames[0][:3, :3] @ np.asarray(model.joints[0].axis, dtype=float)
+    if height < 0.0 and abs(float(axis1 @ up)) > 0.9:
         shapes.insert(
             0,
             Shape(

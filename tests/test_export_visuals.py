@@ -332,3 +332,17 @@ def test_the_floor_is_perpendicular_to_gravity_and_below_the_robot():
             for p_ in (s.start, s.end):
                 height = float((T[:3, :3] @ p_ + T[:3, 3]) @ scene.up)
                 assert height - s.radius >= floor - 1e-12, (name, s.name)
+
+
+def test_the_rp_robot_shows_its_sliding_rod():
+    """The prismatic link's rod: along the joint axis, through the mass centre, twice as long
+    as the mass centre is from the joint (the paper's 1 m rod, mass centre at 0.5 m)."""
+    model = denoc.load_robot("rp").model
+    shapes = {s.name: s for s in robot_scene(model).shapes}
+    rod = shapes["visual_link2_rod"]
+    assert rod.link == 1 and rod.kind == "capsule"
+    np.testing.assert_allclose(0.5 * (rod.start + rod.end), model.links[1].com, atol=1e-15)
+    assert abs(rod.length - 1.0) < 1e-15
+    assert np.linalg.norm(np.cross(rod.end - rod.start, model.joints[1].axis)) < 1e-15
+    assert "visual_pedestal" not in shapes  # horizontal first axis: no pedestal
+    assert "visual_link1_rod" not in shapes  # revolute: no rod
