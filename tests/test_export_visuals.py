@@ -346,3 +346,11 @@ def test_the_rp_robot_shows_its_sliding_rod():
     assert np.linalg.norm(np.cross(rod.end - rod.start, model.joints[1].axis)) < 1e-15
     assert "visual_pedestal" not in shapes  # horizontal first axis: no pedestal
     assert "visual_link1_rod" not in shapes  # revolute: no rod
+
+
+@pytest.mark.parametrize("name, model", _models(), ids=lambda x: x if isinstance(x, str) else "")
+def test_urdf_visuals_are_where_the_scene_puts_them(name, model, tmp_path):
+    path = tmp_path / f"{name}.urdf"
+    path.write_text(export_text(model, "urdf", drop_armature=True))
+    pm = pin.buildModelFromUrdf(str(path))
+    _check_placements(pin.buildGeomFromUrdf(pm, str(path), pin.GeometryType.VISUAL), model)
