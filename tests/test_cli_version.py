@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import tomllib
 from pathlib import Path
 
 import pytest
+from cli_helpers import installed_cli
 
 from reports.cli import main
 
@@ -19,8 +18,7 @@ def _declared() -> str:
 
 
 def test_version_of_the_installed_command():
-    exe = Path(sys.executable).with_name("denoc-bench")
-    res = subprocess.run([str(exe), "--version"], capture_output=True, text=True, timeout=60)
+    res = installed_cli("--version", timeout=60)
     assert res.returncode == 0, res.stderr
     assert res.stdout == f"denoc-bench {_declared()}\n" and res.stderr == ""
 

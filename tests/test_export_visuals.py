@@ -21,6 +21,7 @@ import pinocchio as pin
 import pybullet as p
 import pytest
 from cli_helpers import cli
+from conftest import rel
 
 import denoc
 from backends.mujoco_backend import MujocoPlant
@@ -178,10 +179,6 @@ def _check_placements(visual, model) -> None:
                 np.testing.assert_array_equal(T[:3, 3], part[1])
 
 
-def _rel(a, b) -> float:
-    return float(np.max(np.abs(np.asarray(a) - b)) / np.max(np.abs(b)))
-
-
 def test_urdf_visuals_leave_the_dynamics_unchanged(tmp_path):
     """URDF with visuals: the engines' own parsers give the numbers of the file without them,
     and `check` on the file gives the same records as on the file without them."""
@@ -202,9 +199,9 @@ def test_urdf_visuals_leave_the_dynamics_unchanged(tmp_path):
     for s, a, b in zip(states, pin_v, pin_b, strict=True):
         for x, y in zip(a, b, strict=True):
             np.testing.assert_array_equal(x, y)
-        assert _rel(a[0], robot.mass_matrix(s.q)) < 1e-14  # as test_backend_pybullet
-        assert _rel(a[2], robot.gravity_torques(s.q)) < 1e-13
-        assert _rel(a[3], robot.jacobian(s.q)) < 1e-13
+        assert rel(a[0], robot.mass_matrix(s.q)) < 1e-14  # as test_backend_pybullet
+        assert rel(a[2], robot.gravity_torques(s.q)) < 1e-13
+        assert rel(a[3], robot.jacobian(s.q)) < 1e-13
 
     for flags in (p.URDF_USE_INERTIA_FROM_FILE, 0):  # 0: PyBullet's inertia from collisions
         pb_v, n_pb = _pybullet(vis, states, flags)
@@ -214,7 +211,7 @@ def test_urdf_visuals_leave_the_dynamics_unchanged(tmp_path):
             for x, y in zip(a, b, strict=True):
                 np.testing.assert_array_equal(x, y)
     for s, a in zip(states, _pybullet(vis, states, p.URDF_USE_INERTIA_FROM_FILE)[0], strict=True):
-        assert _rel(a[0], robot.mass_matrix(s.q)) < 1e-13  # principal axes: measured 1e-15
+        assert rel(a[0], robot.mass_matrix(s.q)) < 1e-13  # principal axes: measured 1e-15
 
     # `check` on both files (denoc reads the URDF; every engine is built from what it read)
     records = []
