@@ -107,6 +107,23 @@ def test_cpu_table_has_the_papers_numbers(report_dir):
     assert "<td>2.84</td><td>4.03</td>" in section
 
 
+def plots_drawn(page, timeout_ms: float) -> tuple[int, int]:
+    """(plotly figures on the page, those drawn as SVG), once every figure is drawn or
+    ``timeout_ms`` has passed (then playwright raises); for pages that draw every figure at
+    load (the sweep and study pages; report.html draws as it scrolls: :func:`check_page`)."""
+    page.wait_for_function(
+        "Array.from(document.querySelectorAll('.js-plotly-plot'))"
+        ".every(d => d.querySelector('svg.main-svg'))",
+        timeout=timeout_ms,
+    )
+    n = page.evaluate("document.querySelectorAll('.js-plotly-plot').length")
+    drawn = page.evaluate(
+        "Array.from(document.querySelectorAll('.js-plotly-plot'))"
+        ".filter(d => d.querySelector('svg.main-svg')).length"
+    )
+    return n, drawn
+
+
 def check_page(browser, path: Path, loads: int = 3) -> dict:
     """Load the report ``loads`` times: its render time (ms from navigation start until
     plotly.js runs and the figures on the first screen are drawn; the minimum over the loads,
