@@ -5,7 +5,7 @@ playwright with no network: the page must load with no console error, request no
 own file, and draw every plot (scrolled into view one after the other: the page draws figures
 as they come near the viewport) with data in every trace; the 3D replay must play (its frame
 advances after a click on "play"); and the page's size and render time stay within the bounds
-of docs/reports.md (:data:`MAX_PAGE_BYTES`, :data:`MAX_RENDER_MS`) for the default 64-run
+of docs/reports.md (:data:`MAX_PAGE_BYTES`, :data:`MAX_RENDER_MS`) for the default
 matrix (run here, or the one ``DENOC_BENCH_MATRIX_DIR`` names: CI passes its own) and for a
 report of a robot that is not one of the paper's (the UR5 of example-robot-data, through
 ``init-scenario``).
@@ -225,7 +225,7 @@ def test_default_matrix_report_is_light_and_fast(default_matrix, browser):
     import pandas as pd
 
     summary = pd.read_csv(default_matrix / "summary.csv")
-    assert len(summary) >= 40  # the whole library on every backend (64 with 8 labels)
+    assert len(summary) >= 40  # the whole library on every backend (72 with 9 labels)
     got = check_page(browser, default_matrix / "report.html")
     print(f"default matrix report: {got['size'] / 1e6:.2f} MB, {got['render_ms']:.0f} ms")
     assert got["size"] <= MAX_PAGE_BYTES, got["size"]
