@@ -6,7 +6,7 @@ own file, and draw every plot (scrolled into view one after the other: the page 
 as they come near the viewport) with data in every trace; the 3D replay must play (its frame
 advances after a click on "play"); and the page's size and render time stay within the bounds
 of docs/reports.md (:data:`MAX_PAGE_BYTES`, :data:`MAX_RENDER_MS`) for the default
-matrix (run here, or the one ``DENOC_BENCH_MATRIX_DIR`` names: CI passes its own) and for a
+matrix (run here, or the one ``DENOC_BENCH_MATRIX_DIR`` names, one already run) and for a
 report of a robot that is not one of the paper's (the UR5 of example-robot-data, through
 ``init-scenario``).
 """
@@ -208,7 +208,8 @@ def test_report_renders_in_a_browser(report_dir, browser):
 @pytest.fixture(scope="module")
 def default_matrix(tmp_path_factory) -> Path:
     """The default matrix (every library scenario on every available backend): the directory
-    ``DENOC_BENCH_MATRIX_DIR`` names (CI's own), else run here (about 70 s on 2 quiet cores)."""
+    ``DENOC_BENCH_MATRIX_DIR`` names (one already run), else run here (about 40 s of runs on 2
+    cores with warm caches, plus the compiled loop's compile on a cold numba cache)."""
     given = os.environ.get("DENOC_BENCH_MATRIX_DIR")
     if given:
         out = Path(given)
