@@ -64,18 +64,21 @@ def with_sets(plan, out, scenarios: list, sets: list[str], rerun: bool):
     return new
 
 
-def progress_bar(con, label: str):
-    """A rich progress bar with the count of runs done, the elapsed time and the ETA."""
+def progress_bar(con, label: str, spinner: bool = False):
+    """A rich progress bar with the count of runs done, the elapsed time and the ETA (a
+    spinner first if ``spinner``; ``label`` may be rich's ``{task.description}``)."""
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
         Progress,
+        SpinnerColumn,
         TextColumn,
         TimeElapsedColumn,
         TimeRemainingColumn,
     )
 
     return Progress(
+        *([SpinnerColumn()] if spinner else []),
         TextColumn(label),
         BarColumn(),
         MofNCompleteColumn(),

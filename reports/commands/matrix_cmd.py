@@ -7,17 +7,8 @@ import time
 from pathlib import Path
 
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    SpinnerColumn,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
-from ._args import add_set, sets_line, with_sets
+from ._args import add_set, progress_bar, sets_line, with_sets
 from ._jit import warm_up_loops
 from .gate_cmd import add_tolerance_argument, load_profile_or_exit, report_gate
 
@@ -209,16 +200,8 @@ def _run(args: argparse.Namespace) -> int:
     n_bad = 0
     if plan.tasks:
         con.print(f"running on {executor.description}", markup=False)
-        with Progress(
-            SpinnerColumn(),
-            TextColumn("[progress.description]{task.description}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("runs"),
-            TimeElapsedColumn(),
-            TextColumn("ETA"),
-            TimeRemainingColumn(),
-            console=con,
+        with progress_bar(
+            con, "[progress.description]{task.description}", spinner=True
         ) as progress:
             bar = progress.add_task("matrix", total=len(plan.tasks))
 

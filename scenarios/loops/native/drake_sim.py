@@ -54,6 +54,8 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from backends.drake_backend import DrakePlant, add_robot
 
+from ._observed import Observed
+
 #: the radius (m) of the contact sphere at the end-effector (engine contact)
 SPHERE_RADIUS = 1e-3
 #: the plane body's point-contact stiffness (N/m): in series with the sphere's K_E, K_E to
@@ -118,7 +120,7 @@ def _acceleration(motion, t: float) -> float:
     return float(seg[max(k, 0), 3])
 
 
-class DrakeSim:
+class DrakeSim(Observed):
     """The robot in Drake for the native loop (methods as :class:`MujocoSim`'s)."""
 
     engine_version = DrakePlant.engine_version
@@ -248,17 +250,6 @@ class DrakeSim:
             ctx, JacobianWrtVariable.kV, self.ee, self._zero3, self._world, self._world
         )
         self._J = J[:, self._v_idx]
-
-    def state(self) -> tuple[np.ndarray, np.ndarray]:
-        return self._q.copy(), self._qd.copy()
-
-    def ee_pose(self, q=None) -> np.ndarray:
-        """(4, 4) the end-effector frame's pose as of the last :meth:`observe` (read-only)."""
-        return self._T
-
-    def jacobian(self, q=None) -> np.ndarray:
-        """(6, n) at the end-effector point, angular rows first, as of :meth:`observe`."""
-        return self._J
 
     def gravity_torques(self, q=None) -> np.ndarray:
         """g (n,) = -``CalcGravityGeneralizedForces`` at the current state, robot joints."""

@@ -25,6 +25,8 @@ import numpy as np
 
 from backends.mjcf import EE_SITE, build_spec
 
+from ._observed import Observed
+
 #: the radius (m) of the contact sphere at the end-effector (engine contact)
 SPHERE_RADIUS = 1e-3
 #: the impedance d of the contact (solimp d0 = dwidth): the constraint force is the spring
@@ -59,7 +61,7 @@ def solref_of(K_E: float, c_E: float, a_hat: float, d: float = IMPEDANCE) -> tup
     return -K_E * s, -c_E * s
 
 
-class MujocoSim:
+class MujocoSim(Observed):
     """The robot in MuJoCo for the native loop; reads and writes its own MjData.
 
     ``ee_pose``, ``jacobian``, ``gravity_torques`` (the plant methods the closed loop calls)
@@ -171,15 +173,6 @@ class MujocoSim:
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         return self.d.qpos.copy(), self.d.qvel.copy()
-
-    def ee_pose(self, q=None) -> np.ndarray:
-        """(4, 4) the end-effector site's pose as of the last :meth:`observe` (read-only)."""
-        return self._T
-
-    def jacobian(self, q=None) -> np.ndarray:
-        """(6, n) ``mj_jacSite`` at the end-effector site, angular rows first, as of the last
-        :meth:`observe` (read-only)."""
-        return self._J
 
     def gravity_torques(self, q=None) -> np.ndarray:
         """g (n,): ``mj_rne`` at qd = 0 on a scratch MjData at the current q."""

@@ -26,6 +26,8 @@ import numpy as np
 
 from backends.pybullet_backend import PybulletPlant, p
 
+from ._observed import Observed
+
 #: radius (m) of the contact sphere on the end-effector link (engine contact)
 SPHERE_RADIUS = 1e-3
 #: the plane body's contact stiffness (N/m): Bullet's own default for "rigid" (BT_LARGE_FLOAT),
@@ -53,7 +55,7 @@ class _Robot(PybulletPlant):
         return head + coll + tail if sep else text
 
 
-class PybulletSim:
+class PybulletSim(Observed):
     """The robot in PyBullet for the native loop (methods as :class:`MujocoSim`'s)."""
 
     def __init__(self, sc, settings, damping: np.ndarray) -> None:
@@ -129,17 +131,6 @@ class PybulletSim:
         self._J = np.vstack([np.asarray(ang, dtype=float), np.asarray(lin, dtype=float)])
         if self.engine_contact:
             self.move_plane(t)
-
-    def state(self):
-        return self._q.copy(), self._qd.copy()
-
-    def ee_pose(self, q=None) -> np.ndarray:
-        """(4, 4) as of the last :meth:`observe` (read-only)."""
-        return self._T
-
-    def jacobian(self, q=None) -> np.ndarray:
-        """(6, n) angular rows first, as of the last :meth:`observe` (read-only)."""
-        return self._J
 
     def gravity_torques(self, q=None) -> np.ndarray:
         """g (n,): ``calculateInverseDynamics(q, 0, 0)`` (state-free)."""
