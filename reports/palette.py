@@ -9,28 +9,41 @@ everywhere.
 
 from __future__ import annotations
 
+import functools
 import zlib
 
-#: backend label -> colour (hex); the reference (denoc) is black-ish so it reads as the baseline
-COLORS: dict[str, str] = {
-    "denoc": "#222222",
-    "denoc-compiled": "#7f7f7f",
-    "pinocchio": "#1f77b4",
-    "mujoco": "#d62728",
-    "mujoco-native": "#ff9896",
-    "pybullet": "#2ca02c",
-    "pybullet-native": "#98df8a",
-    "drake": "#9467bd",
-    "drake-native": "#c5b0d5",
+#: engine -> loop -> colour (hex): a label's colour comes from its (engine, loop)
+#: (scenarios.loops.parse_label), never from its name; the reference (denoc on the shared loop)
+#: is black-ish so it reads as the baseline, another loop of an engine is a lighter shade of it
+_BY_ENGINE: dict[str, dict[str, str]] = {
+    "denoc": {"shared": "#222222", "compiled": "#7f7f7f"},
+    "pinocchio": {"shared": "#1f77b4"},
+    "mujoco": {"shared": "#d62728", "native": "#ff9896"},
+    "pybullet": {"shared": "#2ca02c", "native": "#98df8a"},
+    "drake": {"shared": "#9467bd", "native": "#c5b0d5"},
 }
 
-#: for labels not in COLORS (plug-in engines), chosen by a stable hash of the label
+
+@functools.cache
+def _by_label() -> dict[str, str]:
+    """backend label -> colour of every registered label whose (engine, loop) has one."""
+    from scenarios.loops import all_labels
+
+    out = {}
+    for label, b in all_labels().items():
+        c = _BY_ENGINE.get(b.engine, {}).get(b.loop)
+        if c is not None:
+            out[label] = c
+    return out
+
+
+#: for labels without a colour of their own (plug-in engines), chosen by a stable hash of the label
 EXTRA = ["#ff7f0e", "#8c564b", "#e377c2", "#bcbd22", "#17becf", "#aec7e8", "#ffbb78"]
 
 
 def color(label: str) -> str:
     """The colour (hex) of backend ``label``."""
-    c = COLORS.get(label)
+    c = _by_label().get(label)
     if c is not None:
         return c
     return EXTRA[zlib.crc32(label.encode("utf-8")) % len(EXTRA)]
