@@ -20,6 +20,9 @@ EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 
 
+#: the parser of each command, for its usage errors (``denoc-bench COMMAND: error: ...``)
+_SUBPARSERS: dict[str, argparse.ArgumentParser] = {}
+
 #: commands whose module is not ``<name>_cmd``
 _MODULES = {"init-scenario": "init"}
 
@@ -65,6 +68,7 @@ def build_parser(only: str | None = None) -> tuple[argparse.ArgumentParser, dict
         p = sub.add_parser(name, help=mod.HELP, description=mod.HELP)
         mod.add_arguments(p)
         mods[name] = mod
+        _SUBPARSERS[name] = p
     return parser, mods
 
 
@@ -72,7 +76,11 @@ def main(argv: list[str] | None = None) -> int:
     words = sys.argv[1:] if argv is None else list(argv)
     first = words[0] if words else None
     parser, mods = build_parser(first if first in COMMANDS else None)
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # as parse_args does, but from the command's parser: `denoc-bench CMD: error:`
+        (_SUBPARSERS.get(args.command) or parser).error(
+            f"unrecognized arguments: {' '.join(extra)}"
+        )
     if not args.command:
         parser.print_help()
         return EXIT_USAGE
@@ -100,10 +108,13 @@ def main(argv: list[str] | None = None) -> int:
         err_console.print(f"denoc-bench {args.command}: error: {exc}", markup=False)
         return EXIT_USAGE
     except Terminated:
-        err_console.print("terminated (SIGTERM); finished runs are kept", markup=False)
+        err_console.print(
+            f"denoc-bench {args.command}: terminated (SIGTERM); finished runs are kept",
+            markup=False,
+        )
         return 143
     except KeyboardInterrupt:
-        err_console.print("interrupted", markup=False)
+        err_console.print(f"denoc-bench {args.command}: interrupted", markup=False)
         return 130
     except OSError as exc:  # an output that failed mid-way (full disk, read-only directory)
         from .outdir import os_error_line

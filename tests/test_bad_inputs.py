@@ -350,3 +350,35 @@ def test_case(case: dict, results) -> None:
         assert r.wall_s < HOSTILE_WALL_S, f"{took}, bound {HOSTILE_WALL_S} s wall: {where}"
     else:
         assert r.wall_s < BOUND_S, f"refused in {r.tries} s, bound {BOUND_S} s: {where}"
+
+
+#: stderr lines a refusal may print besides its error: argparse's usage (and its continuation
+#: lines, indented), and notes or warnings before the error
+_ASIDE = ("usage: ", " ", "note: ", "warning: ")
+
+
+def test_every_command_has_a_case() -> None:
+    from reports.commands import COMMANDS
+
+    assert set(COMMANDS) <= {c["args"][0] for c in CASES}
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c["id"] for c in CASES])
+def test_error_prefix(case: dict, results) -> None:
+    """Every refusal says ``denoc-bench COMMAND: error: ...`` on stderr (``denoc-bench:
+    error:`` only without a command), and no other kind of error line."""
+    from reports.commands import COMMANDS
+
+    r = results[case["id"]]
+    command = case["args"][0]
+    prefix = f"denoc-bench {command}: " if command in COMMANDS else "denoc-bench: "
+    lines = [x for x in r.stderr.splitlines() if x.strip()]
+    where = f"[{case['id']}] denoc-bench {' '.join(case['args'])}\n{r.stderr[-3000:]}"
+    assert r.rc != 0, where
+    errors = [x for x in lines if x.startswith(prefix + "error: ")]
+    assert errors, f"no line starts with {prefix + 'error: '!r}: {where}"
+    for x in lines:
+        if x.startswith(prefix + "error: "):
+            continue
+        assert "error:" not in x.lower(), f"an error line in another form: {x!r}: {where}"
+        assert x.startswith(_ASIDE) or x.startswith(prefix + "note: "), f"{x!r}: {where}"

@@ -201,7 +201,7 @@ def test_kill9_of_a_worker_then_resume(matrix):
     res = m.run()
     _assert_clean(res)
     assert res.returncode == 0, res.stdout + res.stderr
-    assert "1 run(s) recorded as lost to a crashed worker" in res.stdout
+    assert "1 run recorded as lost to a crashed worker" in res.stdout
     assert "3 finished before (skipped" in res.stdout
     assert all(s == "ok" for s, _ in _statuses(m).values()), _statuses(m)
     assert m.wait_no_processes() == []

@@ -159,7 +159,7 @@ def test_a_skipped_run_is_neither_a_pass_nor_a_failure(stand_in_loops, tmp_path,
     assert not failures(checks) and [c.backend for c in skipped(checks)] == ["denoc-skip"]
     assert main(["gate", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "gate: PASS: 1 runs ok" in text and "1 skipped" in text
+    assert "gate: PASS: 1 run ok" in text and "1 skipped" in text
     assert "SKIP short-s / denoc-skip: skipped: no kernel" in text
     assert main(["report", str(out)]) == 0
     html = (out / "report.html").read_text(encoding="utf-8")

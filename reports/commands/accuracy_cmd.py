@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import time
 from io import StringIO
 from pathlib import Path
 
@@ -81,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
     from ..io import write_json_atomic, write_text_atomic
     from ..matrix import MatrixError, _portable_source, select_backends
     from ..paths import slugify
+    from ..term import Tally, plural
     from ._args import progress_bar
     from ._jit import warm_up_loops
 
@@ -163,7 +165,8 @@ def run(args: argparse.Namespace) -> int:
     meta = {t: (k, m, v, i) for i, (t, k, m, v) in enumerate(tasks)}  # RunTask is hashable
     rows = []
     executor = LocalExecutor(args.jobs)
-    con.print(f"accuracy: {len(tasks)} runs on {executor.description}", markup=False)
+    con.print(f"accuracy: {plural(len(tasks), 'run')} on {executor.description}", markup=False)
+    t0 = time.perf_counter()
     with progress_bar(con, "accuracy") as progress:
         bar = progress.add_task("accuracy", total=len(tasks))
         try:
@@ -201,6 +204,7 @@ def run(args: argparse.Namespace) -> int:
                 progress.advance(bar)
         finally:
             executor.close()
+    wall = time.perf_counter() - t0
     df = pd.DataFrame(rows, columns=[*COLUMNS, "_o"])
     df = df.sort_values("_o").drop(columns="_o").reset_index(drop=True)  # study order
     out.mkdir(parents=True, exist_ok=True)
@@ -222,8 +226,15 @@ def run(args: argparse.Namespace) -> int:
                     )
                 )
             con.print(f"{sc.name} {meas} ({UNITS[meas]}): " + "; ".join(cells), markup=False)
-    n_bad = int((df["status"] != "ok").sum())
-    con.print(f"accuracy: {len(df)} runs, {n_bad} not ok (shown as such in the report)")
+    tally = Tally()  # every study run is expected to end ok
+    for r in df.itertuples():
+        tally.add(r.scenario, r.backend, str(r.status))
+    failed = ", ".join(f"{n} {s}" for s, n in sorted(tally.failures.items()))
+    con.print(
+        f"accuracy: {tally.closing_line(wall)}"
+        + (f" ({failed}; shown as such in the report)" if failed else ""),
+        markup=False,
+    )
     con.print(f"table: {(out / 'accuracy.csv').resolve()}", markup=False)
     con.print(f"report: denoc-bench report {out}", markup=False)
     return 0

@@ -11,7 +11,6 @@ import time
 
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-from rich.table import Table
 
 HELP = "time forward dynamics, mass matrix, bias forces and Jacobian on every backend"
 
@@ -106,24 +105,12 @@ def run(args: argparse.Namespace) -> int:
             records += run_in_worker(case)
             prog.advance(task)
 
-    t = Table(
-        title="median us per call of each engine's own API (the JSON adds p10, p90 and "
-        "plant_median_us, through the Plant interface)"
-    )
-    for c in (
-        "backend",
-        "robot",
-        "n",
-        "forward_dynamics",
-        "mass_matrix",
-        "bias_forces",
-        "jacobian",
-        "peak MB",
-    ):
-        t.add_column(c, justify="right" if c not in ("backend", "robot") else "left")
+    from ..term import Col, print_table, say
+
     rows: dict = {}
     for r in records:
         rows.setdefault((r["backend"], r["robot"], r["n"]), {})[r["quantity"]] = r
+    table = []
     for (b, robot, n), qs in rows.items():
         cells = []
         for q in ("forward_dynamics", "mass_matrix", "bias_forces", "jacobian"):
@@ -133,35 +120,52 @@ def run(args: argparse.Namespace) -> int:
             else:
                 cells.append(r.get("error") or r.get("skipped") or "-")
         peak = next((r.get("peak_mem_mb") for r in qs.values() if "peak_mem_mb" in r), None)
-        t.add_row(b, robot, str(n), *cells, f"{peak:.0f}" if peak is not None else "-")
-    con.print(t)
+        table.append([b, robot, str(n), *cells, f"{peak:.0f}" if peak is not None else "-"])
+    print_table(
+        con,
+        [Col("backend"), Col("robot")]
+        + [
+            Col(c, "right")
+            for c in ("n", "forward_dynamics", "mass_matrix", "bias_forces", "jacobian", "peak MB")
+        ],
+        table,
+        title="median us per call of each engine's own API (the JSON adds p10, p90 and "
+        "plant_median_us, through the Plant interface)",
+        keys=3,
+    )
 
     exps = growth_exponents(records)
     if exps:
-        t = Table(title="growth exponent of time against n (chains, n >= 100)")
-        for c in ("backend", "quantity", "exponent", "n range"):
-            t.add_column(c)
-        for e in exps:
-            t.add_row(
-                e["backend"],
-                e["quantity"],
-                f"{e['exponent']:.2f}",
-                f"{e['n_range'][0]}-{e['n_range'][1]}",
-            )
-        con.print(t)
+        print_table(
+            con,
+            ["backend", "quantity", "exponent", "n range"],
+            [
+                [
+                    e["backend"],
+                    e["quantity"],
+                    f"{e['exponent']:.2f}",
+                    f"{e['n_range'][0]}-{e['n_range'][1]}",
+                ]
+                for e in exps
+            ],
+            title="growth exponent of time against n (chains, n >= 100)",
+            keys=2,
+        )
     for peer in ("pinocchio", "mujoco", "drake"):
         rr = ratio(records, "denoc", peer, "kuka_kr5_arc", 6, "forward_dynamics")
         if rr == rr:
-            con.print(
-                f"kuka_kr5_arc forward dynamics: denoc / {peer} = {rr:.2f} (own APIs, this run)"
+            say(
+                con,
+                f"kuka_kr5_arc forward dynamics: denoc / {peer} = {rr:.2f} (own APIs, this run)",
             )
     if not args.no_compile_time:
-        con.print(
+        say(
+            con,
             f"numba JIT compile on a cold cache: {cold_compile_seconds():.1f} s "
-            "(one-off; kept out of the timings above)"
+            "(one-off; kept out of the timings above)",
         )
     if args.json:
         write_json_atomic(args.json, records)
-        con.print(f"wrote {args.json}")
+        say(con, f"wrote {args.json}")
     failed = [r for r in records if "error" in r and r["backend"] == "denoc"]
     return 1 if failed else 0

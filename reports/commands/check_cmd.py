@@ -6,7 +6,6 @@ import argparse
 import math
 
 from rich.console import Console
-from rich.table import Table
 
 from ._args import add_ee_link
 
@@ -116,31 +115,36 @@ def run(args: argparse.Namespace) -> int:
     for plant in plants:
         records.extend(compare(plant, ref, states))
 
+    from rich.text import Text
+
+    from ..term import Col, print_table, say
+
     con = Console(highlight=False)
-    t = Table(
+    print_table(
+        con,
+        [Col("backend"), Col("quantity")]
+        + [Col(c, "right") for c in ("max abs", "max rel", "tolerance (rel)", "result")],
+        [
+            [
+                r["backend"],
+                r["quantity"],
+                _fmt(r["max_abs"]),
+                _fmt(r["max_rel"]),
+                f"{r['tolerance']:.0e}",
+                Text("PASS", style="green") if r["passed"] else Text("FAIL", style="bold red"),
+            ]
+            for r in records
+        ],
         title=f"{model.name} ({model.dof} joints): agreement with {ref.describe()}, "
-        f"{len(states)} random states, seed {args.seed}"
+        f"{len(states)} random states, seed {args.seed}",
+        keys=2,
     )
-    for col in ("backend", "quantity", "max abs", "max rel", "tolerance (rel)", "result"):
-        t.add_column(
-            col, justify="left" if col in ("backend", "quantity") else "right", no_wrap=True
-        )
-    for r in records:
-        t.add_row(
-            r["backend"],
-            r["quantity"],
-            _fmt(r["max_abs"]),
-            _fmt(r["max_rel"]),
-            f"{r['tolerance']:.0e}",
-            "[green]PASS[/]" if r["passed"] else "[bold red]FAIL[/]",
-        )
-    con.print(t)
     for plant in plants:
-        con.print(f"{plant.name}: {plant.describe()}", markup=False)
+        say(con, f"{plant.name}: {plant.describe()}")
         for note in getattr(plant, "adjustments", ()):
-            con.print(f"  note: {note}", markup=False)
+            say(con, f"  note: {note}")
     for line in skipped:
-        con.print(f"skipped {line}", markup=False)
+        say(con, f"skipped {line}")
     failed = [r for r in records if not r["passed"]]
     if args.json:
         write_json_atomic(
@@ -155,20 +159,17 @@ def run(args: argparse.Namespace) -> int:
             ],
         )
     if failed:
-        con.print(
-            f"FAIL: {len(failed)} of {len(records)} comparisons beyond tolerance", markup=False
-        )
+        say(con, f"FAIL: {len(failed)} of {len(records)} comparisons beyond tolerance")
         return 1
     checked = ", ".join(p.name for p in plants)
     if skipped:
         # never a bare PASS over an engine that was not compared
         not_checked = ", ".join(line.split("'")[1] for line in skipped)
-        con.print(
+        say(
+            con,
             f"PASS for {checked} only: all {len(records)} comparisons within tolerance; "
             f"NOT CHECKED: {not_checked} (refused the robot, see above)",
-            markup=False,
-            soft_wrap=True,
         )
         return 0
-    con.print(f"PASS: all {len(records)} comparisons within tolerance ({checked})", markup=False)
+    say(con, f"PASS: all {len(records)} comparisons within tolerance ({checked})")
     return 0

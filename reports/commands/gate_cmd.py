@@ -26,14 +26,15 @@ def add_tolerance_argument(p: argparse.ArgumentParser) -> None:
     )
 
 
-def load_profile_or_exit(path: str | None, err: Console):
-    """The profile, or None after printing FILE: FIELD: PROBLEM (the caller exits 2)."""
+def load_profile_or_exit(path: str | None, err: Console, command: str):
+    """The profile, or None after printing ``denoc-bench COMMAND: error: bad tolerance file:
+    FILE: FIELD: PROBLEM`` (the caller exits 2)."""
     from ..gate import ToleranceError, load_profile
 
     try:
         return load_profile(path)
     except ToleranceError as exc:
-        err.print(f"denoc-bench: error: bad tolerance file: {exc}", markup=False)
+        err.print(f"denoc-bench {command}: error: bad tolerance file: {exc}", markup=False)
         return None
 
 
@@ -45,6 +46,8 @@ def report_gate(summary, profile, con: Console) -> int:
 
     checks = evaluate(summary, profile)
     bad, skip = failures(checks), skipped(checks)
+    from ..term import plural
+
     n_runs = len(summary) - len(skip)
     if len(checks) == len(skip):
         con.print("gate: FAIL: no run to check", markup=False)
@@ -57,11 +60,16 @@ def report_gate(summary, profile, con: Console) -> int:
             n_runs -= len(measured)
             extra += f"; {len(measured)} {measured[0].value} as the profile measured"
         con.print(
-            f"gate: PASS: {n_runs} runs ok, {n} deviations within tolerance{extra}", markup=False
+            f"gate: PASS: {plural(n_runs, 'run')} ok, {plural(n, 'deviation')} within "
+            f"tolerance{extra}",
+            markup=False,
         )
         code = 0
     else:
-        con.print(f"gate: FAIL: {len(bad)} check(s) failed over {n_runs} runs", markup=False)
+        con.print(
+            f"gate: FAIL: {plural(len(bad), 'check')} failed over {plural(n_runs, 'run')}",
+            markup=False,
+        )
         for c in bad:
             con.print(
                 f"  FAIL {c.scenario} / {c.backend} / {c.quantity}: {c.message}", markup=False
@@ -81,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     if not out.is_dir():
         err.print(f"denoc-bench gate: error: {out}: no such directory", markup=False)
         return 2
-    profile = load_profile_or_exit(args.tolerances, err)
+    profile = load_profile_or_exit(args.tolerances, err, "gate")
     if profile is None:
         return 2
     try:
@@ -106,8 +114,8 @@ def run(args: argparse.Namespace) -> int:
     missing = [c for c in ("scenario", "backend", "status") if c not in summary.columns]
     if missing:
         err.print(
-            f"denoc-bench gate: error: {out / 'summary.csv'}: missing column(s) "
-            f"{', '.join(missing)}",
+            f"denoc-bench gate: error: {out / 'summary.csv'}: missing "
+            f"{'column' if len(missing) == 1 else 'columns'} {', '.join(missing)}",
             markup=False,
         )
         return 2

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import os
 
 from rich.console import Console
-from rich.table import Table
 
 HELP = (
     "list robots, scenarios, controllers and engines (with the loops each supports, "
@@ -57,54 +57,77 @@ def collect() -> dict:
     return out
 
 
+def _common_dir(paths: list[str]) -> str | None:
+    """The directory every path is in, when they share one (printed once above the table)."""
+    dirs = {os.path.dirname(p) for p in paths}
+    return dirs.pop() if len(dirs) == 1 and paths else None
+
+
 def run(args: argparse.Namespace) -> int:
+    from ..term import print_table
+
+    if args.json:  # before the work: an unwritable place fails now, not after it
+        from ..outdir import ensure_writable_file
+
+        ensure_writable_file(args.json, "--json")
     data = collect()
     con = Console(highlight=False)
-    t = Table(title="robots")
-    for c in ("name", "dof", "source"):
-        t.add_column(c)
-    for r in data["robots"]:
-        t.add_row(r["name"], str(r["dof"]), r["source"])
-    con.print(t)
-    t = Table(title="engines (a backend label is ENGINE for the shared loop, ENGINE-LOOP else)")
-    for c in ("name", "available", "engine version", "loops", "backend labels", "install / why"):
-        t.add_column(c)
+    # the robots' files share a directory: printed once, each row names its file
+    sources = [r["source"] for r in data["robots"]]
+    where = _common_dir(sources)
+    print_table(
+        con,
+        ["name", "dof", "source"],
+        [
+            [r["name"], str(r["dof"]), os.path.basename(r["source"]) if where else r["source"]]
+            for r in data["robots"]
+        ],
+        title="robots" + (f" (source files in {where}{os.sep})" if where else ""),
+    )
+    rows = []
     for b in data["backends"]:
         why = b.get("error", "")
         if b.get("plugin") and b["available"]:
             why = f"plug-in ({b['plugin']})"
-        t.add_row(
-            b["name"],
-            "yes" if b["available"] else "no",
-            b["engine_version"],
-            ", ".join(b["loops"]),
-            ", ".join(b["labels"]),
-            why,
+        rows.append(
+            [
+                b["name"],
+                "yes" if b["available"] else "no",
+                b["engine_version"],
+                "\n".join(b["loops"]),  # one per line: each whole
+                "\n".join(b["labels"]),
+                why,
+            ]
         )
-    con.print(t)
-    t = Table(title="loops")
-    for c in ("name", "engines", "per-call dynamics (check, bench)", "what"):
-        t.add_column(c)
+    print_table(
+        con,
+        ["name", "available", "engine version", "loops", "backend labels", "install / why"],
+        rows,
+        title="engines (a backend label is ENGINE for the shared loop, ENGINE-LOOP else)",
+    )
+    rows = []
     for lp in data["loops"]:
-        eng = lp["engines"] if isinstance(lp["engines"], str) else ", ".join(lp["engines"])
-        t.add_row(lp["name"], eng, "yes" if lp["per_call_dynamics"] else "no", lp["description"])
-    con.print(t)
+        eng = lp["engines"] if isinstance(lp["engines"], str) else "\n".join(lp["engines"])
+        rows.append(
+            [lp["name"], eng, "yes" if lp["per_call_dynamics"] else "no", lp["description"]]
+        )
+    print_table(con, ["name", "engines", "per-call dynamics (check, bench)", "what"], rows,
+                title="loops")  # fmt: skip
     if data["scenarios"]:
-        t = Table(title="scenarios")
-        keys = list(data["scenarios"][0])
-        for c in keys:
-            t.add_column(c)
-        for s in data["scenarios"]:
-            t.add_row(*[str(s[k]) for k in keys])
-        con.print(t)
+        # the library column holds one directory for every scenario: printed once instead
+        keys = [k for k in data["scenarios"][0] if k != "library"]
+        libs = sorted({str(s.get("library", "")) for s in data["scenarios"]})
+        print_table(
+            con,
+            keys,
+            [[str(s[k]) for k in keys] for s in data["scenarios"]],
+            title="scenarios (library: " + ", ".join(libs) + ")",
+        )
     if data["controllers"]:
-        t = Table(title="controllers")
         keys = list(data["controllers"][0])
-        for c in keys:
-            t.add_column(c)
-        for s in data["controllers"]:
-            t.add_row(*[str(s[k]) for k in keys])
-        con.print(t)
+        print_table(
+            con, keys, [[str(s[k]) for k in keys] for s in data["controllers"]], title="controllers"
+        )
     if args.json:
         from ..io import write_json_atomic
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from ..term import Tally, plural
 from ._args import add_set, progress_bar, sets_line, with_sets
 from ._jit import warm_up_loops
 from .gate_cmd import add_tolerance_argument, load_profile_or_exit, report_gate
@@ -153,7 +154,7 @@ def _run(args: argparse.Namespace) -> int:
 
     con = Console(highlight=False, soft_wrap=True)
     err = Console(stderr=True, highlight=False, soft_wrap=True)
-    profile = load_profile_or_exit(args.tolerances, err)
+    profile = load_profile_or_exit(args.tolerances, err, "matrix")
     if profile is None:
         return 2
     out = Path(args.out)
@@ -173,16 +174,19 @@ def _run(args: argparse.Namespace) -> int:
     if plan.added_reference:
         con.print("note: denoc, the reference of every deviation, is run too", markup=False)
     if plan.crashed:
+        n = len(plan.crashed)
         con.print(
-            f"note: {len(plan.crashed)} run(s) recorded as lost to a crashed worker (a failure "
-            "of the bench, not a result) are run again",
+            f"note: {plural(n, 'run')} recorded as lost to a crashed worker (a failure "
+            f"of the bench, not a result) {'is' if n == 1 else 'are'} run again",
             markup=False,
         )
     n_total = len(plan.tasks) + len(plan.skipped)
     runs_backends = sorted({t.backend for t in plan.tasks + plan.skipped})
+    n_scen = len({t.scenario for t in plan.tasks + plan.skipped})
     con.print(
-        f"matrix: {len({t.scenario for t in plan.tasks + plan.skipped})} scenarios x "
-        f"{len(runs_backends)} backends ({', '.join(runs_backends)}) = {n_total} runs; "
+        f"matrix: {plural(n_scen, 'scenario')} x "
+        f"{plural(len(runs_backends), 'backend')} ({', '.join(runs_backends)}) = "
+        f"{plural(n_total, 'run')}; "
         f"{len(plan.skipped)} finished before (skipped; --rerun redoes them), "
         f"{len(plan.tasks)} to run",
         markup=False,
@@ -197,7 +201,7 @@ def _run(args: argparse.Namespace) -> int:
         executor = LocalExecutor(args.jobs)
     warm_up_loops(con, [t.backend for t in plan.tasks])  # before the clock: not in the wall time
     t0 = time.perf_counter()
-    n_bad = 0
+    tally = Tally(profile)
     if plan.tasks:
         con.print(f"running on {executor.description}", markup=False)
         with progress_bar(
@@ -206,9 +210,7 @@ def _run(args: argparse.Namespace) -> int:
             bar = progress.add_task("matrix", total=len(plan.tasks))
 
             def on_result(task, rec) -> None:
-                nonlocal n_bad
-                if rec.status not in ("ok", "skipped"):
-                    n_bad += 1
+                tally.add(task.scenario, task.backend, rec.status)
                 for line in run_line(task, rec, args.traceback):
                     progress.console.print(line, markup=False)
                 progress.advance(bar)
@@ -222,11 +224,9 @@ def _run(args: argparse.Namespace) -> int:
         executor.close()
     elapsed = time.perf_counter() - t0
     path = build_all(out, profile, err)
-    if n_bad:
-        con.print(
-            f"{n_bad} run(s) did not finish ok; their reasons are in the report", markup=False
-        )
-    con.print(f"matrix: {len(plan.tasks)} runs in {elapsed:.1f} s wall", markup=False)
+    for line in tally.notes():
+        con.print(line, markup=False)
+    con.print(tally.closing_line(elapsed), markup=False)
     con.print(f"report: {path.resolve()}", markup=False)
     if args.gate:
         from ..matrix import read_summary

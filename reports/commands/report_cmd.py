@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     if not out.is_dir():
         err.print(f"denoc-bench report: error: {out}: no such directory", markup=False)
         return 2
-    profile = load_profile_or_exit(args.tolerances, err)
+    profile = load_profile_or_exit(args.tolerances, err, "report")
     if profile is None:
         return 2
     records, rejected = scan_records(out)
@@ -69,6 +69,14 @@ def run(args: argparse.Namespace) -> int:
     path = build_all(out, profile, err)
     con.print(f"report: {path}", markup=False)
     if rejected:  # the report is built without them; the exit code says it is incomplete
-        err.print(f"denoc-bench report: {len(rejected)} record file(s) left out", markup=False)
+        from ..term import plural
+
+        n = len(rejected)
+        err.print(
+            f"denoc-bench report: error: {plural(n, 'record file')} left out (see the "
+            f"{'note' if n == 1 else 'notes'} above); the report was built without "
+            f"{'it' if n == 1 else 'them'}",
+            markup=False,
+        )
         return 1
     return 0

@@ -63,7 +63,6 @@ def _run(args: argparse.Namespace) -> int:
     from every record in DIR (earlier runs included).  Exit 0 when every run that was not
     skipped ended ok, 1 otherwise, 2 on bad input."""
     from rich.console import Console
-    from rich.table import Table
 
     from ..errors import UserError
     from ..executors import InProcessExecutor
@@ -77,6 +76,7 @@ def _run(args: argparse.Namespace) -> int:
         write_summary,
     )
     from ..paths import PathError
+    from ..term import Col, print_table, say
     from ._args import sets_line, with_sets
     from ._jit import warm_up_loops
     from .matrix_cmd import run_line
@@ -106,16 +106,19 @@ def _run(args: argparse.Namespace) -> int:
     # a pipe or log file gets the full table instead of rich's 80 columns
     con = Console(highlight=False, width=None if sys.stdout.isatty() else 150)
     if line := sets_line(args.sets):
-        con.print(line, markup=False)
+        say(con, line)
+    for sc in scenarios:
+        robot = f"{sc.robot} ({sc.robot_file})" if sc.robot_file else sc.robot
+        say(con, f"scenario {sc.name}: robot {robot}, {sc.controller} control")
     warm_up_loops(con, [t.backend for t in plan.tasks])
     mine: list[tuple[str, str]] = []
 
     def on_result(task, rec) -> None:
         mine.append((task.scenario, task.backend))
         for line in run_line(task, rec, args.traceback):
-            con.print(line, markup=False)
+            say(con, line)
         for w in rec.warnings:
-            con.print(f"    warning: {w}", markup=False)
+            say(con, f"    warning: {w}")
 
     try:
         records = run_matrix(out, plan, InProcessExecutor(), on_result)
@@ -123,25 +126,21 @@ def _run(args: argparse.Namespace) -> int:
         raise UserError(str(exc)) from None
     summary = write_summary(out)
 
-    t = Table(title=f"runs ({out / 'summary.csv'})")
-    for c in (
-        "scenario",
-        "backend",
-        "status",
-        "contact s",
-        "peak N",
-        "final N",
-        "steps",
-        "rhs",
-        "wall s",
-        "dev ee m",
-        "dev f N",
-    ):
-        t.add_column(c, justify="left" if c in ("scenario", "backend", "status") else "right")
-    for r in summary.to_dict("records"):
-        if (str(r["scenario"]), str(r["backend"])) not in mine:
-            continue
-        t.add_row(
+    cols = [Col(c) for c in ("scenario", "backend", "status")] + [
+        Col(c, "right")
+        for c in (
+            "contact s",
+            "peak N",
+            "final N",
+            "steps",
+            "rhs",
+            "wall s",
+            "dev ee m",
+            "dev f N",
+        )
+    ]
+    rows = [
+        [
             str(r["scenario"]),
             str(r["backend"]),
             str(r["status"]),
@@ -153,6 +152,10 @@ def _run(args: argparse.Namespace) -> int:
             _fmt(r["wall_s"], ".3g"),
             _fmt(r["dev_ee_max"], ".1e"),
             _fmt(r["dev_f_max"], ".1e"),
-        )
-    con.print(t)
+        ]
+        for r in summary.to_dict("records")
+        if (str(r["scenario"]), str(r["backend"])) in mine
+    ]
+    # in a narrow terminal: one table per scenario, then the columns split (reports/term.py)
+    print_table(con, cols, rows, title=f"runs ({out / 'summary.csv'})", keys=2, group=0)
     return 0 if all(r.status in ("ok", "skipped") for r in records) else 1

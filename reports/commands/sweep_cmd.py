@@ -96,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
     from ..executors import DaskExecutor, LocalExecutor
     from ..matrix import MatrixError, _portable_source, select_backends
     from ..sweep import SweepError, design, execute_chunk, plan_sweep, run_sweep, spec_of
+    from ..term import Tally, plural
     from ._args import progress_bar, sets_line
     from ._jit import warm_up_loops
 
@@ -139,9 +140,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(str(exc)) from None
     n_all = len(variants) * len(backends)
     con.print(
-        f"sweep: {base.name}, {len(keys)} key(s) ({', '.join(keys)}), {len(variants)} variants "
-        f"x {len(backends)} backend(s) = {n_all} runs; {len(plan.done)} finished before "
-        f"(skipped), {plan.n_todo} to run",
+        f"sweep: {base.name}, {plural(len(keys), 'key')} ({', '.join(keys)}), "
+        f"{plural(len(variants), 'variant')} x {plural(len(backends), 'backend')} = "
+        f"{plural(n_all, 'run')}; {len(plan.done)} finished before (skipped), "
+        f"{plan.n_todo} to run",
         markup=False,
     )
     if line := sets_line(args.sets):
@@ -155,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
         executor = LocalExecutor(args.jobs, worker=execute_chunk)
     warm_up_loops(con, backends)
     t0 = time.perf_counter()
-    counts: dict[str, int] = {}
+    tally = Tally()  # a divergence is a result of a sweep, but not an ok run
     if plan.chunks:
         con.print(f"running on {executor.description}", markup=False)
         with progress_bar(con, "sweep") as progress:
@@ -163,7 +165,9 @@ def run(args: argparse.Namespace) -> int:
 
             def on_rows(chunk, rows) -> None:
                 for r in rows:
-                    counts[str(r["status"])] = counts.get(str(r["status"]), 0) + 1
+                    tally.add(
+                        str(r.get("variant", "")), str(r.get("backend", "")), str(r["status"])
+                    )
                 progress.advance(bar, len(rows))
 
             rows = run_sweep(out, plan, executor, spec_of(base, sets, keys), on_rows)
@@ -172,10 +176,10 @@ def run(args: argparse.Namespace) -> int:
         rows = run_sweep(out, plan, executor, spec_of(base, sets, keys))
     wall = time.perf_counter() - t0
     n_stable = sum(1 for r in rows if str(r.get("stable")).lower() == "true")
-    tally = ", ".join(f"{n} {s}" for s, n in sorted(counts.items())) or "nothing new"
+    failed = ", ".join(f"{n} {s}" for s, n in sorted(tally.failures.items()))
     con.print(
-        f"sweep: {plan.n_todo} runs in {wall:.1f} s wall ({tally}); {n_stable} of {len(rows)} "
-        f"rows stable",
+        f"sweep: {tally.closing_line(wall)}{f' ({failed})' if failed else ''}; "
+        f"{n_stable} of {plural(len(rows), 'row')} stable",
         markup=False,
     )
     con.print(f"table: {(out / 'sweep.csv').resolve()}", markup=False)
