@@ -20,6 +20,7 @@ from .html_cpu import cpu_table
 from .html_text import _isnum, esc, fmt  # noqa: F401  (esc, fmt: used by html_sweep, html_study)
 from .palette import colors as palette_colors
 from .plots_run import N_DISPLAY
+from .term import plural
 
 CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:1.5em auto;
@@ -273,7 +274,7 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
 </head><body>
 <h1>denoc-bench: force control of serial robots, DeNOC cross-validated</h1>
 <p class="note">Generated {esc(generated)} from <code>{esc(Path(out).resolve())}</code>;
-{len(summary)} runs, {n_ok} ok. Backends: {vers}. Reference: denoc.
+{plural(len(summary), "run")}, {n_ok} ok. Backends: {vers}. Reference: denoc.
 Plotly {esc(plotly.__version__)}.
 {about}</p>
 {png_list}

@@ -15,6 +15,7 @@ import numpy as np
 
 from .html import esc, fmt
 from .palette import color as backend_color
+from .term import plural
 
 
 def _div(fig) -> str:
@@ -118,7 +119,7 @@ def study_section(out: Path) -> str:
     n_bad = int((df["status"] != "ok").sum())
     parts = [
         "<h2>Speed-accuracy study</h2>",
-        f'<p class="note">{len(df)} runs, {n_bad} not ok (crosses). Error against the '
+        f'<p class="note">{plural(len(df), "run")}, {n_bad} not ok (crosses). Error against the '
         "reference (compiled loop, DOP853, rtol 1e-12); cost in CPU seconds per simulated "
         "second; atol = rtol / 100. Shaded: each backend's Pareto front. Dotted: the "
         "reference's self-convergence (rtol 1e-12 against 1e-13): errors near or below it "

@@ -22,6 +22,7 @@ import numpy as np
 from .html import CSS, esc
 from .html_study import _div, _num
 from .palette import color as backend_color
+from .term import plural
 
 #: what a sweep page plots, in order (sweep.csv columns)
 SWEEP_METRICS = (
@@ -232,8 +233,9 @@ def sweep_section(out: Path) -> str:
     n_stable = int(_num(df["stable"]).fillna(0).sum())
     parts = [
         f"<h2>Sweep: {esc(', '.join(keys))}</h2>",
-        f'<p class="note">{len(df)} runs ({len(df) // max(len(backends), 1)} variants x '
-        f"{len(backends)} backend(s): {esc(', '.join(backends))}); {n_ok} ok, {n_stable} "
+        f'<p class="note">{plural(len(df), "run")} '
+        f"({plural(len(df) // max(len(backends), 1), 'variant')} x "
+        f"{plural(len(backends), 'backend')}: {esc(', '.join(backends))}); {n_ok} ok, {n_stable} "
         "stable. Metrics as defined in docs/sweeps.md (scenarios/metrics.py); red crosses: "
         "runs that did not end ok.</p>",
     ]

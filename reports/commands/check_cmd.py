@@ -117,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
 
     from rich.text import Text
 
-    from ..term import Col, print_table, say
+    from ..term import Col, plural, print_table, say
 
     con = Console(highlight=False)
     print_table(
@@ -135,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
             ]
             for r in records
         ],
-        title=f"{model.name} ({model.dof} joints): agreement with {ref.describe()}, "
+        title=f"{model.name} ({plural(model.dof, 'joint')}): agreement with {ref.describe()}, "
         f"{len(states)} random states, seed {args.seed}",
         keys=2,
     )
@@ -165,10 +165,11 @@ def run(args: argparse.Namespace) -> int:
     if skipped:
         # never a bare PASS over an engine that was not compared
         not_checked = ", ".join(line.split("'")[1] for line in skipped)
-        say(
-            con,
+        con.print(  # one line, never wrapped: the verdict and what it leaves out together
             f"PASS for {checked} only: all {len(records)} comparisons within tolerance; "
             f"NOT CHECKED: {not_checked} (refused the robot, see above)",
+            markup=False,
+            soft_wrap=True,
         )
         return 0
     say(con, f"PASS: all {len(records)} comparisons within tolerance ({checked})")

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from ..term import plural
 from ._args import add_ee_link
 
 HELP = "export a robot (built-in name, .toml or .urdf) as a URDF or MJCF file"
@@ -124,7 +125,8 @@ def run(args: argparse.Namespace) -> int:
     visuals = "no visuals" if args.no_visuals else "with visual geometry"
     con = Console(highlight=False, soft_wrap=True)
     con.print(
-        f"wrote {out} ({fmt}, robot '{model.name}', {model.dof} joints, {visuals})", markup=False
+        f"wrote {out} ({fmt}, robot '{model.name}', {plural(model.dof, 'joint')}, {visuals})",
+        markup=False,
     )
     if fmt == "mjcf" and not args.no_visuals:
         con.print(f"view it: python -m mujoco.viewer --mjcf {out}", markup=False)

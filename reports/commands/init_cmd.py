@@ -30,6 +30,7 @@ from scenarios.starter import (
     plan_scenario,
 )
 
+from ..term import plural
 from ._args import add_ee_link
 
 HELP = "write a runnable, commented scenario file for a robot (built-in name, .toml or .urdf)"
@@ -134,7 +135,7 @@ def render(plan: Plan, robot_lines: list[str], name: str) -> str:
     t_c = plan.gap / abs(plan.velocity)
     lines = [
         f"# Written by `denoc-bench init-scenario` for robot '{plan.robot_name}' "
-        f"({plan.dof} joints), law {plan.law}.",
+        f"({plural(plan.dof, 'joint')}), law {plan.law}.",
         "# Run it with `denoc-bench run THIS_FILE`; edit freely (docs/scenarios.md).",
         "#",
         "# How the numbers were chosen (all at the start pose q0, omega = 2 pi x "
@@ -304,7 +305,7 @@ def run(args: argparse.Namespace) -> int:
     load_scenario(out)  # the file is the ordinary schema: it must load
     con = Console(highlight=False, soft_wrap=True)
     con.print(
-        f"wrote {out} (robot '{plan.robot_name}', {plan.dof} joints, {plan.law}, "
+        f"wrote {out} (robot '{plan.robot_name}', {plural(plan.dof, 'joint')}, {plan.law}, "
         f"{plan.duration:g} s, {plan.method})",
         markup=False,
     )
