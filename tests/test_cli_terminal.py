@@ -265,3 +265,15 @@ def test_matrix_closing_line_counts_failures(tmp_path: Path) -> None:
     assert _closing(out)[:4] == (2, 1, 1, 0)
     assert "matrix: 2 scenarios x 1 backend (denoc) = 2 runs;" in out
     assert "1 run failed (1 diverged); their reasons are in the report" in out
+
+
+def test_matrix_counts_a_measured_divergence_ok(tmp_path: Path) -> None:
+    """kuka-admittance on pybullet-native diverges, as the shipped tolerance profile measured:
+    counted ok (the gate passes it too), and said so on its own line."""
+    rc, out = piped_cli("matrix", "--scenario", "kuka-admittance", "--backend",
+                        "pybullet-native", "--out", str(tmp_path / "m"), "--gate")  # fmt: skip
+    assert rc == 0, out
+    assert re.search(r"^  diverged kuka-admittance +pybullet-native ", out, re.M), out
+    assert _closing(out)[:4] == (2, 2, 0, 0)  # denoc, the reference, is added
+    assert "1 run diverged as the tolerance profile measured (counted ok)" in out
+    assert "gate: PASS: 1 run ok, " in out and "1 diverged as the profile measured" in out
