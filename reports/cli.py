@@ -83,6 +83,9 @@ def main(argv: list[str] | None = None) -> int:
         )
     if not args.command:
         parser.print_help()
+        err_console.print(
+            "denoc-bench: error: no command given (the commands are listed above)", markup=False
+        )
         return EXIT_USAGE
     from backends import BackendUnavailable, UnsupportedModel
     from denoc.errors import RobotFileError

@@ -360,7 +360,7 @@ _ASIDE = ("usage: ", " ", "note: ", "warning: ")
 def test_every_command_has_a_case() -> None:
     from reports.commands import COMMANDS
 
-    assert set(COMMANDS) <= {c["args"][0] for c in CASES}
+    assert set(COMMANDS) <= {c["args"][0] for c in CASES if c["args"]}
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c["id"] for c in CASES])
@@ -370,7 +370,7 @@ def test_error_prefix(case: dict, results) -> None:
     from reports.commands import COMMANDS
 
     r = results[case["id"]]
-    command = case["args"][0]
+    command = case["args"][0] if case["args"] else ""
     prefix = f"denoc-bench {command}: " if command in COMMANDS else "denoc-bench: "
     lines = [x for x in r.stderr.splitlines() if x.strip()]
     where = f"[{case['id']}] denoc-bench {' '.join(case['args'])}\n{r.stderr[-3000:]}"
