@@ -196,3 +196,18 @@ def test_matrix_and_bench_take_the_plugin(plugin_env, tmp_path):
     recs = json.loads(js.read_text())
     assert {r["backend"] for r in recs} == {"dense"}
     assert all(r.get("median_us", 0) > 0 for r in recs), recs
+
+
+@pytest.mark.parametrize("mode", ["pipe", "tty80"])
+def test_list_in_80_columns_keeps_the_plugins_names_whole(plugin_env, mode):
+    """`list` with a plug-in engine and a broken one (its import error, a long sentence with a
+    library's file name, in the install / why column): every name and every word of the error
+    whole, in a pipe and in an 80-column terminal."""
+    from tty_helpers import broken_names, piped_cli, too_wide, tty_cli
+
+    run = piped_cli if mode == "pipe" else tty_cli
+    rc, out = run("list", env=plugin_env)
+    assert rc == 0, out
+    assert "…" not in out and too_wide(out, 80) == [], out
+    names = {"dense", "broken", "denoc-bench-dense-engine", "libdense_native.so"}
+    assert broken_names(out, names) == [], out

@@ -25,13 +25,14 @@ def plain(text: str) -> str:
     return _ANSI.sub("", text).replace("\r\n", "\n").replace("\r", "\n")
 
 
-def tty_cli(*args: str, columns: int = 80, rows: int = 50, timeout: float = 300):
+def tty_cli(*args: str, columns: int = 80, rows: int = 50, timeout: float = 300, env=None):
     """``python -m reports.cli ARGS`` with stdout and stderr on a pseudo-terminal of ``columns``
     x ``rows`` (set with TIOCSWINSZ before the child starts; COLUMNS and LINES unset, so the
-    child asks the terminal, as in a real shell).  Returns (exit code, plain output)."""
+    child asks the terminal, as in a real shell); ``env`` instead of this process's
+    environment.  Returns (exit code, plain output)."""
     master, slave = pty.openpty()
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", rows, columns, 0, 0))
-    env = {k: v for k, v in os.environ.items() if k not in ("COLUMNS", "LINES")}
+    env = {k: v for k, v in (env or os.environ).items() if k not in ("COLUMNS", "LINES")}
     env["TERM"] = "xterm-256color"
     p = subprocess.Popen(
         [sys.executable, "-m", "reports.cli", *args],
@@ -67,10 +68,11 @@ def tty_cli(*args: str, columns: int = 80, rows: int = 50, timeout: float = 300)
     return rc, plain(b"".join(chunks).decode("utf-8", errors="replace"))
 
 
-def piped_cli(*args: str, timeout: float = 300) -> tuple[int, str]:
+def piped_cli(*args: str, timeout: float = 300, env=None) -> tuple[int, str]:
     """``python -m reports.cli ARGS`` with its output piped (no terminal: rich's 80 columns),
-    COLUMNS and LINES unset.  Returns (exit code, stdout + stderr)."""
-    env = {k: v for k, v in os.environ.items() if k not in ("COLUMNS", "LINES")}
+    COLUMNS and LINES unset; ``env`` instead of this process's environment.  Returns (exit
+    code, stdout + stderr)."""
+    env = {k: v for k, v in (env or os.environ).items() if k not in ("COLUMNS", "LINES")}
     p = subprocess.run(
         [sys.executable, "-m", "reports.cli", *args],
         cwd=ROOT,
@@ -83,9 +85,9 @@ def piped_cli(*args: str, timeout: float = 300) -> tuple[int, str]:
 
 
 def broken_names(out: str, names) -> list[str]:
-    """The names that ``out`` lacks, or cuts: a name is cut where a prefix of it (3 characters
-    or more, not itself one of ``names``) ends a table cell or a line, or runs into an
-    ellipsis."""
+    """The names that ``out`` lacks, or cuts: a prefix of a name (3 characters or more, not
+    itself one of ``names``) runs into an ellipsis, or ends a table cell or a line while the
+    rest of the name (2 characters or more) starts one (a name folded over two lines)."""
     names = set(names)
     bad = []
     for n in sorted(names):
@@ -93,10 +95,14 @@ def broken_names(out: str, names) -> list[str]:
             bad.append(f"{n!r} missing")
             continue
         for k in range(3, len(n)):
-            p = n[:k]
+            p, rest = n[:k], n[k:]
             if p in names:
                 continue
-            if re.search(re.escape(p) + r"(?: *[│┃]| *\n|…)", out):
+            if p + "…" in out or (
+                len(rest) >= 2
+                and re.search(re.escape(p) + r" *(?:[│┃]|$)", out, re.M)
+                and re.search(r"(?:^|[│┃]) *" + re.escape(rest), out, re.M)
+            ):
                 bad.append(f"{n!r} cut after {p!r}")
                 break
     return bad
