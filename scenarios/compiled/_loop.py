@@ -9,6 +9,9 @@ plant is the DeNOC kernels (denoc/kernels), called on the same packed array ``S`
 ``denoc`` backend.  The right-hand side writes into the scratch rows of ``R`` (layout below)
 and allocates nothing.  Arrays travel as ``(I, F, S, R, G, SEG)`` (see ``_layout``; G and SEG
 are views of F made once per run: numba's reshape costs ~20 ns a call, a tenth of the rest).
+The vectors and matrices the kernels take are made by ``_views.view``, not by slicing (the
+reason is there): a matrix block of R is stored contiguously from its first row, (a, b) with
+row stride b, not R's width.
 
 The law is called by ``_lawcall.call_law``: a library law's kernel directly (compiled into
 this function), any other law's through its two addresses in ``I``; the loop is compiled once
@@ -20,6 +23,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from denoc.kernels.gravity import gravity_torques
@@ -67,12 +71,13 @@ from ._layout import (
     ST_OK,
     ST_SINGULAR,
 )
+from ._views import view
 
-# --- rows of R (width w = max(n, nz, MIN_WIDTH)) -----------------------------------------------
-R_T = 0  # 4: end-effector pose (4, 4)
-R_J = 4  # 6: geometric Jacobian (6, n), angular rows first
-R_JA = 10  # 6: analytic task Jacobian (m, n)
-R_X = 16  # NX = 7: the law's X (m): x, xd, w_s, w_s', x_D, xd_D, w_D (controllers/kernel.py)
+# --- rows of R (width w = max(n, nz, MIN_WIDTH)); a block (a, b) is contiguous from its row ----
+R_T = 0  # 4: end-effector pose, block (4, 4)
+R_J = 4  # 6: geometric Jacobian, block (6, n), angular rows first
+R_JA = 10  # 6: analytic task Jacobian, block (m, n)
+R_X = 16  # NX = 7: the law's X, block (NX, m): x, xd, w_s, w_s', x_D, xd_D, w_D (kernels/law.py)
 R_G = 23  # gravity torques g_hat (n)
 R_TAU = 24  # commanded torque (n)
 R_TOT = 25  # tau + J^T w_E (n)
@@ -82,14 +87,19 @@ R_VEL = 28  # end-effector linear velocity (3)
 R_ZD = 29  # controller-state rates (nz)
 R_FL = 30  # first times of the warning flags (NFL), NaN if never
 R_QL = 31  # the q of the pose in R_T (n); gap() reuses that pose at the same q
-R_SC = 32  # 10: scratch of the RPY-singular Jacobian (3 x 3 SVD)
+R_SC = 32  # 10: scratch of the RPY-singular Jacobian (3 x 3 SVD), rows of width w
 R_HOLD = 42  # a sampled controller's held tau_law + g_hat(q_k) (n)
 R_HOLDZ = 43  # ... and its held state rates (nz)
 R_SMP = 44  # [index of the next sample, 1.0 while a hold is active]
-R_LW = 45  # W_ROWS: the law kernel's scratch W
+R_LW = 45  # W_ROWS: the law kernel's scratch W, rows of width w
 NR = R_LW + W_ROWS
 MIN_WIDTH = 12
-assert R_G - R_X == NX
+assert R_G - R_X == NX and R_JA - R_J == 6 and R_X - R_JA == 6
+
+
+def x_block(R: np.ndarray, m: int) -> np.ndarray:
+    """The law's X (NX, m) in R, as the loop sees it (a view; Python side, for the packing)."""
+    return R[R_X : R_X + NX].reshape(-1)[: NX * m].reshape(NX, m)
 
 
 @njit(**JIT)
@@ -99,44 +109,63 @@ def plane_position(SEG, t):
 
 
 @njit(**JIT)
-def evaluate(I, F, S, R, G, SEG, t, y, mode):
-    """Everything at (t, y) in contact mode ``mode`` (ClosedLoop.evaluate), into R.
-
-    y = [q (n), qd (n), z (nz)] must be finite.  Returns ST_OK or ST_NONFINITE_STATE.
-    """
+def _task_stage(I, R):
+    """The task pose X[0] and full [rpy; p] R_FULL, the analytic Jacobian R_JA, from the pose
+    R_T and geometric Jacobian R_J (scenarios.kernels.task).  True where RPY is singular."""
     n = I[I_N]
     m = I[I_M]
-    nz = I[I_NZ]
-    if forward_kinematics(S, y[:n], False) != 0:
-        return ST_NONFINITE_STATE
-    T = R[R_T : R_T + 4, :4]
-    ee_pose(S, T)
-    jacobian(S, R[R_T, 3], R[R_T + 1, 3], R[R_T + 2, 3], R[R_J : R_J + 6, :n])
-    gravity_torques(S, R[R_G])
-    for j in range(n):
-        R[R_QL, j] = y[j]
-    rows = I[I_IDX : I_IDX + m]
-    full = R[R_FULL, :6]
-    X = R[R_X : R_X + NX, :m]
-    Ja = R[R_JA : R_JA + m, :n]
+    w = R.shape[1]
+    rows = view(I, I_IDX, m)
+    full = view(R, R_FULL * w, 6)
+    X = view(R, R_X * w, (NX, m))
     # the angles only where a task row or a trajectory sample needs them
-    ktask.pose(T, rows, full, X[0], I[I_REC] == 1 or I[I_ANG] == 1)
-    rpy_sing = ktask.analytic_jacobian(
-        R[R_J : R_J + 6, :n], full[:3], rows, Ja, R[R_SC : R_SC + 10]
+    ktask.pose(view(R, R_T * w, (4, 4)), rows, full, X[0], I[I_REC] == 1 or I[I_ANG] == 1)
+    return ktask.analytic_jacobian(
+        view(R, R_J * w, (6, n)),
+        view(R, R_FULL * w, 3),
+        rows,
+        view(R, R_JA * w, (m, n)),
+        view(R, R_SC * w, (10, w)),
     )
-    qd = y[n : 2 * n]
+
+
+@njit(**JIT)
+def _contact_stage(I, F, R, SEG, t, y, mode):
+    """The end-effector velocity R_VEL, the plane's force R_FC (scenarios.kernels.plane), the
+    sensed wrench and its rate in X, the task rates xd = Ja qd in X."""
+    n = I[I_N]
+    m = I[I_M]
+    w = R.shape[1]
+    qd = view(y, n, n)
+    J = view(R, R_J * w, (6, n))
+    vel = view(R, R_VEL * w, 3)
     for k in range(3):
         acc = 0.0
         for j in range(n):
-            acc += R[R_J + 3 + k, j] * qd[j]
-        R[R_VEL, k] = acc
-    kplane.force(F[F_PLANE : F_PLANE + 6], SEG, t, T[:3, 3], R[R_VEL, :3], mode, R[R_FC, :6])
-    ktask.sensed(R[R_FC, :6], rows, X[2], X[3])
-    ktask.rates(Ja, qd, X[1])
-    tau = R[R_TAU, :n]
+            acc += J[3 + k, j] * qd[j]
+        vel[k] = acc
+    fc = view(R, R_FC * w, 6)
+    # p: the position part of R_FULL (the task stage wrote it from the pose)
+    kplane.force(view(F, F_PLANE, 6), SEG, t, view(R, R_FULL * w + 3, 3), vel, mode, fc)
+    X = view(R, R_X * w, (NX, m))
+    ktask.sensed(fc, view(I, I_IDX, m), X[2], X[3])
+    ktask.rates(view(R, R_JA * w, (m, n)), qd, X[1])
+
+
+@njit(**JIT)
+def _torque_stage(I, F, R, G, t, y, mode):
+    """The commanded torque R_TAU and the law's state rates R_ZD: the law kernel and the
+    common part (scenarios.kernels.control), or a sampled controller's hold.  The law's flags."""
+    n = I[I_N]
+    m = I[I_M]
+    nz = I[I_NZ]
+    w = R.shape[1]
+    d = G.shape[1]
+    qd = view(y, n, n)
+    tau = view(R, R_TAU * w, n)
+    Kvq = view(G, 0, (d, d))
     if R[R_SMP, 1] == 1.0:
         # sampled (scenarios/loops/shared.py): the held torque, the joint damping continuous
-        Kvq = G[0]
         for i in range(n):
             acc = 0.0
             for j in range(n):
@@ -144,29 +173,51 @@ def evaluate(I, F, S, R, G, SEG, t, y, mode):
             tau[i] = R[R_HOLD, i] - acc
         for k in range(nz):
             R[R_ZD, k] = R[R_HOLDZ, k]
-    else:
-        flags = call_law(
-            I[I_LAWK],
-            I[I_LAWC],
-            I[I_LAWJ],
-            t,
-            mode,
-            y[:n],
-            qd,
-            y[2 * n : 2 * n + nz],
-            X,
-            Ja,
-            G[1:],
-            rows,
-            F[F_SIGMA],
-            R[R_LW : R_LW + W_ROWS],
-            I[I_IW:NIP],
-            tau,
-            R[R_ZD, :nz],
-        )
-        if (flags & 1) != 0 and math.isnan(R[R_FL, FL_DAMPED]):
-            R[R_FL, FL_DAMPED] = t
-        common_torque(tau, R[R_G, :n], G[0], qd, tau)
+        return 0
+    flags = call_law(
+        I[I_LAWK],
+        I[I_LAWC],
+        I[I_LAWJ],
+        t,
+        mode,
+        view(y, 0, n),
+        qd,
+        view(y, 2 * n, nz),
+        view(R, R_X * w, (NX, m)),
+        view(R, R_JA * w, (m, n)),
+        view(G, d * d, (G.shape[0] - 1, d, d)),
+        view(I, I_IDX, m),
+        F[F_SIGMA],
+        view(R, R_LW * w, (W_ROWS, w)),
+        view(I, I_IW, NIP - I_IW),
+        tau,
+        view(R, R_ZD * w, nz),
+    )
+    common_torque(tau, view(R, R_G * w, n), Kvq, qd, tau)
+    return flags
+
+
+@njit(**JIT)
+def evaluate(I, F, S, R, G, SEG, t, y, mode):
+    """Everything at (t, y) in contact mode ``mode`` (ClosedLoop.evaluate), into R.
+
+    y = [q (n), qd (n), z (nz)] must be finite.  Returns ST_OK or ST_NONFINITE_STATE.
+    """
+    n = I[I_N]
+    w = R.shape[1]
+    if forward_kinematics(S, view(y, 0, n), False) != 0:
+        return ST_NONFINITE_STATE
+    T = view(R, R_T * w, (4, 4))
+    ee_pose(S, T)
+    jacobian(S, T[0, 3], T[1, 3], T[2, 3], view(R, R_J * w, (6, n)))
+    gravity_torques(S, R[R_G])
+    for j in range(n):
+        R[R_QL, j] = y[j]
+    rpy_sing = _task_stage(I, R)
+    _contact_stage(I, F, R, SEG, t, y, mode)
+    flags = _torque_stage(I, F, R, G, t, y, mode)
+    if (flags & 1) != 0 and math.isnan(R[R_FL, FL_DAMPED]):
+        R[R_FL, FL_DAMPED] = t
     if rpy_sing and math.isnan(R[R_FL, FL_RPY]):
         R[R_FL, FL_RPY] = t
     return ST_OK
@@ -182,11 +233,13 @@ def rhs(I, F, S, R, G, SEG, t, y, mode, out):
     if evaluate(I, F, S, R, G, SEG, t, y, mode) != ST_OK:
         return ST_NONFINITE_STATE
     n = I[I_N]
+    w = R.shape[1]
+    J = view(R, R_J * w, (6, n))
     for j in range(n):
         R[R_TOT, j] = R[R_TAU, j] + (
-            R[R_J + 3, j] * R[R_FC, 0] + R[R_J + 4, j] * R[R_FC, 1] + R[R_J + 5, j] * R[R_FC, 2]
+            J[3, j] * R[R_FC, 0] + J[4, j] * R[R_FC, 1] + J[5, j] * R[R_FC, 2]
         )
-    st = forward_dynamics(S, y[:n], y[n : 2 * n], R[R_TOT, :n], out[n : 2 * n])
+    st = forward_dynamics(S, view(y, 0, n), view(y, n, n), view(R, R_TOT * w, n), view(out, n, n))
     if st == 1:
         return ST_NONFINITE_TAU
     if st != 0:
@@ -212,12 +265,11 @@ def start(I, F, S, R, G, SEG, t, y, mode):
     if st != ST_OK:
         return st
     n = I[I_N]
-    qd = y[n : 2 * n]
     Kvq = G[0]
     for i in range(n):
         acc = 0.0
         for j in range(n):
-            acc += Kvq[i, j] * qd[j]
+            acc += Kvq[i, j] * y[n + j]
         R[R_HOLD, i] = R[R_TAU, i] + acc
     for k2 in range(I[I_NZ]):
         R[R_HOLDZ, k2] = R[R_ZD, k2]
@@ -234,12 +286,13 @@ def gap(I, F, S, R, SEG, t, y):
     for j in range(n):
         if R[R_QL, j] != y[j]:
             same = False
+    T = view(R, R_T * R.shape[1], (4, 4))
     if not same:
-        forward_kinematics(S, y[:n], False)
-        ee_pose(S, R[R_T : R_T + 4, :4])
+        forward_kinematics(S, view(y, 0, n), False)
+        ee_pose(S, T)
         for j in range(n):
             R[R_QL, j] = y[j]
-    return kplane.gap(F[F_PLANE : F_PLANE + 6], SEG, t, R[R_T : R_T + 3, 3])
+    return kplane.gap(view(F, F_PLANE, 6), SEG, t, T[:3, 3])
 
 
 @njit(**JIT)

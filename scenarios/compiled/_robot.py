@@ -112,7 +112,7 @@ def run_plan(prob: tuple) -> Plan:
 def scratch(prob: tuple) -> np.ndarray:
     """R: the scratch rows of the robot's right-hand side (``_loop``), ready for a run."""
     from ..kernels.law import X_POSE_D
-    from ._loop import MIN_WIDTH, NR, R_FL, R_QL, R_X
+    from ._loop import MIN_WIDTH, NR, R_FL, R_QL, x_block
 
     ip, fp = prob[0], prob[1]
     n, m = int(ip[I_N]), int(ip[I_M])
@@ -121,7 +121,7 @@ def scratch(prob: tuple) -> np.ndarray:
     R[R_QL] = np.nan  # no pose computed yet
     # x_D, xd_D, w_D: the law's X rows, constant over the run
     d, ov = int(ip[I_D]), int(ip[I_OV])
-    R[R_X + X_POSE_D : R_X + X_POSE_D + NV, :m] = fp[ov : ov + NV * d].reshape(NV, d)[:, :m]
+    x_block(R, m)[X_POSE_D : X_POSE_D + NV] = fp[ov : ov + NV * d].reshape(NV, d)[:, :m]
     return R
 
 
