@@ -25,6 +25,12 @@ def plain(text: str) -> str:
     return _ANSI.sub("", text).replace("\r\n", "\n").replace("\r", "\n")
 
 
+def _child_env(env) -> dict:
+    """``env`` (default: this process's environment) without COLUMNS and LINES, so the child
+    measures its terminal (or falls back to rich's 80 columns when piped)."""
+    return {k: v for k, v in (env or os.environ).items() if k not in ("COLUMNS", "LINES")}
+
+
 def tty_cli(*args: str, columns: int = 80, rows: int = 50, timeout: float = 300, env=None):
     """``python -m reports.cli ARGS`` with stdout and stderr on a pseudo-terminal of ``columns``
     x ``rows`` (set with TIOCSWINSZ before the child starts; COLUMNS and LINES unset, so the
@@ -32,8 +38,7 @@ def tty_cli(*args: str, columns: int = 80, rows: int = 50, timeout: float = 300,
     environment.  Returns (exit code, plain output)."""
     master, slave = pty.openpty()
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", rows, columns, 0, 0))
-    env = {k: v for k, v in (env or os.environ).items() if k not in ("COLUMNS", "LINES")}
-    env["TERM"] = "xterm-256color"
+    env = {**_child_env(env), "TERM": "xterm-256color"}
     p = subprocess.Popen(
         [sys.executable, "-m", "reports.cli", *args],
         cwd=ROOT,
@@ -72,13 +77,12 @@ def piped_cli(*args: str, timeout: float = 300, env=None) -> tuple[int, str]:
     """``python -m reports.cli ARGS`` with its output piped (no terminal: rich's 80 columns),
     COLUMNS and LINES unset; ``env`` instead of this process's environment.  Returns (exit
     code, stdout + stderr)."""
-    env = {k: v for k, v in (env or os.environ).items() if k not in ("COLUMNS", "LINES")}
     p = subprocess.run(
         [sys.executable, "-m", "reports.cli", *args],
         cwd=ROOT,
         capture_output=True,
         text=True,
-        env=env,
+        env=_child_env(env),
         timeout=timeout,
     )
     return p.returncode, p.stdout + p.stderr
