@@ -173,7 +173,7 @@ def test_kill9_of_the_main_process_then_resume(matrix):
     res = m.run()
     _assert_clean(res)
     assert res.returncode == 0, res.stdout + res.stderr
-    assert f"{len(done)} finished before (skipped" in res.stdout
+    assert f"{len(done)} finished before (kept" in res.stdout
     assert "took over the stale lock of pid" in res.stderr
     after = m.records()
     assert len(after) == 4
@@ -202,7 +202,7 @@ def test_kill9_of_a_worker_then_resume(matrix):
     _assert_clean(res)
     assert res.returncode == 0, res.stdout + res.stderr
     assert "1 run recorded as lost to a crashed worker" in res.stdout
-    assert "3 finished before (skipped" in res.stdout
+    assert "3 finished before (kept" in res.stdout
     assert all(s == "ok" for s, _ in _statuses(m).values()), _statuses(m)
     assert m.wait_no_processes() == []
 
@@ -255,7 +255,7 @@ def test_sigterm_stops_cleanly_and_resumes(matrix):
     res = m.run()
     _assert_clean(res)
     assert res.returncode == 0, res.stdout + res.stderr
-    assert f"{len(done)} finished before (skipped" in res.stdout
+    assert f"{len(done)} finished before (kept" in res.stdout
     assert all(s == "ok" for s, _ in _statuses(m).values())
 
 

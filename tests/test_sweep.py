@@ -123,7 +123,7 @@ def test_resume_skips_finished_variants_and_redoes_a_cut_line(tmp_path):
     assert res.returncode == 0, res.stdout + res.stderr
     first = pd.read_csv(out / "sweep.csv")
     res = cli(*args, "--grid", "controller.gains.K_If=50,100,150,200")
-    assert "3 finished before (skipped), 1 to run" in res.stdout, res.stdout
+    assert "3 finished before (kept), 1 to run" in res.stdout, res.stdout
     df = pd.read_csv(out / "sweep.csv")
     assert list(df["controller.gains.K_If"]) == [50, 100, 150, 200]
     pd.testing.assert_frame_equal(df.iloc[:3].reset_index(drop=True), first)
@@ -131,7 +131,7 @@ def test_resume_skips_finished_variants_and_redoes_a_cut_line(tmp_path):
     text = (out / "sweep.csv").read_text()
     (out / "sweep.csv").write_text(text[: len(text) - 20])
     res = cli(*args, "--grid", "controller.gains.K_If=50,100,150,200")
-    assert "3 finished before (skipped), 1 to run" in res.stdout, res.stdout
+    assert "3 finished before (kept), 1 to run" in res.stdout, res.stdout
     assert len(pd.read_csv(out / "sweep.csv")) == 4
     # another base into the same DIR is refused, not mixed
     res = cli(*args[:-1], "duration=0.8", "--grid", "controller.gains.K_If=50")

@@ -187,7 +187,7 @@ def _run(args: argparse.Namespace) -> int:
         f"matrix: {plural(n_scen, 'scenario')} x "
         f"{plural(len(runs_backends), 'backend')} ({', '.join(runs_backends)}) = "
         f"{plural(n_total, 'run')}; "
-        f"{len(plan.skipped)} finished before (skipped; --rerun redoes them), "
+        f"{len(plan.skipped)} finished before (kept; --rerun redoes them), "
         f"{len(plan.tasks)} to run",
         markup=False,
     )

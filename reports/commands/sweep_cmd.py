@@ -142,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
     con.print(
         f"sweep: {base.name}, {plural(len(keys), 'key')} ({', '.join(keys)}), "
         f"{plural(len(variants), 'variant')} x {plural(len(backends), 'backend')} = "
-        f"{plural(n_all, 'run')}; {len(plan.done)} finished before (skipped), "
+        f"{plural(n_all, 'run')}; {len(plan.done)} finished before (kept), "
         f"{plan.n_todo} to run",
         markup=False,
     )
