@@ -18,6 +18,7 @@ origins and axes (the data under test) but none of denoc's code.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -216,3 +217,20 @@ def rel(got, want) -> float:
 def rng() -> np.random.Generator:
     """A seeded generator, fresh for each test (used by the backend tests too)."""
     return np.random.default_rng(20180101)
+
+
+#: a missing engine fails the tests that need it, unless this is set (docs/backends.md)
+ALLOW_MISSING = os.environ.get("DENOC_ALLOW_MISSING_ENGINES") == "1"
+
+
+def require_label(label: str) -> None:
+    """Fail the calling test when backend ``label``'s engine is not installed (skip it only
+    under DENOC_ALLOW_MISSING_ENGINES=1): a missing engine is seen, never passed silently."""
+    from scenarios.loops import available_labels
+
+    if label in available_labels():
+        return
+    msg = f"backend {label} is not available here"
+    if ALLOW_MISSING:
+        pytest.skip(f"DENOC_ALLOW_MISSING_ENGINES=1: {msg}")
+    pytest.fail(f"{msg} (set DENOC_ALLOW_MISSING_ENGINES=1 to skip missing engines)")

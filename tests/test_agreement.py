@@ -24,13 +24,13 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import json
-import os
 import subprocess
 import sys
 from functools import cache
 from pathlib import Path
 
 import pytest
+from conftest import ALLOW_MISSING
 from robot_helpers import robot_data_file
 
 import denoc
@@ -44,7 +44,6 @@ ENGINES = [name for name in BACKENDS if name != "denoc"]
 #: the robot-file features each engine cannot model and refuses (docs/backends.md,
 #: docs/backend-pybullet.md); an engine not named here models all of them
 UNMODELLED: dict[str, set[str]] = {"pybullet": {"armature"}}
-ALLOW_MISSING = os.environ.get("DENOC_ALLOW_MISSING_ENGINES") == "1"
 
 #: (dof, seed, armature, damping); seeds picked so that every robot has both joint types
 #: (checked by test_robot_set_covers_what_it_claims)

@@ -9,14 +9,23 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import require_label
 
 from scenarios import load_scenario, run_scenario
-from scenarios.loops import available_labels
 
-NATIVE = [
-    lab for lab in ("mujoco-native", "pybullet-native", "drake-native") if lab in available_labels()
-]
+#: every native label; a test of one whose engine is missing fails (conftest.require_label)
+NATIVE = ["mujoco-native", "pybullet-native", "drake-native"]
 ZEROS = {2: [0.0, 0.0], 6: [0.0] * 6}
+
+
+@pytest.fixture(autouse=True)
+def _engine_of_the_label(request):
+    """A test parametrized by ``label`` needs that label's engine."""
+    spec = getattr(request.node, "callspec", None)
+    if spec is not None and "label" in spec.params:
+        require_label(spec.params["label"])
+
+
 QD0 = {2: [1.0, 0.2], 6: [0.5, -0.4, 0.3, 0.8, -0.6, 1.0]}
 
 
@@ -76,8 +85,6 @@ ORDERS = [
 def test_free_swing_error_falls_at_the_integrators_order(
     name, label, integrator, order, dts, bound
 ):
-    if label not in NATIVE:
-        pytest.skip(f"{label} is not available here")
     errs = [_q_err(name, label, dt, integrator) for dt in dts]
     slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
     # the fitted slope of log error on log dt within 0.15 of the order (measured: 1.00 and
@@ -240,16 +247,14 @@ def test_a_wrong_contact_mapping_fails_the_gate(monkeypatch, rp_reference):
 
 
 def test_the_profile_passes_the_right_pybullet_run(rp_reference):
-    if "pybullet-native" not in NATIVE:
-        pytest.skip("pybullet-native is not available here")
+    require_label("pybullet-native")
     assert _gate_failures("pybullet-native", rp_reference) == []
 
 
 def test_pybullets_series_spring_mistake_fails_the_gate(monkeypatch, rp_reference):
     # K_E on the plane body too: Bullet puts the two springs in series, K_E / 2 (the first
     # version of pybullet_sim.py did this)
-    if "pybullet-native" not in NATIVE:
-        pytest.skip("pybullet-native is not available here")
+    require_label("pybullet-native")
     import scenarios.loops.native.pybullet_sim as ps
 
     sc = load_scenario("rp-stiffness")
@@ -318,6 +323,8 @@ def test_native_labels_run_through_the_cli_into_summary_and_report(tmp_path):
     )
     out = tmp_path / "out"
     args = ["matrix", "--scenario", str(scen), "--out", str(out), "--gate"]
+    for lab in NATIVE:
+        require_label(lab)
     res = cli(*args, *[x for lab in NATIVE for x in ("--backend", lab)])
     assert res.returncode == 0, res.stdout + res.stderr
     df = pd.read_csv(out / "summary.csv")
@@ -367,8 +374,7 @@ def test_mujocos_own_warning_ends_the_run_with_its_text(capfd):
     # with the runaway check out of the way, MuJoCo's bad-qacc warning is what stops the run
     # (MuJoCo resets its state after it: the run must not step on); its text goes to the
     # reason, nothing to the terminal
-    if "mujoco-native" not in NATIVE:
-        pytest.skip("mujoco-native is not available here")
+    require_label("mujoco-native")
     import mujoco
 
     before = mujoco.get_mju_user_warning()

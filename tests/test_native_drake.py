@@ -8,14 +8,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import require_label
 from test_native import _q_err
 
 from scenarios import load_scenario, run_scenario
-from scenarios.loops import available_labels
 
-pytestmark = pytest.mark.skipif(
-    "drake-native" not in available_labels(), reason="drake is not installed here"
-)
+
+@pytest.fixture(autouse=True)
+def _drake():
+    require_label("drake-native")
+
 
 # (integrator, accuracies, expected slope of log error on log accuracy): an error-controlled
 # integrator's step follows its error estimate, local error ~ h^(p_hat + 1) with p_hat the
