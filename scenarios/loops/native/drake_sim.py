@@ -291,4 +291,5 @@ class DrakeSim(Observed):
         return ""
 
     def close(self) -> None:
-        pass
+        """Nothing to release: Drake's simulator and diagram are plain Python-owned objects,
+        freed with this stepper (MuJoCo's and PyBullet's hold a global handler, a server)."""
