@@ -4,12 +4,13 @@ from scenarios import load_scenario, run_scenario
 res = run_scenario(load_scenario("rp-stiffness"), "denoc")
 """
 
+from scenarios.format.library import list_scenarios, scenario_path
+from scenarios.format.schema import Scenario, load_scenario
+
 from .controllers import list_controllers, load_controller
 from .errors import ScenarioError
-from .library import list_scenarios, scenario_path
 from .loops import run_scenario
 from .result import RunResult
-from .schema import Scenario, load_scenario
 
 __all__ = [
     "RunResult",

@@ -15,9 +15,9 @@ import pytest
 from cli_helpers import cli
 from test_metrics import F_SS, SCENARIO, SLIDER, K, f_closed
 
-from reports.accuracy import KNOBS, Knob, cheapest, pareto
+from reports.runs.accuracy import KNOBS, Knob, cheapest, pareto
 from scenarios import run_scenario
-from scenarios.overrides import load_with_overrides
+from scenarios.format.overrides import load_with_overrides
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +101,7 @@ def test_each_loop_has_its_knob():
     """The knob table is data keyed by loop: rtol for the shared and compiled loops (atol =
     rtol / 100), each engine's own dt for the native loop, with that engine's integrators and
     the key that picks one (none for PyBullet's single integrator)."""
-    from reports.accuracy import knob_of
+    from reports.runs.accuracy import knob_of
 
     assert set(KNOBS) == {"shared", "compiled", "native"}
     k = knob_of("denoc-compiled")

@@ -233,7 +233,7 @@ def test_check_cli_writes_records(tmp_path):
 def test_check_cli_skips_an_engine_that_cannot_take_the_robot(tmp_path, capsys):
     """The RP with armature: by default an engine without armature is skipped with a note;
     asked for by name, its refusal is a one-line error (exit 2)."""
-    from reports.cli import main
+    from reports.cli.main import main
 
     text = (Path(denoc.__file__).parent / "robots" / "rp.toml").read_text(encoding="utf-8")
     text = text.replace('type = "revolute"', 'type = "revolute"\narmature = 0.01', 1)
@@ -278,7 +278,7 @@ def test_check_cli_bad_file_exits_2(tmp_path):
 )
 def test_check_cli_bad_input_exits_2(tmp_path, monkeypatch, capsys, args, message):
     """In-process (each subprocess pays the import of every engine): exit 2 and one line."""
-    from reports.cli import main
+    from reports.cli.main import main
 
     monkeypatch.chdir(tmp_path)
     assert main(["check", *args]) == 2

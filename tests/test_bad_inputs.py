@@ -358,7 +358,7 @@ _ASIDE = ("usage: ", " ", "note: ", "warning: ")
 
 
 def test_every_command_has_a_case() -> None:
-    from reports.commands import COMMANDS
+    from reports.cli.commands import COMMANDS
 
     assert set(COMMANDS) <= {c["args"][0] for c in CASES if c["args"]}
 
@@ -367,7 +367,7 @@ def test_every_command_has_a_case() -> None:
 def test_error_prefix(case: dict, results) -> None:
     """Every refusal says ``denoc-bench COMMAND: error: ...`` on stderr (``denoc-bench:
     error:`` only without a command), and no other kind of error line."""
-    from reports.commands import COMMANDS
+    from reports.cli.commands import COMMANDS
 
     r = results[case["id"]]
     command = case["args"][0] if case["args"] else ""

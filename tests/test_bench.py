@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reports.bench import QUANTITIES, Case, cases, growth_exponents, run_in_worker
-from reports.speed import speed_section
+from reports.pages.speed import speed_section
+from reports.runs.bench import QUANTITIES, Case, cases, growth_exponents, run_in_worker
 
 
 def test_growth_exponent_recovers_a_known_power_law():
@@ -121,7 +121,7 @@ def test_native_calls_compute_the_plant_quantities(backend):
 def test_one_failing_engine_does_not_cost_the_others_their_records(monkeypatch):
     # run_together in this process, with PyBullet's Jacobian made to raise
     from backends.pybullet_backend import PybulletPlant
-    from reports.bench import run_together
+    from reports.runs.bench import run_together
 
     original = PybulletPlant.native_calls
 

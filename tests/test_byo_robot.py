@@ -6,7 +6,7 @@
 * The UR5 and the Panda of example-robot-data under the four laws, from files written by the
   real ``denoc-bench init-scenario`` (a subprocess), run on every backend: status ok, contact
   made, every engine within the gate's default tolerances of the denoc run
-  (reports/tolerance_profile.toml: 5e-8 m on the end-effector, 1e-4 N on the force, ...).
+  (reports/verdict/tolerance_profile.toml: 5e-8 m on the end-effector, 1e-4 N on the force, ...).
 * The gain rule against a closed form: a 1-dof prismatic robot, whose task-space inertia is
   its mass, follows the critically damped step response of the intended bandwidth.
 """
@@ -24,9 +24,9 @@ import pytest
 from cli_helpers import ROOT, cli
 from robot_helpers import SLIDER_MASS, robot_data_file, slider_toml
 
-from reports.cli import main
-from reports.gate import load_profile
-from reports.summary import deviations
+from reports.cli.main import main
+from reports.verdict.gate import load_profile
+from reports.verdict.summary import deviations
 from scenarios import ScenarioError, load_scenario, run_scenario
 
 LAWS = ("stiffness", "impedance", "admittance", "hybrid")
@@ -289,7 +289,7 @@ def test_init_scenario_several_leaves_names_the_flag(tmp_path, capsys, workdir):
 # ------------------------------------------------------------------------- the runs
 #: named, not discovered: an engine or loop that is missing fails here instead of being skipped
 BACKENDS = ("denoc", "pinocchio", "mujoco", "pybullet", "drake", "denoc-compiled")
-PROFILE = load_profile()  # the gate's defaults: reports/tolerance_profile.toml
+PROFILE = load_profile()  # the gate's defaults: reports/verdict/tolerance_profile.toml
 
 
 @pytest.mark.parametrize("law", LAWS)

@@ -2,7 +2,7 @@
 into a pipe (rich's 80 columns, or run's 150): every name a user has to type (scenario, robot,
 engine, backend label, loop, law, module, file path) whole, never an ellipsis, no line
 wider than the terminal except a single word longer than it; and the layout of
-reports/term.py that guarantees it, at any width.  The names come from the command's own
+reports/cli/term.py that guarantees it, at any width.  The names come from the command's own
 data (the library, the loop registry, the robot files), not from its output."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import pytest
 from rich.console import Console
 from tty_helpers import broken_names, piped_cli, too_wide, tty_cli
 
-from reports.term import Col, Tally, plural, print_table, say
+from reports.cli.term import Col, Tally, plural, print_table, say
 
 ROOT = Path(__file__).resolve().parents[1]
 MODES = ["pipe", "tty80"]
@@ -106,7 +106,7 @@ def test_plural() -> None:
 def test_tally_counts_against_the_profile() -> None:
     """ok: ended as expected (ok, or the divergence the shipped profile measured); failed:
     ended otherwise; skipped: the loop cannot do it; the three add up to the total."""
-    from reports.gate import load_profile
+    from reports.verdict.gate import load_profile
 
     profile = load_profile(None)
     t = Tally(profile)
@@ -129,7 +129,7 @@ def test_tally_counts_against_the_profile() -> None:
 
 
 def _expected_divergence(profile) -> tuple[str, str]:
-    from scenarios.library import list_scenarios
+    from scenarios.format.library import list_scenarios
     from scenarios.loops import all_labels
 
     for s in list_scenarios():
@@ -144,7 +144,7 @@ def _list_names() -> set[str]:
     import denoc
     from backends import backend_status
     from scenarios.controllers import list_controllers
-    from scenarios.library import list_scenarios
+    from scenarios.format.library import list_scenarios
     from scenarios.loops import LOOPS, all_labels
 
     names = set(denoc.builtin_robots()) | set(all_labels()) | set(LOOPS)

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from cli_helpers import installed_cli
 
-from reports.cli import main
+from reports.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 from test_paper import run_cached
 
-from reports.summary import deviations
+from reports.verdict.summary import deviations
 from scenarios import load_scenario, run_scenario
 
 RP = ["rp-stiffness", "rp-impedance", "rp-admittance", "rp-hybrid"]
@@ -49,7 +49,7 @@ def compiled(name: str):
 # (the 1e-5 kg m^2 link divides it) moves the adaptive step sequence, so the runs part at the
 # level of the local error control.  Measured (0.3 s and 0.5 s runs): 1.3e-9 rad, 5e-10 m,
 # 1.0e-6 N, event times 3e-13 s, states 6e-9 N s; the level Pinocchio reaches on the Python
-# path (~1e-9 rad, ~1e-6 N; reports/tolerance_profile.toml).
+# path (~1e-9 rad, ~1e-6 N; reports/verdict/tolerance_profile.toml).
 # Bounds: 30 to 100x over the measured values, far below a modelling error (1e-4 m or more).
 TOL = {
     "rp": {"q": 1e-13, "ee": 1e-13, "f": 5e-8, "t": 5e-12, "z": 1e-11},
@@ -120,7 +120,7 @@ def test_the_label_names_the_denoc_engine_in_the_compiled_loop():
 def test_cli_run_writes_the_csv(tmp_path):
     import pandas as pd
 
-    from reports.cli import main
+    from reports.cli.main import main
 
     out = tmp_path / "out"
     assert main(["run", "rp-stiffness", "--backend", "denoc-compiled", "--out", str(out)]) == 0

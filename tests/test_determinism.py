@@ -16,7 +16,7 @@ from pathlib import Path
 
 from cli_helpers import ROOT, cli
 
-from reports.paths import slugify
+from reports.runs.paths import slugify
 from scenarios.loops import available_labels
 
 

@@ -20,7 +20,7 @@ from conftest import random_state, rel
 import denoc
 from backends.urdf_writer import URDF_GRAVITY, to_urdf
 from denoc.generate import random_robot
-from reports.cli import main
+from reports.cli.main import main
 
 ROBOT_DIR = Path(denoc.__file__).parent / "robots"
 

@@ -28,8 +28,8 @@ from backends.mujoco_backend import MujocoPlant
 from backends.tolerances import compare, sample_states
 from backends.visuals import robot_scene
 from denoc.generate import random_robot
-from reports.cli import main
-from reports.commands.export_cmd import export_text
+from reports.cli.commands.export_cmd import export_text
+from reports.cli.main import main
 
 HERE = Path(__file__).parent
 QUANTITIES = ("mass_matrix", "bias_forces", "gravity_torques", "jacobian", "ee_pose")

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 from cli_helpers import cli, shared_matrix
 
-from reports.gate import ToleranceError, evaluate, failures, load_profile, parse_profile
+from reports.verdict.gate import ToleranceError, evaluate, failures, load_profile, parse_profile
 
 
 @pytest.fixture(scope="module")

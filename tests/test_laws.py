@@ -14,7 +14,7 @@ import pytest
 import tomli_w
 
 import scenarios.controllers as controllers
-from reports.summary import deviations
+from reports.verdict.summary import deviations
 from scenarios import load_scenario, run_scenario, scenario_path
 
 SPRING_DAMPER = '''

@@ -84,7 +84,7 @@ def test_a_new_loop_is_one_more_spec(monkeypatch):
     ],
 )
 def test_every_command_resolves_the_same_way(args, needle, tmp_path, monkeypatch, capsys):
-    from reports.cli import main
+    from reports.cli.main import main
 
     monkeypatch.chdir(tmp_path)
     assert main(args) == 2

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 from cli_helpers import ROOT, SHARED, cli, shared_matrix
 
-from reports.executors import LocalExecutor, RunTask, base_record, execute_task
+from reports.runs.executors import LocalExecutor, RunTask, base_record, execute_task
 
 #: summary.csv's leading columns, in this order (issue 5's contract; issue 10 adds engine and
 #: loop right after backend)
@@ -132,7 +132,7 @@ def test_rerun_forces_runs(small, tmp_path):
 def test_a_stale_record_is_run_again(small, tmp_path):
     """A record whose CSV went missing (an interrupted write) or whose scenario file changed
     does not count as finished."""
-    from reports.matrix import plan_matrix, select_scenarios
+    from reports.runs.matrix import plan_matrix, select_scenarios
 
     out = copy_of(small[0], tmp_path)
     scen = select_scenarios(["rp-stiffness"])
@@ -229,7 +229,7 @@ def test_a_run_past_its_hard_limit_is_killed_and_recorded():
 def test_a_crash_in_the_matrix_is_recorded_in_the_output(tmp_path):
     """End to end through run_matrix: a crashing backend's run gets a record with its reason,
     the real run beside it a CSV and an ok record."""
-    from reports.matrix import Plan, load_records, run_matrix, write_summary
+    from reports.runs.matrix import Plan, load_records, run_matrix, write_summary
 
     real = RunTask(
         scenario="rp-stiffness", source="rp-stiffness", backend="real", slug="rp-stiffness",
@@ -285,7 +285,7 @@ def test_an_empty_directory_is_bad_input(tmp_path):
 
 
 def test_slugs_are_safe_and_distinct():
-    from reports.paths import slugify
+    from reports.runs.paths import slugify
 
     names = ["rp-stiffness", "../../etc/passwd", "<script>alert(1)</script>", "a/b", "a_b", ".x"]
     names += ["figures", "summary.csv"]  # DIR's own entries

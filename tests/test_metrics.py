@@ -24,8 +24,8 @@ from robot_helpers import SLIDER_MASS, slider_toml
 from scipy.optimize import brentq
 
 from scenarios import run_scenario
+from scenarios.format.overrides import load_with_overrides
 from scenarios.metrics import SETTLE_BAND, force_metrics, trajectory_metrics
-from scenarios.overrides import load_with_overrides
 
 M, K, KP, E = SLIDER_MASS, 1.0e4, 1.0e3, 0.01  # kg, N/m, N/m, m
 ZETA = 0.2

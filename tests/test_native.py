@@ -223,8 +223,8 @@ def test_a_diverging_native_run_says_so_and_when(label):
 
 # ------------------------------------------------------------------ the gate sees regressions
 def _gate_failures(label: str, rp_reference) -> list[str]:
-    from reports.gate import load_profile
-    from reports.summary import deviations
+    from reports.verdict.gate import load_profile
+    from reports.verdict.summary import deviations
 
     r = run_scenario(load_scenario("rp-stiffness"), label)
     if r.status != "ok":
@@ -290,7 +290,7 @@ def test_a_torque_on_the_wrong_joint_fails_the_gate(monkeypatch, label, rp_refer
 def test_a_measured_status_passes_only_when_it_recurs():
     import pandas as pd
 
-    from reports.gate import ToleranceError, evaluate, load_profile, parse_profile
+    from reports.verdict.gate import ToleranceError, evaluate, load_profile, parse_profile
 
     prof = load_profile()
     assert prof.expected_status("kuka-hybrid", "mujoco-native") == "diverged"
@@ -312,7 +312,7 @@ def test_native_labels_run_through_the_cli_into_summary_and_report(tmp_path):
     import pandas as pd
     from cli_helpers import cli
 
-    from reports.summary import SUMMARY_COLUMNS
+    from reports.verdict.summary import SUMMARY_COLUMNS
 
     src = (Path(__file__).parents[1] / "scenarios/library/rp-stiffness.toml").read_text()
     scen = tmp_path / "rp-short.toml"
@@ -354,7 +354,7 @@ def test_a_sampled_scenario_has_an_exact_rate_reference(label):
     # rp-stiffness with the law sampled at 500 Hz (every 20 engine steps), bench contact: the
     # native run is compared with the shared loop sampled at the same rate, which leaves only
     # the engine's own stepping; against the continuous run the 500 Hz hold itself shows
-    from reports.summary import deviations
+    from reports.verdict.summary import deviations
 
     sampled = {"control": {"rate_hz": 500.0}}
     ref = run_scenario(load_scenario("rp-stiffness", sampled), "denoc")

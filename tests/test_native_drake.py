@@ -131,7 +131,7 @@ def test_discrete_plant_runs_and_says_so():
 
 
 def test_the_profile_passes_the_right_drake_run_and_fails_a_halved_spring(monkeypatch):
-    # the gate's drake-native entries (reports/tolerance_profile.toml, 1.5x the measurement)
+    # the gate's drake-native entries (reports/verdict/tolerance_profile.toml, 1.5x the measurement)
     # pass the right run and fail K_E on the plane body too, which Drake puts in series with
     # the sphere's (half the spring: the mistake Bullet's combination invited)
     from test_native import _gate_failures

@@ -1,4 +1,4 @@
-"""`--set KEY=VALUE` (scenarios/overrides.py): every key docs/sweeps.md documents reaches the
+"""`--set KEY=VALUE` (scenarios/format/overrides.py): every key docs/sweeps.md documents reaches the
 parsed Scenario; bad keys, values and shapes are refused naming the key; run and matrix record
 the overrides, and the report shows them."""
 
@@ -11,7 +11,7 @@ import pytest
 from cli_helpers import cli
 
 from scenarios import ScenarioError, load_scenario
-from scenarios.overrides import load_with_overrides, parse_set
+from scenarios.format.overrides import load_with_overrides, parse_set
 
 
 def _gain(name, i=None):

@@ -198,7 +198,7 @@ def test_report_renders_in_a_browser(report_dir, browser):
         "Object.fromEntries(document.querySelectorAll('div.plot[data-fig]')[1]._fullData"
         ".map(t => [t.name, t.line.color]))"
     )
-    from reports.palette import color
+    from reports.pages.palette import color
 
     assert colors == {b: color(b) for b in ("denoc", "pinocchio")}
     assert errors == []
@@ -294,7 +294,7 @@ def test_cpu_table_speed_up_columns_are_per_simulated_second():
     # paper's DeNOC time must compare CPU per simulated second, not whole runs
     import pandas as pd
 
-    from reports.html import cpu_table
+    from reports.pages.report import cpu_table
 
     rows = [
         ("denoc", 0.30),
@@ -374,7 +374,7 @@ def test_replay_kinematics_match_the_recorded_end_effector(ur5_report, report_di
     import numpy as np
     import pandas as pd
 
-    from reports.replay import chain_points
+    from reports.pages.replay import chain_points
     from scenarios import load_scenario
 
     for out, scen in ((ur5_report, "ur5-stiffness"), (report_dir, "rp-stiffness")):
@@ -395,7 +395,7 @@ def test_deviation_plot_draws_exact_agreement_at_the_floor(report_dir):
     (not dropped: a log axis has no 0), every point of it."""
     import pandas as pd
 
-    from reports.plots_run import FLOOR, deviation_figure
+    from reports.pages.plots_run import FLOOR, deviation_figure
 
     ref = pd.read_csv(report_dir / "rp-stiffness" / "denoc.csv")
     other = pd.read_csv(report_dir / "rp-stiffness" / "pinocchio.csv")
@@ -411,7 +411,7 @@ def test_deviation_plot_draws_exact_agreement_at_the_floor(report_dir):
 def test_display_thinning_keeps_every_series_spike():
     import numpy as np
 
-    from reports.plots_run import display_indices
+    from reports.pages.plots_run import display_indices
 
     n = 100_000
     a = np.sin(np.linspace(0, 6, n))

@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 from cli_helpers import ROOT, cli
 
-from reports.cli import main
+from reports.cli.main import main
 from scenarios.loops import LOOPS, LoopSpec
 
 LIB = ROOT / "scenarios" / "library"
@@ -97,7 +97,7 @@ def test_names_cannot_leave_out(tmp_path, cmd):
 
 
 def test_safe_join_refuses_a_path_outside(tmp_path):
-    from reports.paths import PathError, safe_join, slugify
+    from reports.runs.paths import PathError, safe_join, slugify
 
     assert safe_join(tmp_path, "a", "b.csv") == tmp_path / "a" / "b.csv"
     for bad in (("..", "x"), ("/etc", "passwd"), ("a/../../x",)):
@@ -143,7 +143,7 @@ def stand_in_loops(monkeypatch):
 
 
 def test_a_skipped_run_is_neither_a_pass_nor_a_failure(stand_in_loops, tmp_path, capsys):
-    from reports.gate import evaluate, failures, load_profile, skipped
+    from reports.verdict.gate import evaluate, failures, load_profile, skipped
 
     out = tmp_path / "out"
     sc = str(_short(tmp_path, "short-s", duration=0.05))
@@ -179,7 +179,7 @@ def test_a_skipped_run_is_neither_a_pass_nor_a_failure(stand_in_loops, tmp_path,
 def test_traceback_of_an_exception_in_the_run_is_stored(tmp_path, capsys):
     """An exception outside the loop's own handling (here: the scenario fails to load in the
     worker) is an error record carrying the Python traceback."""
-    from reports.executors import RunTask, execute_task
+    from reports.runs.executors import RunTask, execute_task
 
     t = RunTask(scenario="x", source=str(tmp_path / "missing.toml"), backend="denoc", slug="x",
                 wall_limit_s=None, hard_limit_s=60)  # fmt: skip
@@ -189,7 +189,7 @@ def test_traceback_of_an_exception_in_the_run_is_stored(tmp_path, capsys):
 
 # -- records ----------------------------------------------------------------------------------
 def test_record_round_trip_and_validation(tmp_path):
-    from reports.record import SCHEMA, RecordError, RunRecord
+    from reports.runs.record import SCHEMA, RecordError, RunRecord
 
     r = RunRecord(scenario="s", backend="denoc", engine="denoc", loop="shared")
     r.stats = {"cpu_s": math.nan, "steps": 3, "method": "RK45"}

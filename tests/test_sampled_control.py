@@ -157,7 +157,7 @@ def test_compiled_loop_samples_as_the_shared_loop(name, rate):
     shared loop's on library scenarios with contact: the same samples, holds and events."""
     from test_compiled import TOL  # the compiled-vs-shared bounds, measured and written there
 
-    from reports.summary import deviations
+    from reports.verdict.summary import deviations
 
     over = {"control": {"rate_hz": rate}}
     if name.startswith("kuka"):

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reports.cli import main
+from reports.cli.main import main
 from scenarios import (
     ScenarioError,
     list_scenarios,
@@ -226,7 +226,7 @@ def test_engine_error_is_recorded():
 
 
 def test_cli_run_writes_csv_and_summary(tmp_path):
-    from reports.summary import SUMMARY_COLUMNS
+    from reports.verdict.summary import SUMMARY_COLUMNS
 
     sc = _write(tmp_path, "short", lambda s: s.replace("duration = 1.0", "duration = 0.4"))
     out = tmp_path / "out"

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from test_paper import BACKENDS, run_cached
 
-from reports.summary import deviations
+from reports.verdict.summary import deviations
 from scenarios.loops import parse_label
 
 RP = ["rp-stiffness", "rp-impedance", "rp-admittance", "rp-hybrid"]

@@ -12,9 +12,9 @@ import pytest
 from cli_helpers import ROOT, cli
 from test_dask import cluster  # noqa: F401  (the LocalCluster fixture)
 
-from reports.sweep import SweepError, design, variant_id
+from reports.runs.sweep import SweepError, design, variant_id
 from scenarios import load_scenario, run_scenario
-from scenarios.overrides import load_with_overrides
+from scenarios.format.overrides import load_with_overrides
 
 # rp-stiffness with the plane stopping at 0.6 s (x = 0.32 m): a static contact to settle in
 STOP = [
@@ -91,7 +91,7 @@ def test_kf_sweep_reproduces_the_closed_form_steady_force(tmp_path):
 def test_the_fast_path_is_the_full_path(tmp_path):
     """Gains varied in the packed problem give bit for bit the run of the scenario loaded with
     the same --set and run by run_scenario."""
-    from reports.sweep import SweepChunk, _fast_path, run_variant
+    from reports.runs.sweep import SweepChunk, _fast_path, run_variant
 
     params = {"controller.gains.K_p": 325.0, "controller.gains.K_v[1]": 70.0}
     chunk = SweepChunk("rp-impedance", "rp-impedance", "denoc-compiled", "x", None, 100, ())

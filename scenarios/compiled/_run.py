@@ -266,7 +266,7 @@ def warm_up() -> float:
     global _JIT_DONE
     if _JIT_DONE:
         return 0.0
-    from ..schema import load_scenario
+    from scenarios.format.schema import load_scenario
 
     t0 = time.perf_counter()
     prob, y0, *_ = pack_scenario(load_scenario("rp-stiffness", {"duration": 0.005}))

@@ -8,7 +8,7 @@ integrator.  Contact onset and loss are located as events and the integration re
 with the new contact mode, as Simulink's zero-crossing detection does; hybrid control switches
 its selection matrix with the contact mode.
 
-A sampled controller (``[control] rate_hz`` > 0, scenarios/native_table.py) is a sample event
+A sampled controller (``[control] rate_hz`` > 0, scenarios/format/native_table.py) is a sample event
 at each instant k / rate_hz: the integration restarts there (segment by segment, as at a
 breakpoint), the law is evaluated once at the new state, and its torque tau_law + g_hat(q_k)
 and state rates are held over the period (zero-order hold); K_vq qd stays continuous.  A

@@ -22,9 +22,9 @@ import traceback
 #: imported before forking, so that no child pays for them (best effort)
 PRELOAD = (
     "reports.cli",
-    "reports.matrix",
-    "reports.html",
-    "reports.figures",
+    "reports.runs.matrix",
+    "reports.pages.report",
+    "reports.pages.figures",
     "scenarios",
     "backends",
     "pandas",
@@ -45,7 +45,7 @@ def _child(job: dict) -> None:
     sys.argv = ["denoc-bench", *job["argv"]]
     rc = 1
     try:
-        from reports.cli import main
+        from reports.cli.main import main
 
         rc = main(job["argv"])
     except SystemExit as exc:  # argparse's usage errors

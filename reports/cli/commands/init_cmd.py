@@ -1,0 +1,319 @@
+"""denoc-bench init-scenario: write a runnable, commented scenario file for any robot and law.
+
+    denoc-bench init-scenario ROBOT [--ee-link LINK] [--controller LAW] [--axis x|y|z]
+                              [--gap M] [--duration S] [--bandwidth HZ] [--q0 Q...]
+                              [--lock JOINT[=VALUE]]... -o FILE
+
+The file is the ordinary scenario schema (docs/scenarios.md, "init-scenario"); every number in
+it is derived here from the robot's mass matrix at the start pose, by the rules of
+:func:`scenarios.format.starter.plan_scenario` (also written into the file's comments).  Exit 0 when
+written, 2 on bad input (unknown robot or law, bad axis, an output path that cannot be written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from reports.cli.commands._args import add_ee_link
+from reports.cli.term import plural
+from scenarios.format.starter import (
+    AXES,
+    LAWS,
+    MAX_EXPLICIT_STEPS,
+    ZETA,
+    ZETA_JOINT_LIGHT,
+    Plan,
+    StarterError,
+    plan_scenario,
+)
+
+HELP = "write a runnable, commented scenario file for a robot (built-in name, .toml or .urdf)"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("robot", metavar="ROBOT", help="built-in robot name, or a .toml or .urdf file")
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help="scenario file to write")
+    add_ee_link(p)
+    p.add_argument(
+        "--lock",
+        action="append",
+        default=[],
+        metavar="JOINT[=VALUE]",
+        help="URDF only: lock a movable joint off the chain at VALUE (rad or m; default 0); "
+        "repeatable (unnamed ones are locked at 0 anyway)",
+    )
+    p.add_argument(
+        "--controller",
+        default="stiffness",
+        metavar="LAW",
+        help=f"control law: {', '.join(LAWS)} (default: stiffness)",
+    )
+    p.add_argument(
+        "--axis",
+        default="x",
+        metavar="AXIS",
+        help="base axis of the plane normal, x, y or z (default: x); the plane stands on the "
+        "far side of the end-effector from the base along it",
+    )
+    p.add_argument(
+        "--gap",
+        type=float,
+        default=0.02,
+        metavar="M",
+        help="distance from the end-effector to the plane at t = 0 (default: 0.02 m)",
+    )
+    p.add_argument(
+        "--duration", type=float, default=1.0, metavar="S", help="simulated time (default: 1 s)"
+    )
+    p.add_argument(
+        "--bandwidth",
+        type=float,
+        default=5.0,
+        metavar="HZ",
+        help="pose-loop bandwidth omega / 2 pi the gains are scaled to (default: 5 Hz)",
+    )
+    p.add_argument(
+        "--q0",
+        type=float,
+        nargs="+",
+        default=None,
+        metavar="Q",
+        help="start pose, n values (rad or m) (default: zero, or a bent pose when zero is "
+        "near-singular)",
+    )
+
+
+# ------------------------------------------------------------------------------- the file
+def _num(x: float) -> str:
+    """A TOML float (repr of a Python float is valid TOML)."""
+    x = float(x)
+    return "0.0" if x == 0.0 else repr(x)
+
+
+def _vec(v) -> str:
+    return "[" + ", ".join(_num(x) for x in v) + "]"
+
+
+def _q(s: str) -> str:
+    """A TOML basic string."""
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+_LAW_TEXT = {
+    "stiffness": "tau = J^T K_p (x_D - K_F w_s - x) - K_vq qd + g (eq 13-16, 20)",
+    "impedance": "tau = J^T [K_p (x_D - x) + K_v (xd_D - xd)] - K_vq qd + g (eq 21-22)",
+    "admittance": "q_a' = A (w_D - w_s), tau = K_pa J^-1 (x_D + q_a - x) - K_vq qd + g (eq 23-26)",
+    "hybrid": "tau = J^T [(1 - S) f_pos + S f_force] - K_vq qd + g (eq 27)",
+}
+
+_GAIN_RULE = {
+    "K_p": "K_p_i = m_i omega^2",
+    "K_P": "K_P_i = m_i omega^2 (pose rows)",
+    "K_v": "K_v_i = 2 zeta sqrt(m_i K_p_i) = 2 zeta omega m_i",
+    "K_D": "K_D_i = 2 zeta omega m_i",
+    "K_F": "1 / K_p on the normal's row (the robot yields at half its stiffness), 0 elsewhere",
+    "K_vq": "K_vq_j = 2 zeta_q omega mu_j",
+    "K_pa": "K_pa_j = mu_j omega^2 (joint space)",
+    "A": "1 / (5 omega m_n) on the normal's row: the force loop settles at about omega / 5",
+    "S": "the normal's row is force-controlled in contact",
+    "K_Pf": "1 on the normal's row",
+    "K_If": "omega on the normal's row (1/s)",
+    "K_Df": "2 zeta_f sqrt((1 + K_Pf) m_n / k), zeta_f = 0.5: damps the contact ring",
+}
+
+
+def render(plan: Plan, robot_lines: list[str], name: str) -> str:
+    """The scenario file text of ``plan``; ``robot_lines`` is the ``[robot]`` table's body."""
+    w = plan.omega
+    ax = f"{'+' if plan.sign > 0 else '-'}{plan.axis}"
+    t_c = plan.gap / abs(plan.velocity)
+    lines = [
+        f"# Written by `denoc-bench init-scenario` for robot '{plan.robot_name}' "
+        f"({plural(plan.dof, 'joint')}), law {plan.law}.",
+        "# Run it with `denoc-bench run THIS_FILE`; edit freely (docs/scenarios.md).",
+        "#",
+        "# How the numbers were chosen (all at the start pose q0, omega = 2 pi x "
+        f"{w / (2 * math.pi):g} Hz = {w:.4g} rad/s, zeta = {ZETA:g}):",
+        "#   m_i  = 1 / (J M^-1 J^T)_ii, the inertia the end-effector shows along task row i "
+        "(kg, kg m^2):",
+        "#          "
+        + ", ".join(f"{r} {m:.4g}" for r, m in zip(plan.rows, plan.m_task, strict=True)),
+        "#   mu_j = 1 / (M^-1)_jj, the inertia at joint j: "
+        + ", ".join(f"{u:.3g}" for u in plan.mu_joint),
+        f"#   m_n  = {plan.m_normal:.4g} kg along the plane normal {ax}",
+        "#   gains:",
+        *(f"#     {g}: {_GAIN_RULE[g]}" for g in plan.gains),
+        f"#   zeta_q = {ZETA * (ZETA_JOINT_LIGHT if plan.law in ('impedance', 'hybrid') else 1):g}"
+        " (1 where K_vq is the law's only damping, 0.1 where the law damps the task itself)",
+        "#   plane: stiffness k = m_n (10 omega)^2; it starts "
+        f"{plan.gap:g} m ahead of the end-effector and moves at 3 gap / duration,",
+        f"#          so contact comes at about t = {t_c:.4g} s and the planned push is "
+        f"{2 * plan.gap:g} m",
+    ]
+    if np.any(plan.w_D):
+        lines.append(
+            "#   desired force: half of (k_r in series with k) x push = "
+            f"0.5 x {plan.f_plan:.4g} N, k_r = m_n omega^2 = {plan.m_normal * w**2:.4g} N/m"
+        )
+    lines += [
+        f"#   integrator: {plan.method}: the linearized loop in contact has its fastest mode at "
+        f"{plan.rho:.3g} 1/s, {plan.rho * plan.duration / 3.3:.0f} explicit steps",
+        f"#          (RK45 up to {MAX_EXPLICIT_STEPS}, else Radau, the implicit method for "
+        "stiff robots)",
+        f"# Start pose: {plan.pose_why}.",
+        f"# Task rows: {plan.rows_why}.",
+    ]
+    for note in plan.notes:
+        lines.append(f"# Robot note: {note}")
+    lines += [
+        "",
+        f"name = {_q(name)}",
+        f"description = {_q(f'{plan.robot_name}, {plan.law} control against a plane along {ax}')}",
+        f"duration = {_num(plan.duration)}                 # s",
+        "",
+        "[robot]",
+        *robot_lines,
+        "",
+        "[initial]",
+        f"q = {_vec(plan.q0)}   # rad or m; end-effector at {np.round(plan.ee0, 4).tolist()} m",
+        "",
+        "[task]",
+        f"rows = [{', '.join(_q(r) for r in plan.rows)}]",
+        "",
+        "[desired]",
+        'pose = "start"',
+    ]
+    if np.any(plan.w_D):
+        lines.append(f"wrench = {_vec(plan.w_D)}   # N m, N the end-effector exerts on the plane")
+    normal = [0.0, 0.0, 0.0]
+    normal[AXES.index(plan.axis)] = plan.sign
+    lines += [
+        "",
+        "[plane]",
+        f"normal = {_vec(normal)}   # base frame, from the robot into the plane",
+        f"position = {_num(plan.position)}   # m along the normal: {plan.gap:g} m ahead",
+        f"stiffness = {_num(plan.stiffness)}   # N/m",
+        "[plane.motion]",
+        'type = "constant_velocity"',
+        f"velocity = {_num(plan.velocity)}   # m/s, towards the end-effector",
+        "",
+        "[controller]",
+        f"law = {_q(plan.law)}   # {_LAW_TEXT[plan.law]}",
+        "[controller.gains]",
+    ]
+    for g, v in plan.gains.items():
+        lines.append(f"{g} = {_vec(v)}")
+    lines += [
+        "",
+        "[integrator]",
+        f"method = {_q(plan.method)}",
+        "rtol = 1.0e-8",
+        f"atol = {_num(plan.atol)}",
+        "",
+        "[output]",
+        f"dt = {_num(plan.dt)}   # s",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _locks(items: list[str]) -> dict[str, float]:
+    from reports.errors import UserError
+
+    out: dict[str, float] = {}
+    for item in items:
+        name, _, value = item.partition("=")
+        try:
+            out[name.strip()] = float(value) if value.strip() else 0.0
+        except ValueError:
+            raise UserError(f"--lock {item}: the value must be a number (rad or m)") from None
+        if not name.strip() or not math.isfinite(out[name.strip()]):
+            raise UserError(f"--lock {item}: expected JOINT or JOINT=VALUE")
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from rich.console import Console
+
+    import denoc
+    from denoc.errors import RobotFileError
+    from reports.errors import UserError
+    from reports.io import write_text_atomic
+    from scenarios import load_scenario
+
+    # bad choices first, before a robot is loaded
+    if args.controller not in LAWS:
+        raise UserError(
+            f"--controller: unknown law '{args.controller}'; init-scenario writes gains for "
+            f"{', '.join(LAWS)}"
+        )
+    if args.axis not in AXES:
+        raise UserError(f"--axis: must be x, y or z, got '{args.axis}'")
+    locked = _locks(args.lock)
+    ref = args.robot
+    is_builtin = Path(ref).suffix == "" and ref in denoc.builtin_robots()
+    try:
+        robot = denoc.load_robot(ref, args.ee_link, locked_joints=locked or None)
+    except RobotFileError as exc:
+        if exc.field == "ee_link" and exc.leaves is not None and args.ee_link is None:
+            raise UserError(
+                f"{exc.source}: the tree has several leaf links {exc.leaves}; choose the "
+                "end-effector with --ee-link LINK"
+            ) from None
+        raise
+    if locked and Path(ref).suffix.lower() != ".urdf":
+        raise UserError("--lock: only URDF robots have joints to lock")
+    try:
+        plan = plan_scenario(
+            robot,
+            ref,
+            args.controller,
+            axis=args.axis,
+            gap=args.gap,
+            duration=args.duration,
+            bandwidth_hz=args.bandwidth,
+            q0=args.q0,
+        )
+    except StarterError as exc:
+        raise UserError(str(exc)) from None
+    out = Path(args.output)
+    if out.suffix.lower() != ".toml":
+        raise UserError(f"-o: a scenario file ends in .toml, got '{out}'")
+    if is_builtin:
+        robot_lines = [f"name = {_q(ref)}   # built-in robot"]
+    else:
+        target = Path(ref).resolve()
+        rel = os.path.relpath(target, out.resolve().parent)
+        robot_lines = [f"file = {_q(Path(rel).as_posix())}   # relative to this file"]
+    if args.ee_link is not None:
+        robot_lines.append(f"ee_link = {_q(args.ee_link)}")
+    if locked:
+        body = ", ".join(f"{_q(k)} = {_num(v)}" for k, v in locked.items())
+        robot_lines.append(f"locked_joints = {{ {body} }}   # rad or m")
+    text = render(plan, robot_lines, out.stem)
+    try:
+        write_text_atomic(out, text)
+    except OSError as exc:
+        raise UserError(f"-o: cannot write '{out}': {exc.strerror or exc}") from None
+    load_scenario(out)  # the file is the ordinary schema: it must load
+    con = Console(highlight=False, soft_wrap=True)
+    con.print(
+        f"wrote {out} (robot '{plan.robot_name}', {plural(plan.dof, 'joint')}, {plan.law}, "
+        f"{plan.duration:g} s, {plan.method})",
+        markup=False,
+    )
+    con.print(f"start pose q0 = {np.round(plan.q0, 4).tolist()}: {plan.pose_why}", markup=False)
+    con.print(f"end-effector at start: {np.round(plan.ee0, 4).tolist()} m", markup=False)
+    ax = f"{'+' if plan.sign > 0 else '-'}{plan.axis}"
+    con.print(
+        f"plane: normal {ax} at {plan.position:g} m, {plan.velocity:g} m/s, "
+        f"{plan.stiffness:g} N/m; contact expected near t = {plan.gap / abs(plan.velocity):.3g} s",
+        markup=False,
+    )
+    con.print(f"next: denoc-bench run {out}", markup=False)
+    return 0

@@ -1,0 +1,156 @@
+"""The speed-accuracy study's section of the sweep/study page (DIR/accuracy.csv): per scenario
+and error measure a log-log chart of error against CPU seconds per simulated second, one curve
+per backend and method (along the knob), each backend's Pareto front shaded, failed or diverged
+points as crosses (at their error, or on the top edge when they left no sample to judge), the
+reference's self-convergence as a dotted floor; and the table of the cheapest run reaching each
+error level.  SVG plots only; every name escaped."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from reports.pages.palette import color as backend_color
+from reports.pages.report import esc, fmt
+from reports.words import plural
+
+
+def _div(fig) -> str:
+    return fig.to_html(full_html=False, include_plotlyjs=False, config={"responsive": True})
+
+
+def _num(s):
+    import pandas as pd
+
+    if s.dtype == bool:
+        return s.astype(float)
+    if s.dtype == object:
+        low = s.astype(str).str.lower()
+        if set(low.unique()) <= {"true", "false"}:
+            return (low == "true").astype(float)
+    return pd.to_numeric(s, errors="coerce")
+
+
+def _study_figure(sub, measure: str, unit: str, floor: float | None):
+    import plotly.graph_objects as go
+
+    from reports.runs.accuracy import pareto
+
+    fig = go.Figure()
+    finite = _num(sub[measure]).to_numpy()
+    finite = finite[np.isfinite(finite) & (finite > 0)]
+    top = float(finite.max()) * 10 if len(finite) else 1.0
+    costs = _num(sub["cpu_per_sim_s"]).to_numpy()
+    costs = costs[np.isfinite(costs) & (costs > 0)]
+    left = float(costs.min()) / 2 if len(costs) else 1.0
+    curves = list(dict.fromkeys(zip(sub["backend"], sub["method"], strict=True)))
+    backends = list(dict.fromkeys(sub["backend"]))
+    dashes = ["solid", "dot", "dash", "dashdot", "longdash", "longdashdot"]
+    for ci, (b, m) in enumerate(curves):
+        c = sub[(sub["backend"] == b) & (sub["method"] == m)].sort_values("value", ascending=False)
+        ok = c["status"] == "ok"
+        color = backend_color(b)
+        hover = [f"{k} {v:g}" for k, v in zip(c["knob"], c["value"], strict=True)]
+        okc = c[ok]
+        fig.add_trace(
+            go.Scatter(x=okc["cpu_per_sim_s"], y=okc[measure], mode="lines+markers",
+                       name=f"{b} {m}", line={"color": color, "dash": dashes[ci % 6]},
+                       text=[h for h, o in zip(hover, ok, strict=True) if o],
+                       hovertemplate="%{text}<br>cpu/sim %{x:.3g}<br>error %{y:.3g}"
+                       "<extra>" + esc(f"{b} {m}") + "</extra>"),
+        )  # fmt: skip
+        bad = c[~ok]
+        if len(bad):
+            # a run that left nothing to judge (refused, no sample) sits on the top edge, and
+            # one that cost nothing measurable on the left edge: shown, not dropped
+            y = _num(bad[measure]).to_numpy()
+            y = np.where(np.isfinite(y) & (y > 0), y, top)
+            x = _num(bad["cpu_per_sim_s"]).to_numpy()
+            x = np.where(np.isfinite(x) & (x > 0), x, left)
+            fig.add_trace(
+                go.Scatter(x=x, y=y,
+                           mode="markers", name=f"{b} {m}: not ok",
+                           marker={"symbol": "x", "size": 11, "color": color,
+                                   "line": {"color": "#d62728", "width": 2}},
+                           text=[f"{s}: {r}" for s, r in zip(bad["status"], bad["reason"],
+                                                              strict=True)],
+                           hovertemplate="%{text}<extra></extra>"),
+            )  # fmt: skip
+    for b in backends:
+        sb = sub[(sub["backend"] == b) & (sub["status"] == "ok")]
+        mask = pareto(sb["cpu_per_sim_s"].to_numpy(), _num(sb[measure]).to_numpy())
+        front = sb[mask].sort_values("cpu_per_sim_s")
+        if len(front):
+            fig.add_trace(
+                go.Scatter(x=front["cpu_per_sim_s"], y=front[measure], mode="lines",
+                           name=f"{b} Pareto front", line={"color": backend_color(b), "width": 6},
+                           opacity=0.25, hoverinfo="skip"),
+            )  # fmt: skip
+    if floor is not None and math.isfinite(floor) and floor > 0:
+        xs = _num(sub["cpu_per_sim_s"]).to_numpy()
+        xs = xs[np.isfinite(xs) & (xs > 0)]
+        if len(xs):
+            fig.add_trace(
+                go.Scatter(x=[xs.min(), xs.max()], y=[floor, floor], mode="lines",
+                           name="reference self-convergence",
+                           line={"dash": "dot", "color": "#555"}, hoverinfo="name"),
+            )  # fmt: skip
+    fig.update_xaxes(type="log", title_text="CPU s per simulated s")
+    fig.update_yaxes(type="log", title_text=f"{measure} ({unit})")
+    fig.update_layout(height=480, margin={"t": 30}, hovermode="closest")
+    return fig
+
+
+def study_section(out: Path) -> str:
+    """The speed-accuracy study's section (DIR/accuracy.csv, DIR/accuracy.json)."""
+    import pandas as pd
+
+    from reports.runs.accuracy import ERRORS, LEVELS, UNITS, cheapest
+
+    df = pd.read_csv(Path(out) / "accuracy.csv")
+    try:
+        study = json.loads((Path(out) / "accuracy.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        study = {}
+    refs = study.get("reference", {})
+    n_bad = int((df["status"] != "ok").sum())
+    parts = [
+        "<h2>Speed-accuracy study</h2>",
+        f'<p class="note">{plural(len(df), "run")}, {n_bad} not ok (crosses). Error against the '
+        "reference (compiled loop, DOP853, rtol 1e-12); cost in CPU seconds per simulated "
+        "second; atol = rtol / 100. Shaded: each backend's Pareto front. Dotted: the "
+        "reference's self-convergence (rtol 1e-12 against 1e-13): errors near or below it "
+        "are not resolved.</p>",
+    ]
+    for s in dict.fromkeys(df["scenario"]):
+        sub = df[df["scenario"] == s]
+        ref = refs.get(s, {})
+        conv = ", ".join(
+            f"{esc(k)} {fmt(ref.get('self_' + k), 2)} {UNITS[k]}" for k in ERRORS
+        )  # fmt: skip
+        parts.append(f"<h3>{esc(s)}</h3><p class='note'>Reference self-convergence: {conv}.</p>")
+        head = "".join(f"<th>{esc(m)} ({UNITS[m]})</th>" for m in ERRORS)
+        body = ""
+        for lev in LEVELS:
+            cells = ""
+            for m in ERRORS:
+                best = cheapest(sub, m, lev)
+                cells += (
+                    '<td class="na">none</td>'
+                    if best is None
+                    else f"<td>{esc(best['backend'])} {esc(best['method'])} "
+                    f"{esc(best['knob'])} {best['value']:g}: {fmt(best['cpu_per_sim_s'], 3)}"
+                    " CPU s/s</td>"
+                )
+            body += f"<tr><td>&le; {lev:g}</td>{cells}</tr>"
+        parts.append(
+            "<p class='note'>Cheapest ok run reaching each error level:</p>"
+            f"<table><tr><th>level</th>{head}</tr>{body}</table>"
+        )
+        for m in ERRORS:
+            parts.append(f"<h4>{esc(s)}: {esc(m)} ({UNITS[m]})</h4>")
+            parts.append(_div(_study_figure(sub, m, UNITS[m], ref.get("self_" + m))))
+    return "".join(parts)

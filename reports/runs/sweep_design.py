@@ -1,0 +1,163 @@
+"""The design of a sweep: ``--grid``, ``--range`` and ``--random`` into variants, and each
+variant's stable id (docs/sweeps.md)."""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from collections.abc import Iterable
+
+import numpy as np
+
+
+class SweepError(ValueError):
+    """Bad sweep input (a malformed --grid, an empty design): exit code 2."""
+
+
+# ------------------------------------------------------------------------------------ design
+def _split_values(text: str) -> list[str]:
+    """Split ``V1,V2,...`` at the commas outside brackets, braces and quotes."""
+    parts, depth, quote, cur = [], 0, "", []
+    for ch in text:
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "\"'":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            parts.append("".join(cur).strip())
+            cur = []
+            continue
+        cur.append(ch)
+    parts.append("".join(cur).strip())
+    return parts
+
+
+def _key_of(flag: str, text: str) -> tuple[str, str]:
+    key, eq, rest = text.partition("=")
+    if not eq or not key.strip() or not rest.strip():
+        raise SweepError(f"{flag} {text!r}: must be KEY=...")
+    from scenarios.format.overrides import parse_key
+
+    parse_key(key.strip(), flag)
+    return key.strip(), rest.strip()
+
+
+def _number(flag: str, key: str, s: str) -> float:
+    try:
+        v = float(s)
+    except ValueError:
+        raise SweepError(f"{flag} {key}: {s!r} is not a number") from None
+    if not math.isfinite(v):
+        raise SweepError(f"{flag} {key}: {s!r} is not finite")
+    return v
+
+
+def parse_grid(text: str) -> tuple[str, list]:
+    """``KEY=V1,V2,...`` -> (KEY, values), each a TOML value."""
+    from scenarios.format.overrides import parse_value
+
+    key, rest = _key_of("--grid", text)
+    vals = [parse_value(key, v, "--grid") for v in _split_values(rest)]
+    if len(vals) != len({json.dumps(v) for v in vals}):
+        raise SweepError(f"--grid {key}: a value is repeated")
+    return key, vals
+
+
+def parse_range(text: str) -> tuple[str, list]:
+    """``KEY=LO:HI:N[:log]`` -> (KEY, N values from LO to HI, evenly or log-spaced)."""
+    key, rest = _key_of("--range", text)
+    p = rest.split(":")
+    log = len(p) == 4 and p[3] == "log"
+    if len(p) not in (3, 4) or (len(p) == 4 and not log):
+        raise SweepError(f"--range {key}={rest}: must be LO:HI:N or LO:HI:N:log")
+    lo, hi = _number("--range", key, p[0]), _number("--range", key, p[1])
+    try:
+        n = int(p[2])
+    except ValueError:
+        raise SweepError(f"--range {key}: N {p[2]!r} is not a whole number") from None
+    if n < 1 or (n == 1 and lo != hi):
+        raise SweepError(f"--range {key}: N must be at least 2 (1 when LO = HI), got {n}")
+    if log and (lo <= 0 or hi <= 0):
+        raise SweepError(f"--range {key}: a log range needs LO, HI > 0")
+    vals = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
+    return key, [float(v) for v in vals]
+
+
+def parse_random(text: str) -> tuple[str, float, float, bool]:
+    """``KEY=LO:HI[:log]`` -> (KEY, LO, HI, log)."""
+    key, rest = _key_of("--random", text)
+    p = rest.split(":")
+    log = len(p) == 3 and p[2] == "log"
+    if len(p) not in (2, 3) or (len(p) == 3 and not log):
+        raise SweepError(f"--random {key}={rest}: must be LO:HI or LO:HI:log")
+    lo, hi = _number("--random", key, p[0]), _number("--random", key, p[1])
+    if not lo < hi:
+        raise SweepError(f"--random {key}: LO must be below HI")
+    if log and lo <= 0:
+        raise SweepError(f"--random {key}: a log range needs LO > 0")
+    return key, lo, hi, log
+
+
+def random_points(
+    specs: list[tuple[str, float, float, bool]], samples: int, seed: int, design: str = "lhs"
+) -> list[dict]:
+    """``samples`` points of a scipy.stats.qmc design (Latin hypercube or scrambled Sobol,
+    seeded) over the ``specs`` ranges (log ranges sampled uniformly in log)."""
+    from scipy.stats import qmc
+
+    d = len(specs)
+    if design == "sobol":
+        u = qmc.Sobol(d, scramble=True, seed=seed).random(samples)
+    else:
+        u = qmc.LatinHypercube(d, seed=seed).random(samples)
+    pts = []
+    for row in u:
+        p = {}
+        for (key, lo, hi, log), x in zip(specs, row, strict=True):
+            p[key] = float(math.exp(math.log(lo) + x * (math.log(hi) - math.log(lo))) if log
+                           else lo + x * (hi - lo))  # fmt: skip
+        pts.append(p)
+    return pts
+
+
+def design(
+    grids: Iterable[str] = (),
+    ranges: Iterable[str] = (),
+    randoms: Iterable[str] = (),
+    samples: int | None = None,
+    seed: int = 0,
+    method: str = "lhs",
+) -> tuple[list[str], list[dict]]:
+    """(swept keys, variants): the Cartesian product of the grids and ranges (in the order
+    given, the last varying fastest), times the random design's points when there is one."""
+    axes = [parse_grid(g) for g in grids] + [parse_range(r) for r in ranges]
+    rnd = [parse_random(r) for r in randoms]
+    keys = [k for k, _ in axes] + [k for k, *_ in rnd]
+    dup = sorted({k for k in keys if keys.count(k) > 1})
+    if dup:
+        raise SweepError(f"{dup[0]} is swept twice")
+    if not keys:
+        raise SweepError("nothing to sweep: give --grid, --range or --random")
+    if rnd and not samples:
+        raise SweepError("--random needs --samples N")
+    if samples and not rnd:
+        raise SweepError("--samples is for --random")
+    rpts = random_points(rnd, samples, seed, method) if rnd else [{}]
+    variants = []
+    for combo in itertools.product(*[v for _, v in axes]):
+        base = dict(zip([k for k, _ in axes], combo, strict=True))
+        for r in rpts:
+            variants.append({**base, **r})
+    return keys, variants
+
+
+def variant_id(params: dict) -> str:
+    """A stable id of a variant from its parameters (order-free): ``v`` + 12 hex digits."""
+    text = json.dumps(sorted((k, v) for k, v in params.items()), default=repr)
+    return "v" + hashlib.sha256(text.encode()).hexdigest()[:12]

@@ -1,0 +1,318 @@
+"""Starter scenarios for any robot: the rules behind ``denoc-bench init-scenario``.
+
+:func:`plan_scenario` derives everything a runnable scenario needs from the robot's mass matrix
+at the start pose (docs/scenarios.md, "init-scenario"): the start pose, the task rows, the plane
+(gap, speed, stiffness), the law's gains and desired force, and the integrator.  The CLI
+(reports/cli/commands/init_cmd.py) writes the result as a commented scenario file.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class StarterError(ValueError):
+    """A bad request (unknown law, bad axis, wrong start pose): the message names the option."""
+
+
+LAWS = ("stiffness", "impedance", "admittance", "hybrid")
+AXES = ("x", "y", "z")
+POSITION_ROWS = ("x", "y", "z")
+ALL_ROWS = ("roll", "pitch", "yaw", "x", "y", "z")
+
+#: damping ratio of the pose loop (1: critically damped, no overshoot that could lift off)
+ZETA = 1.0
+#: joint damping K_vq as a fraction of ZETA where the law has its own task damping
+ZETA_JOINT_LIGHT = 0.1
+#: plane stiffness: the contact along the normal rings at this multiple of the bandwidth
+CONTACT_RATIO = 10.0
+#: damping ratio of the hybrid law's force loop against the plane (through K_Df)
+ZETA_FORCE = 0.5
+#: admittance: the force loop's rate is about omega / ADMITTANCE_SLOWDOWN
+ADMITTANCE_SLOWDOWN = 5.0
+#: desired force = this fraction of (robot stiffness in series with the plane) x planned push
+FORCE_FRACTION = 0.5
+#: the zero pose is kept when 1/cond of the task Jacobian is at least this
+WELL_CONDITIONED = 0.05
+#: candidate start poses when zero is near-singular: a * (+1, -1, +1, ...) and its negative
+#: (rad, or m for a prismatic joint), tried in this order; the best-conditioned one wins
+CANDIDATE_ANGLES = (0.5, 1.0, 0.25)
+#: explicit steps (RK45's stability bound, |lambda| dt <= 3.3) above which Radau is chosen
+MAX_EXPLICIT_STEPS = 20000
+
+
+@dataclass
+class Plan:
+    """Everything a generated scenario holds, with the reasons, in SI units.
+
+    Shapes: q0 (n,); gains map a name to (m,) task diagonals or (n,) joint diagonals;
+    w_D (m,) N m, N; ee0 (3,) m.
+    """
+
+    robot: str
+    robot_name: str
+    dof: int
+    law: str
+    duration: float
+    q0: np.ndarray
+    pose_why: str
+    ee0: np.ndarray
+    axis: str
+    sign: float
+    gap: float
+    rows: list[str]
+    rows_why: str
+    omega: float
+    m_task: np.ndarray
+    mu_joint: np.ndarray
+    m_normal: float
+    stiffness: float
+    position: float
+    velocity: float
+    gains: dict[str, np.ndarray]
+    w_D: np.ndarray
+    f_plan: float
+    method: str
+    rho: float
+    atol: float
+    dt: float
+    notes: list[str] = field(default_factory=list)
+
+
+def _analytic(robot, q: np.ndarray, rows: list[str]) -> tuple[np.ndarray, bool]:
+    """(task Jacobian (m, n) of ``rows`` at q, RPY singular?), as the controllers use it."""
+    from scenarios.task import TaskSpace
+
+    task = TaskSpace(rows)
+    _, full = task.pose(robot.ee_pose(q))
+    return task.jacobian(robot.jacobian(q), full[:3])
+
+
+def _score(robot, q: np.ndarray, rows: list[str]) -> float:
+    """1 / cond of the task Jacobian at q (0 at a singularity, an RPY one included)."""
+    from scenarios.task import TaskSpace
+
+    _, full = TaskSpace(rows).pose(robot.ee_pose(q))
+    if TaskSpace(rows).angular and abs(math.cos(full[4])) < 0.1:
+        return 0.0
+    J, _ = _analytic(robot, q, rows)
+    s = np.linalg.svd(J, compute_uv=False)
+    return float(s[-1] / s[0]) if s[0] > 0 else 0.0
+
+
+def _rows_for(robot, q: np.ndarray, axis: str | None) -> tuple[list[str], str]:
+    """Task rows: all six for 6+ dof, x y z for 3-5 dof, else the best-conditioned n position
+    rows (including ``axis`` when given)."""
+    n = robot.dof
+    if n >= 6:
+        return list(ALL_ROWS), "all six rows: the robot has 6 or more joints"
+    if n >= 3:
+        return list(POSITION_ROWS), f"x, y, z: position only, the robot has {n} joints"
+    combos = [list(c) for c in itertools.combinations(POSITION_ROWS, n)]
+    if axis is not None:
+        combos = [c for c in combos if axis in c]
+    best = max(combos, key=lambda c: _score(robot, q, c))
+    return best, f"the best-conditioned {n} position rows of the {n}-joint robot"
+
+
+def _start_pose(robot, q0_arg) -> tuple[np.ndarray, str]:
+    """The start pose and why it was chosen (see the module's rules)."""
+    n = robot.dof
+    if q0_arg is not None:
+        if len(q0_arg) != n:
+            raise StarterError(f"--q0: the robot has {n} joints, got {len(q0_arg)} values")
+        q = np.array(q0_arg, dtype=float)
+        if not np.all(np.isfinite(q)):
+            raise StarterError(f"--q0: values must be finite, got {q0_arg}")
+        return q, "given with --q0"
+    zero = np.zeros(n)
+    rows, _ = _rows_for(robot, zero, None)
+    s0 = _score(robot, zero, rows)
+    if s0 >= WELL_CONDITIONED:
+        return zero, (
+            "the zero pose (the loader exposes no joint limits, so no limit midpoint); "
+            f"1/cond of the task Jacobian {s0:.3f}"
+        )
+    alt = np.array([1.0 if i % 2 == 0 else -1.0 for i in range(n)])
+    best, best_s, best_txt = zero, s0, ""
+    for a in CANDIDATE_ANGLES:
+        for sgn in (1.0, -1.0):
+            q = sgn * a * alt
+            s = _score(robot, q, _rows_for(robot, q, None)[0])
+            if s > best_s + 1e-12:
+                best, best_s = q, s
+                best_txt = f"{sgn * a:+g} x (+1, -1, +1, ...) rad or m"
+    if best is zero:
+        return zero, f"the zero pose, near-singular (1/cond {s0:.2g}) and no candidate is better"
+    return best, (
+        f"the zero pose is near-singular (1/cond of the task Jacobian {s0:.2g} < "
+        f"{WELL_CONDITIONED}); the best-conditioned candidate is {best_txt} (1/cond {best_s:.3f}); "
+        "the loader exposes no joint limits: check that this pose lies within them"
+    )
+
+
+def _sig(x: float, digits: int = 4) -> float:
+    """x rounded to ``digits`` significant digits."""
+    return float(f"{x:.{digits}g}")
+
+
+def plan_scenario(
+    robot,
+    robot_ref: str,
+    law: str,
+    *,
+    axis: str = "x",
+    gap: float = 0.02,
+    duration: float = 1.0,
+    bandwidth_hz: float = 5.0,
+    q0=None,
+) -> Plan:
+    """Derive a scenario for ``robot`` (a :class:`denoc.Robot`) under ``law``.
+
+    Rules (omega = 2 pi bandwidth_hz rad/s, zeta = ZETA, all at the start pose q0):
+
+    * task-row inertia m_i = 1 / (J M^-1 J^T)_ii (kg or kg m^2, J the analytic task Jacobian):
+      the inertia the end-effector shows when pushed along row i alone (Lambda_ii for a
+      diagonal Lambda = (J M^-1 J^T)^-1, never more than Lambda_ii);
+      joint inertia mu_j = 1 / (M^-1)_jj likewise;
+    * K_p_i = m_i omega^2, K_v_i = 2 zeta sqrt(m_i K_p_i) = 2 zeta omega m_i;
+      K_vq_j = 2 zeta_q omega mu_j (zeta_q = zeta where the law has no task damping:
+      stiffness, admittance; 0.1 zeta otherwise); K_pa_j = mu_j omega^2;
+    * plane: normal +-axis (away from the base), gap ahead of the end-effector, stiffness
+      k = m_n (CONTACT_RATIO omega)^2 with m_n the inertia along the normal, velocity
+      -3 gap / duration (contact at duration / 3; planned push 2 gap);
+    * desired force (admittance, hybrid): FORCE_FRACTION x (k_r in series with k) x 2 gap,
+      k_r = m_n omega^2 the robot's own stiffness along the normal;
+    * integrator: RK45, or Radau when the fastest mode of the linearized loop in contact,
+      rho (1/s), needs more than MAX_EXPLICIT_STEPS explicit steps (rho T / 3.3).
+    """
+    if law not in LAWS:
+        raise StarterError(
+            f"--controller: unknown law '{law}'; init-scenario writes gains for {', '.join(LAWS)}"
+        )
+    if axis not in AXES:
+        raise StarterError(f"--axis: must be x, y or z, got '{axis}'")
+    for flag, v in (("--gap", gap), ("--duration", duration), ("--bandwidth", bandwidth_hz)):
+        if not (math.isfinite(v) and v > 0):
+            raise StarterError(f"{flag}: must be a positive number, got {v}")
+    n = robot.dof
+    q, pose_why = _start_pose(robot, q0)
+    p0 = robot.ee_pose(q)[:3, 3].copy()
+    rows, rows_why = _rows_for(robot, q, axis)
+    k_ax = POSITION_ROWS.index(axis)
+    Jv = robot.jacobian(q)[3:]
+    if np.linalg.norm(Jv[k_ax]) < 1e-9 * max(1.0, float(np.linalg.norm(Jv))):
+        raise StarterError(
+            f"--axis {axis}: the end-effector cannot move along {axis} at the start pose "
+            f"(end-effector at {np.round(p0, 4).tolist()} m); choose another axis"
+        )
+    sign = 1.0 if p0[k_ax] >= -1e-9 else -1.0
+    normal = np.zeros(3)
+    normal[k_ax] = sign
+
+    omega = 2.0 * math.pi * bandwidth_hz
+    M = robot.mass_matrix(q)
+    Minv = np.linalg.inv(M)
+    J, _ = _analytic(robot, q, rows)
+    m_task = 1.0 / np.diag(J @ Minv @ J.T)
+    mu = 1.0 / np.diag(Minv)
+    i_n = rows.index(axis)
+    Jn = normal @ Jv
+    m_n = float(1.0 / (Jn @ Minv @ Jn))
+    k_env = _sig(m_n * (CONTACT_RATIO * omega) ** 2, 3)
+    k_r = m_n * omega**2
+    push = 2.0 * gap
+    f_plan = push / (1.0 / k_env + 1.0 / k_r)
+    f_D = _sig(FORCE_FRACTION * f_plan, 3)
+    velocity = -_sig(3.0 * gap / duration, 6)
+
+    Kp = np.array([_sig(m * omega**2) for m in m_task])
+    Kv = np.array([_sig(2.0 * ZETA * omega * m) for m in m_task])
+    light = law in ("impedance", "hybrid")
+    zq = ZETA * (ZETA_JOINT_LIGHT if light else 1.0)
+    Kvq = np.array([_sig(2.0 * zq * omega * u) for u in mu])
+    unit = np.zeros(len(rows))
+    unit[i_n] = 1.0
+    w_D = np.zeros(len(rows))
+    gains: dict[str, np.ndarray] = {}
+    if law == "stiffness":
+        gains = {"K_p": Kp, "K_F": unit / Kp[i_n], "K_vq": Kvq}
+    elif law == "impedance":
+        gains = {"K_p": Kp, "K_v": Kv, "K_vq": Kvq}
+    elif law == "admittance":
+        A = unit * _sig(1.0 / (ADMITTANCE_SLOWDOWN * omega * m_n))
+        gains = {"A": A, "K_pa": np.array([_sig(u * omega**2) for u in mu]), "K_vq": Kvq}
+        w_D = unit * sign * f_D
+    else:
+        K_Pf = 1.0
+        K_Df = _sig(2.0 * ZETA_FORCE * math.sqrt((1.0 + K_Pf) * m_n / k_env))
+        gains = {
+            "S": unit.copy(),
+            "K_P": Kp,
+            "K_D": Kv,
+            "K_Pf": unit * K_Pf,
+            "K_If": unit * _sig(omega),
+            "K_Df": unit * K_Df,
+            "K_vq": Kvq,
+        }
+        w_D = unit * sign * f_D
+
+    rho = _fastest_mode(robot, q, J, law, gains, Jn, k_env)
+    steps = rho * duration / 3.3
+    method = "Radau" if steps > MAX_EXPLICIT_STEPS else "RK45"
+    return Plan(
+        robot=robot_ref,
+        robot_name=robot.name,
+        dof=n,
+        law=law,
+        duration=duration,
+        q0=q,
+        pose_why=pose_why,
+        ee0=p0,
+        axis=axis,
+        sign=sign,
+        gap=gap,
+        rows=rows,
+        rows_why=rows_why,
+        omega=omega,
+        m_task=m_task,
+        mu_joint=mu,
+        m_normal=m_n,
+        stiffness=k_env,
+        position=round(float(normal @ p0) + gap, 6),
+        velocity=velocity,
+        gains=gains,
+        w_D=w_D,
+        f_plan=f_plan,
+        method=method,
+        rho=rho,
+        atol=1e-8 if method == "Radau" else 1e-10,
+        dt=min(1e-3, _sig(duration / 100.0, 2)),
+        notes=list(robot.model.notes),
+    )
+
+
+def _fastest_mode(robot, q, J, law, gains, Jn, k_env) -> float:
+    """Largest |eigenvalue| (1/s) of the loop linearized at q, in contact with the plane."""
+    n = robot.dof
+    M = robot.mass_matrix(q)
+    diag = np.diag
+    damping = np.array([j.damping for j in robot.model.joints])
+    K = k_env * np.outer(Jn, Jn)
+    D = diag(gains["K_vq"]) + diag(damping)
+    if law == "admittance":
+        K += diag(gains["K_pa"])
+    elif law == "hybrid":
+        sel = 1.0 - gains["S"]
+        K += J.T @ diag(sel * gains["K_P"]) @ J + gains["K_Pf"].max() * K
+        D += J.T @ diag(sel * gains["K_D"]) @ J + gains["K_Df"].max() * k_env * np.outer(Jn, Jn)
+    else:
+        K += J.T @ diag(gains["K_p"]) @ J
+        if "K_v" in gains:
+            D += J.T @ diag(gains["K_v"]) @ J
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
+    return float(np.max(np.abs(np.linalg.eigvals(A))))
