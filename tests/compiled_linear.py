@@ -23,7 +23,7 @@ from numba import njit
 from numba.extending import register_jitable
 
 import scenarios.compiled  # noqa: F401  (decorates the package under its own keyed cache)
-from denoc.kernels._cache import keyed_cache
+from denoc.kernels.cache import keyed_cache
 from scenarios.compiled import _driver
 from scenarios.compiled._common import TOP, options, workspace
 from scenarios.compiled._driver import drive, plan

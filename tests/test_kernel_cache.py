@@ -1,5 +1,5 @@
 """numba's disk cache of the kernels and of the compiled loop is keyed on their sources
-(denoc/kernels/_cache.py): an edit anywhere in them selects a fresh directory, so a stale build
+(denoc/kernels/cache.py): an edit anywhere in them selects a fresh directory, so a stale build
 that inlined old code or old layout constants is never loaded."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import denoc.kernels
 from denoc.kernels import entry
-from denoc.kernels._cache import cache_dir, source_digest
+from denoc.kernels.cache import cache_dir, source_digest
 
 KERNELS = Path(denoc.kernels.__file__).resolve().parent
 

@@ -7,14 +7,14 @@ wrappers of :mod:`denoc.robot`, not here.
 Numba's disk cache is keyed on each kernel's own source file, yet a cached kernel contains the
 code of every kernel it calls or inlines and the layout constants it imports: so the kernels are
 decorated here, with the cache in a directory keyed on a digest of every file of this package
-(:mod:`denoc.kernels._cache`), and an edit of any of them (a constant of
+(:mod:`denoc.kernels.cache`), and an edit of any of them (a constant of
 :mod:`denoc.kernels.layout` included) compiles afresh instead of loading a stale build.  The
 compiler options shared by all kernels are :data:`kinematics.JIT`.
 """
 
 from pathlib import Path
 
-from ._cache import keyed_cache
+from .cache import keyed_cache
 
 _HERE = Path(__file__).resolve().parent
 

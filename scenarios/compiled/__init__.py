@@ -19,7 +19,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import denoc.kernels  # the kernels keep their own cache: import (decorate) them first
-from denoc.kernels._cache import keyed_cache
+from denoc.kernels.cache import keyed_cache
 
 from ..kernels._jit import KERNELS_DIR  # (scenarios.kernels decorates its own first)
 

@@ -55,10 +55,10 @@ __all__ = [
 def law_kernel(fn):
     """Compile ``fn`` as a law kernel: ``njit(LAW_SIG, cache=True, _nrt=False)``.
 
-    The disk cache is keyed on the sources of scenarios/kernels too (denoc/kernels/_cache.py),
+    The disk cache is keyed on the sources of scenarios/kernels too (denoc/kernels/cache.py),
     which a kernel inlines: an edit there never loads a stale build.
     """
-    from denoc.kernels._cache import keyed_cache
+    from denoc.kernels.cache import keyed_cache
 
     home = Path(inspect.getfile(fn)).resolve().parent
     with keyed_cache("laws-", [KERNELS_DIR], home):

@@ -17,7 +17,7 @@ that the shared loop (scenarios/loops/shared.py) calls, and the compiled loop
 * :mod:`.control`: the common part of every law's torque, ``tau_law + g_hat - K_vq qd``.
 
 They are decorated with the numba disk cache keyed on this package's sources
-(denoc/kernels/_cache.py): an edit of any of them compiles afresh.  The law kernels
+(denoc/kernels/cache.py): an edit of any of them compiles afresh.  The law kernels
 (scenarios/controllers) and the compiled loop inline them and key their own caches on this
 directory too (:data:`._jit.KERNELS_DIR`).
 """
@@ -25,7 +25,7 @@ directory too (:data:`._jit.KERNELS_DIR`).
 from pathlib import Path
 
 import denoc
-from denoc.kernels._cache import keyed_cache
+from denoc.kernels.cache import keyed_cache
 
 from ._jit import JIT, KERNELS_DIR
 
