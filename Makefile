@@ -7,7 +7,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: setup system-deps report test lint bench clean
+.PHONY: setup system-deps report test lint bench clean upgrade
 
 # Debian packages the tests use; installed with apt-get when missing (as root, or via sudo).
 # libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri: MUJOCO_GL=egl (Mesa's software renderer
@@ -17,10 +17,12 @@ SYSTEM_PACKAGES := chromium libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri libo
 system-deps:
 	@bash scripts/system-deps.sh $(SYSTEM_PACKAGES)
 
-$(VENV)/.installed: pyproject.toml
+# Every install goes through constraints.txt: the versions the tolerance profile, the docs and
+# the tests were measured with (`make upgrade` moves them).
+$(VENV)/.installed: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[dev]'
+	$(BIN)/pip install -q -c constraints.txt --upgrade pip
+	$(BIN)/pip install -q -c constraints.txt -e '.[dev]'
 	touch $@
 
 setup: $(VENV)/.installed
@@ -41,6 +43,27 @@ lint: setup
 
 bench: setup
 	$(BIN)/denoc-bench bench --json $(OUT)/bench.json
+
+# Move every pin to the newest release: resolve the project's dependencies afresh in a scratch
+# environment, write its versions to constraints.txt, rebuild .venv from them, run the whole
+# suite, then run the default matrix and re-measure the tolerance profile against it
+# (scripts/measure_profile.py: every bound against its measured deviation and the profile's
+# 1.5x rule; exit 1 names the entries to re-measure).  Review the diff of constraints.txt and
+# of the profile before committing.
+UPGRADE_VENV := .venv-upgrade
+upgrade: system-deps
+	rm -rf $(UPGRADE_VENV)
+	$(PYTHON) -m venv $(UPGRADE_VENV)
+	$(UPGRADE_VENV)/bin/pip install -q --upgrade pip
+	$(UPGRADE_VENV)/bin/pip install -q -e '.[dev]'
+	{ sed -n '/^#/p' constraints.txt; \
+	  $(UPGRADE_VENV)/bin/pip --version | awk '{print "pip==" $$2}'; \
+	  $(UPGRADE_VENV)/bin/pip freeze --exclude-editable | grep -v '^denoc-bench'; } > constraints.txt.new
+	mv constraints.txt.new constraints.txt
+	rm -rf $(UPGRADE_VENV) $(VENV)
+	$(MAKE) test
+	$(BIN)/denoc-bench matrix --out $(OUT)/upgrade --jobs 2
+	$(BIN)/python scripts/measure_profile.py $(OUT)/upgrade
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache

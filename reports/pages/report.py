@@ -20,6 +20,7 @@ from reports.pages.plots_run import N_DISPLAY
 from reports.pages.text import _isnum, esc, fmt  # noqa: F401  (esc, fmt: used by html_sweep, html_study)
 from reports.verdict import paper as paper_mod
 from reports.verdict.gate import Profile, evaluate
+from reports.verdict.pins import pin_notes
 from reports.words import plural
 
 CSS = """
@@ -228,6 +229,12 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
         if isinstance(v, str) and v:
             versions.setdefault(str(row["backend"]), v)
     vers = ", ".join(f"{esc(b)} {esc(versions.get(b, '?'))}" for b in backends)
+    engine_versions = {}
+    for row in summary.to_dict("records"):
+        v = row.get("engine_version")
+        if isinstance(v, str) and v and isinstance(row.get("engine"), str):
+            engine_versions.setdefault(row["engine"], v)
+    pins = pin_notes(engine_versions)
     n_ok = int((summary["status"].astype(str) == "ok").sum())
 
     trajectories: dict[tuple[str, str], object] = {}
@@ -275,6 +282,7 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
 <h1>denoc-bench: force control of serial robots, DeNOC cross-validated</h1>
 <p class="note">Generated {esc(generated)} from <code>{esc(Path(out).resolve())}</code>;
 {plural(len(summary), "run")}, {n_ok} ok. Backends: {vers}. Reference: denoc.
+<span class="pins">{esc(pins)}</span>
 Plotly {esc(plotly.__version__)}.
 {about}</p>
 {png_list}

@@ -1,0 +1,90 @@
+"""Re-measure the tolerance profile against a matrix folder (``make upgrade``).
+
+Usage: ``python scripts/measure_profile.py DIR``, run by ``make upgrade`` after the pins move
+(README.md, "Pinned versions").  For every run in
+DIR/summary.csv and every gated quantity (the dev_* columns) it prints the measured deviation,
+the bound the default profile (reports/verdict/tolerance_profile.toml) gives that run, and, for
+a bound set for that very (scenario, backend), what the profile's own margin policy would set
+it to: 1.5 times the measurement, rounded up to two significant digits (the rule written at the
+top of the profile's native section).  It also checks each run's status against the one the
+profile records for it (``ok``, or ``diverged`` where an engine is known not to step it).
+
+Exit 0 when every bound holds and every per-run bound equals its rule within a factor of 2
+(the profile is current); exit 1 listing what to re-measure otherwise; exit 2 for a folder
+without a summary.  It edits nothing: the profile's comments carry the measurements' context,
+so the new numbers are written into it by hand, from this table.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+#: how far a per-run bound may sit from its 1.5x rule before it counts as stale (a bound more
+#: than twice the rule would let a defect of that size pass; below the rule it fails the gate)
+STALE_FACTOR = 2.0
+
+
+def rule(measured: float) -> float:
+    """1.5 x ``measured``, rounded up to two significant digits (the profile's margin policy)."""
+    if not measured > 0:
+        return 0.0
+    x = 1.5 * measured
+    e = math.floor(math.log10(x)) - 1
+    return math.ceil(x / 10**e - 1e-9) * 10**e
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 1:
+        print("usage: python scripts/measure_profile.py DIR  (a matrix output folder)")
+        return 2
+    out = Path(argv[0])
+    if not (out / "summary.csv").is_file():
+        print(f"{out}: no summary.csv (run `denoc-bench matrix --out {out}` first)")
+        return 2
+    import pandas as pd
+
+    from reports.verdict.gate import gated_quantities, load_profile
+
+    summary = pd.read_csv(out / "summary.csv")
+    profile = load_profile()
+    stale = []
+    print(f"{'scenario':16} {'backend':16} {'quantity':11} {'measured':>10} {'bound':>10} "
+          f"{'1.5x rule':>10}  note")  # fmt: skip
+    for row in summary.to_dict("records"):
+        sc, be = str(row["scenario"]), str(row["backend"])
+        want = profile.expected_status(sc, be)
+        if str(row["status"]) != want:
+            stale.append(f"{sc} {be}: status {row['status']}, the profile records {want}")
+        if str(row["status"]) != "ok":
+            continue
+        bounds = profile.bounds(sc, be)
+        own = profile.pair.get((sc, be), {})
+        for q in gated_quantities():
+            v = float(row.get(q, math.nan))
+            if not math.isfinite(v) or q not in bounds:
+                continue
+            b = bounds[q]
+            note = ""
+            if v > b:
+                note = "EXCEEDS"
+                stale.append(f"{sc} {be} {q}: {v:.3g} > {b:.3g}")
+            elif q in own:
+                r = rule(v)
+                if r > 0 and not (r / STALE_FACTOR <= b <= r * STALE_FACTOR):
+                    note = "stale"
+                    stale.append(f"{sc} {be} {q}: bound {b:.3g}, the 1.5x rule gives {r:.2g}")
+            r_txt = f"{rule(v):10.2g}" if q in own else f"{'':10}"
+            print(f"{sc:16} {be:16} {q:11} {v:10.3g} {b:10.3g} {r_txt}  {note}")
+    if stale:
+        print(f"\n{len(stale)} entries to re-measure in reports/verdict/tolerance_profile.toml:")
+        for s in stale:
+            print(f"  {s}")
+        return 1
+    print("\nthe tolerance profile is current for this matrix")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
