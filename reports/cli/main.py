@@ -56,7 +56,7 @@ def build_parser(only: str | None = None) -> tuple[argparse.ArgumentParser, dict
     parser = argparse.ArgumentParser(
         prog="denoc-bench",
         description="Force-control simulation bench for serial robots: DeNOC dynamics "
-        "cross-validated against Pinocchio, MuJoCo and PyBullet (Udai & Saha 2018).",
+        "cross-validated against Pinocchio, MuJoCo, PyBullet and Drake (Udai & Saha 2018).",
     )
     parser.add_argument("--version", action="version", version=version())
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
