@@ -24,11 +24,17 @@ from numba.extending import register_jitable
 
 import scenarios.compiled  # noqa: F401  (decorates the package under its own keyed cache)
 from denoc.kernels.cache import keyed_cache
-from scenarios.compiled import _driver
-from scenarios.compiled._common import TOP, options, workspace
-from scenarios.compiled._driver import drive, plan
-from scenarios.compiled._radau import RADAU
-from scenarios.compiled._rk import tableau
+from scenarios.compiled import (
+    RADAU,
+    TOP,
+    counters,
+    drive,
+    events,
+    options,
+    plan,
+    tableau,
+    workspace,
+)
 from scenarios.kernels import KERNELS_DIR
 
 COMPILED_DIR = Path(scenarios.compiled.__file__).resolve().parent
@@ -155,11 +161,11 @@ class LinearRun:
 
     @property
     def events(self):
-        return _driver.events(self.ws)
+        return events(self.ws)
 
     @property
     def time(self) -> float:
         return float(self.state["t"])
 
     def counters(self):
-        return _driver.counters(self.ws)
+        return counters(self.ws)

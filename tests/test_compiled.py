@@ -324,10 +324,7 @@ def test_a_library_law_called_directly_equals_the_call_by_address(name):
     """The loop calls a library law's kernel directly (inlined) and any other law through its
     addresses (scenarios/compiled/_lawcall.py): forcing the address route on a library law must
     give the same run, bit for bit (the same kernel, the same arithmetic, no fast-math)."""
-    from scenarios.compiled._lawcall import law_code
-    from scenarios.compiled._layout import I_LAWK
-    from scenarios.compiled._robot import Run
-    from scenarios.compiled._run import pack_scenario
+    from scenarios.compiled import Run, law_code, layout, pack_scenario
 
     sc = load_scenario(name, {"duration": 0.05})
     assert law_code(sc.controller_cls.kernel) >= 0  # a library law: the direct route
@@ -335,7 +332,7 @@ def test_a_library_law_called_directly_equals_the_call_by_address(name):
     for force_address in (False, True):
         prob, y0, *_ = pack_scenario(sc)
         if force_address:
-            prob[0][I_LAWK] = -1
+            prob[0][layout.I_LAWK] = -1
         run = Run(prob, y0)
         run.run()
         runs.append(run)

@@ -16,8 +16,17 @@ import numpy as np
 import pytest
 from compiled_linear import LinearRun
 
-from scenarios.compiled._common import M_DOP853, M_RADAU, M_RK23, M_RK45, METHOD_NAMES
-from scenarios.compiled._driver import R_CHATTER, R_RUNAWAY, RET_DONE, RET_STOPPED
+from scenarios.compiled import (
+    M_DOP853,
+    M_RADAU,
+    M_RK23,
+    M_RK45,
+    METHOD_NAMES,
+    R_CHATTER,
+    R_RUNAWAY,
+    RET_DONE,
+    RET_STOPPED,
+)
 
 
 def _scipy_run(A, y0, T, tout, method, rtol, atol):
@@ -187,7 +196,7 @@ def test_a_paused_run_resumes_where_it_stopped():
 def test_radau_constants_are_scipys_to_the_last_bit():
     from scipy.integrate._ivp import radau as ref  # private: here only, never at run time
 
-    from scenarios.compiled._radau import RADAU
+    from scenarios.compiled import RADAU
 
     for name in ("C", "T", "TI", "E", "P"):
         assert np.array_equal(getattr(RADAU, name), getattr(ref, name)), name
@@ -241,9 +250,9 @@ def test_the_robot_loop_loads_from_the_disk_cache():
 
     warm_up()  # compiles (or loads) and writes the cache in this process
     code = (
-        "from scenarios.compiled import _robot, warm_up\n"
+        "from scenarios.compiled import drive_robot, warm_up\n"
         "warm_up()\n"
-        "s = _robot.drive_robot.stats\n"
+        "s = drive_robot.stats\n"
         "print(sum(s.cache_hits.values()), sum(s.cache_misses.values()))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -8,7 +8,7 @@ import pytest
 from numba import njit
 from numba.core.errors import TypingError
 
-from scenarios.compiled._views import view
+from scenarios.compiled import view
 
 
 @njit(_nrt=False)

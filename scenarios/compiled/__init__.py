@@ -42,13 +42,59 @@ with keyed_cache(
     # one cached entry
     from . import _common, _dense, _driver, _lawcall, _loop, _numjac, _radau, _rk, _robot  # noqa: F401
 
+from . import _layout as layout  # the packed arrays' one table (LAYOUT) and its helpers
+from ._common import M_DOP853, M_RADAU, M_RK23, M_RK45, METHOD_NAMES, TOP, options, workspace
+from ._driver import (
+    R_CHATTER,
+    R_RUNAWAY,
+    RET_DONE,
+    RET_PAUSED,
+    RET_STOPPED,
+    counters,
+    drive,
+    events,
+    plan,
+)
+from ._lawcall import law_code
+from ._radau import RADAU
+from ._rk import tableau
+from ._robot import drive_robot
 from ._run import METHOD_MAP, Run, Unsupported, pack_scenario, run_compiled, warm_up
+from ._views import view
 
+# Public for the code outside this package (the sweep, the tests): the scenario-level entry
+# points, the layout, and the generic integrators and driver that tests/compiled_linear.py
+# drives on a system of its own (docs/compiled.md, "Testing a solver on its own").
 __all__ = [
     "METHOD_MAP",
     "Run",
     "Unsupported",
+    "law_code",
+    "layout",
     "pack_scenario",
     "run_compiled",
     "warm_up",
+    # the cached entry (its numba cache is what tests inspect) and the view intrinsic
+    "drive_robot",
+    "view",
+    # generic integrators and driver
+    "M_DOP853",
+    "M_RADAU",
+    "M_RK23",
+    "M_RK45",
+    "METHOD_NAMES",
+    "RADAU",
+    "RET_DONE",
+    "RET_PAUSED",
+    "RET_STOPPED",
+    "R_CHATTER",
+    "R_RUNAWAY",
+    "TOP",
+    "counters",
+    "drive",
+    "events",
+    "options",
+    "plan",
+    "tableau",
+    "workspace",
 ]

@@ -85,18 +85,13 @@ def law_addresses(kernel) -> tuple[int, int]:
     """(C-wrapper address, numba-ABI address) of a law kernel compiled for LAW_SIG (compiled
     here if it is a lazy numba function); the loop calls it through them (``_lawcall.law_at``).
     The kernel is kept alive here while its addresses may be in use."""
-    from numba.core.dispatcher import Dispatcher
-    from numba.experimental.function_type import _get_jit_address, _get_wrapper_address
-
     from ..kernels.law import LAW_SIG
+    from ._numba_private import kernel_addresses
 
     hit = _ADDRESSES.get(id(kernel))
     if hit is not None and hit[0] is kernel:
         return hit[1], hit[2]
-    if not isinstance(kernel, Dispatcher):
-        raise TypeError(f"a law kernel must be a numba function (@law_kernel), got {kernel!r}")
-    kernel.get_compile_result(LAW_SIG)  # compiles a lazy @njit for the signature
-    c, j = int(_get_wrapper_address(kernel, LAW_SIG)), int(_get_jit_address(kernel, LAW_SIG))
+    c, j = kernel_addresses(kernel, LAW_SIG)
     _ADDRESSES[id(kernel)] = (kernel, c, j)
     return c, j
 
