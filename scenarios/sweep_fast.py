@@ -3,13 +3,12 @@
 A sweep over controller gains runs thousands of variants of one scenario that differ only in
 a few gain entries.  Loading and checking the scenario file (~2 ms) and packing it (~0.3 ms)
 for each would cost a fair share of a ~8 ms compiled run, so :class:`PackedGains` packs the
-base scenario once with :func:`scenarios.compiled.pack_scenario` and finds, by probing, where
-each swept gain entry lands in the packed float array F: it packs the base again with that one
-entry changed by a probe value and requires exactly one entry of F to differ, by exactly that
-value, and nothing else of the problem to change.  It does not read the compiled loop's layout
-constants, so it holds when that layout changes; where probing finds anything but a one-to-one
-copy (a packing that derives other numbers from a gain), :attr:`PackedGains.exact` is False
-and :meth:`PackedGains.problem` packs each variant in full (no file check, still no parse).
+base scenario once with :func:`scenarios.compiled.pack_scenario` and looks up, by name, where
+each swept gain entry lies in the packed float array F (:func:`scenarios.compiled.gain_slot`,
+which reads the compiled loop's layout table).  It then requires each slot to hold exactly
+the scenario's value of that entry; where one does not (a packing that would derive other
+numbers from a gain), :attr:`PackedGains.exact` is False and :meth:`PackedGains.problem`
+packs each variant in full (no file check, still no parse).
 
 Each variant is then run by :func:`scenarios.compiled.run_compiled` on copies of the packed
 arrays with those entries set (the loop writes counters and scratch into I and S; its
@@ -21,12 +20,6 @@ from __future__ import annotations
 
 import copy
 
-import numpy as np
-
-#: added to a gain entry to find where it is packed (any value whose sum with the entry is
-#: exact and differs from it would do)
-PROBE = 0.5
-
 
 class PackedGains:
     """The base scenario ``sc`` packed once, and the F slot of each swept gain entry.
@@ -35,27 +28,18 @@ class PackedGains:
     diagonal entry (i, i); ``KEY[i]`` one)."""
 
     def __init__(self, sc, entries: list[tuple[str, int, int]]) -> None:
-        from .compiled import pack_scenario
+        from .compiled import gain_slot, pack_scenario
 
         self.sc = sc
         self.base, self.y0, self.states, self.method, self.warnings = pack_scenario(sc)
         self.slots: dict[tuple[str, int, int], int] = {}
-        self.exact = True
         I0, F0 = self.base[0], self.base[1]
         for name, i, j in entries:
-            probe = self._with(sc, {(name, i, j): float(sc.gains[name][i, j]) + PROBE})
-            p = pack_scenario(probe)[0]
-            diff = np.flatnonzero(p[1] != F0)
-            same_rest = all(np.array_equal(a, b) for a, b in zip(p[2:], self.base[2:], strict=True))
-            if (
-                len(diff) != 1
-                or p[1][diff[0]] != float(sc.gains[name][i, j]) + PROBE
-                or not np.array_equal(p[0], I0)
-                or not same_rest
-            ):
-                self.exact = False
-                break
-            self.slots[(name, i, j)] = int(diff[0])
+            self.slots[(name, i, j)] = gain_slot(sc, I0, name, i, j)
+        # the slots hold the scenario's gains as they are (a one-to-one copy): else pack fully
+        self.exact = all(
+            F0[k] == float(sc.gains[name][i, j]) for (name, i, j), k in self.slots.items()
+        )
 
     @staticmethod
     def _with(sc, values: dict[tuple[str, int, int], float]):

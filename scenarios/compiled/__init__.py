@@ -59,7 +59,7 @@ from ._lawcall import law_code
 from ._radau import RADAU
 from ._rk import tableau
 from ._robot import drive_robot
-from ._run import METHOD_MAP, Run, Unsupported, pack_scenario, run_compiled, warm_up
+from ._run import METHOD_MAP, Run, Unsupported, gain_slot, pack_scenario, run_compiled, warm_up
 from ._views import view
 
 # Public for the code outside this package (the sweep, the tests): the scenario-level entry
@@ -69,6 +69,7 @@ __all__ = [
     "METHOD_MAP",
     "Run",
     "Unsupported",
+    "gain_slot",
     "law_code",
     "layout",
     "pack_scenario",

@@ -6,9 +6,11 @@ Every part of the loop is the kernel the Python path calls too: the task space
 (scenarios/kernels/task.py), the plane (scenarios/kernels/plane.py), the law (the law module's
 kernel, scenarios/controllers/*.py), the common torque (scenarios/kernels/control.py).  The
 plant is the DeNOC kernels (denoc/kernels), called on the same packed array ``S`` as the
-``denoc`` backend.  The right-hand side writes into the scratch rows of ``R`` (layout below)
-and allocates nothing.  Arrays travel as ``(I, F, S, R, G, SEG)`` (see ``_layout``; G and SEG
-are views of F made once per run: numba's reshape costs ~20 ns a call, a tenth of the rest).
+``denoc`` backend.  The right-hand side writes into the scratch rows of ``R`` and allocates
+nothing.  Arrays travel as ``(I, F, S, R, G, SEG)``, laid out by the one table
+``_layout.LAYOUT`` (this module reads the ``I_*``, ``F_*``, ``R_*`` constants generated from it;
+G and SEG are views of F made once per run: numba's reshape costs ~20 ns a call, a tenth of the
+rest).
 The vectors and matrices the kernels take are made by ``_views.view``, not by slicing (the
 reason is there): a matrix block of R is stored contiguously from its first row, (a, b) with
 row stride b, not R's width.
@@ -23,7 +25,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from denoc.kernels.gravity import gravity_torques
@@ -34,9 +35,9 @@ from denoc.kernels.udu import forward_dynamics
 from ..kernels import plane as kplane
 from ..kernels import task as ktask
 from ..kernels.control import common_torque
-from ..kernels.law import NX, W_ROWS
+from ..kernels.law import IW_LEN, NX, W_ROWS
 from ._lawcall import call_law
-from ._layout import (
+from ._layout import (  # generated from _layout.LAYOUT, the one table of the packed arrays
     F_PLANE,
     F_RATE,
     F_SIGMA,
@@ -65,41 +66,30 @@ from ._layout import (
     I_NZ,
     I_REC,
     JIT,
-    NIP,
+    R_FC,
+    R_FL,
+    R_FULL,
+    R_G,
+    R_HOLD,
+    R_HOLDZ,
+    R_J,
+    R_JA,
+    R_LW,
+    R_QL,
+    R_SC,
+    R_SMP,
+    R_T,
+    R_TAU,
+    R_TOT,
+    R_VEL,
+    R_X,
+    R_ZD,
     ST_NONFINITE_STATE,
     ST_NONFINITE_TAU,
     ST_OK,
     ST_SINGULAR,
 )
 from ._views import view
-
-# --- rows of R (width w = max(n, nz, MIN_WIDTH)); a block (a, b) is contiguous from its row ----
-R_T = 0  # 4: end-effector pose, block (4, 4)
-R_J = 4  # 6: geometric Jacobian, block (6, n), angular rows first
-R_JA = 10  # 6: analytic task Jacobian, block (m, n)
-R_X = 16  # NX = 7: the law's X, block (NX, m): x, xd, w_s, w_s', x_D, xd_D, w_D (kernels/law.py)
-R_G = 23  # gravity torques g_hat (n)
-R_TAU = 24  # commanded torque (n)
-R_TOT = 25  # tau + J^T w_E (n)
-R_FULL = 26  # [roll, pitch, yaw, x, y, z] of the end-effector (6)
-R_FC = 27  # contact force f in [0:3], its spring rate in [3:6]
-R_VEL = 28  # end-effector linear velocity (3)
-R_ZD = 29  # controller-state rates (nz)
-R_FL = 30  # first times of the warning flags (NFL), NaN if never
-R_QL = 31  # the q of the pose in R_T (n); gap() reuses that pose at the same q
-R_SC = 32  # 10: scratch of the RPY-singular Jacobian (3 x 3 SVD), rows of width w
-R_HOLD = 42  # a sampled controller's held tau_law + g_hat(q_k) (n)
-R_HOLDZ = 43  # ... and its held state rates (nz)
-R_SMP = 44  # [index of the next sample, 1.0 while a hold is active]
-R_LW = 45  # W_ROWS: the law kernel's scratch W, rows of width w
-NR = R_LW + W_ROWS
-MIN_WIDTH = 12
-assert R_G - R_X == NX and R_JA - R_J == 6 and R_X - R_JA == 6
-
-
-def x_block(R: np.ndarray, m: int) -> np.ndarray:
-    """The law's X (NX, m) in R, as the loop sees it (a view; Python side, for the packing)."""
-    return R[R_X : R_X + NX].reshape(-1)[: NX * m].reshape(NX, m)
 
 
 @njit(**JIT)
@@ -189,7 +179,7 @@ def _torque_stage(I, F, R, G, t, y, mode):
         view(I, I_IDX, m),
         F[F_SIGMA],
         view(R, R_LW * w, (W_ROWS, w)),
-        view(I, I_IW, NIP - I_IW),
+        view(I, I_IW, IW_LEN),
         tau,
         view(R, R_ZD * w, nz),
     )

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 from numba.extending import register_jitable
 
+from . import _layout as layout
 from ._common import TOP, Options, options, workspace
 from ._driver import Plan, drive, plan
 from ._layout import (
@@ -28,27 +29,24 @@ from ._layout import (
     F_SMPTOL,
     FL_DAMPED,
     FL_RPY,
-    I_D,
     I_FIRST,
     I_M,
     I_MAXEV,
     I_METHOD,
     I_N,
     I_NCOL,
-    I_NG,
     I_NOUT,
-    I_NSEG,
     I_NY,
-    I_NZ,
-    I_OG,
-    I_OSEG,
-    I_OV,
     I_RHI,
     I_RLO,
     M_RADAU,
     M_RK45,
     NFL,
+    NR,
     NV,
+    R_FL,
+    R_QL,
+    R_TOT,
 )
 from ._loop import gap, record, rhs, start
 
@@ -110,18 +108,17 @@ def run_plan(prob: tuple) -> Plan:
 
 # --------------------------------------------------------------------------------- the run
 def scratch(prob: tuple) -> np.ndarray:
-    """R: the scratch rows of the robot's right-hand side (``_loop``), ready for a run."""
+    """R (NR, w): the scratch rows of the robot's right-hand side (``_layout``), ready for a
+    run: the flags NaN (never raised), no pose computed yet, the law's x_D, xd_D, w_D in X."""
     from ..kernels.law import X_POSE_D
-    from ._loop import MIN_WIDTH, NR, R_FL, R_QL, x_block
 
-    ip, fp = prob[0], prob[1]
-    n, m = int(ip[I_N]), int(ip[I_M])
-    R = np.zeros((NR, max(n, int(ip[I_NZ]), MIN_WIDTH)))
+    I, F = prob[0], prob[1]
+    R = np.zeros((NR, layout.width(layout.sizes(I))))
     R[R_FL, :NFL] = np.nan
     R[R_QL] = np.nan  # no pose computed yet
     # x_D, xd_D, w_D: the law's X rows, constant over the run
-    d, ov = int(ip[I_D]), int(ip[I_OV])
-    x_block(R, m)[X_POSE_D : X_POSE_D + NV] = fp[ov : ov + NV * d].reshape(NV, d)[:, :m]
+    m = int(I[I_M])
+    layout.field(R, "R", "X", I)[X_POSE_D : X_POSE_D + NV] = layout.field(F, "F", "V", I)[:, :m]
     return R
 
 
@@ -129,12 +126,7 @@ def views(prob: tuple) -> tuple[np.ndarray, np.ndarray]:
     """(G (1 + ng, d, d), SEG (nseg, 4)): the gains and the plane's motion segments, views of F
     (a write into F, e.g. a sweep's gains, shows in them)."""
     I, F = prob[0], prob[1]
-    d, k, o = int(I[I_D]), int(I[I_NG]) + 1, int(I[I_OG])
-    G = F[o : o + k * d * d].reshape(k, d, d)
-    ns, os_ = int(I[I_NSEG]), int(I[I_OSEG])
-    SEG = F[os_ : os_ + 4 * ns].reshape(ns, 4)
-    assert G.base is not None and SEG.base is not None  # views, never copies
-    return G, SEG
+    return layout.field(F, "F", "G", I), layout.field(F, "F", "SEG", I)
 
 
 _TABLES: dict[int, tuple] = {}
@@ -203,8 +195,6 @@ class Run:
         return counters(self.ws)
 
     def flags(self) -> dict[str, float]:
-        from ._loop import R_FL
-
         fl = self.R[R_FL]
         out = {}
         for name, k in (("damped_inverse", FL_DAMPED), ("rpy_singular", FL_RPY)):
@@ -240,8 +230,6 @@ class Run:
         if st == ST_NONFINITE_TAU:
             # denoc.Robot names tau only when tau itself is non-finite; an overflow inside the
             # recursion (a finite but huge tau) is "input" there too
-            from ._loop import R_TOT
-
             n = int(self.prob[0][I_N])
             what = "input" if np.all(np.isfinite(self.R[R_TOT, :n])) else "tau"
             return "diverged", f"ValueError: non-finite value in {what} (at t = {ts:.6g} s)"

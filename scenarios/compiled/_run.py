@@ -10,6 +10,7 @@ import traceback
 import numpy as np
 
 from ..events import EVENT_TOL, SAMPLE_TOL, sample_times
+from . import _layout as layout
 from ._lawcall import law_code
 from ._layout import (
     COLUMN_KEYS,
@@ -53,7 +54,7 @@ from ._layout import (
     M_RK23,
     M_RK45,
     NFP,
-    NIP,
+    NI,
     NV,
     V_WD,
     V_XD,
@@ -130,17 +131,23 @@ def _column_offsets(ip: np.ndarray, cols: list[str], n: int, states: list[str]) 
 def _assemble(
     ip: np.ndarray, fp: np.ndarray, G: np.ndarray, V: np.ndarray, segs: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """I (NIP,) and F: fp, then G, V and the segments, their offsets recorded in I."""
-    parts = [fp, G.ravel(), V.ravel(), segs.ravel()]
-    offs = np.cumsum([0] + [len(p) for p in parts])
-    ip[I_D] = G.shape[1]
-    ip[I_OG], ip[I_OV], ip[I_OSEG] = offs[1], offs[2], offs[3]
-    ip[I_NSEG] = segs.shape[0]
-    return ip, np.ascontiguousarray(np.concatenate(parts), dtype=float)
+    """I (NI,) and F: fp, then G, V and the segments where the layout places them
+    (``_layout.place``), their offsets recorded in I."""
+    ip[I_D], ip[I_NSEG] = G.shape[1], segs.shape[0]
+    at = layout.place(layout.sizes(ip))
+    F = np.zeros(at["NF"])
+    F[:NFP] = fp
+    ip[I_OG], ip[I_OV], ip[I_OSEG] = at["G"], at["V"], at["SEG"]
+    for name, block in (("G", G), ("V", V), ("SEG", segs)):
+        dst = layout.field(F, "F", name, ip)
+        if dst.shape != block.shape:
+            raise AssertionError(f"F.{name}: packed {block.shape}, the layout says {dst.shape}")
+        dst[...] = block
+    return ip, F
 
 
 def _base_ip_fp(ny: int, method: int, rtol: float, atol: float, duration: float):
-    ip = np.zeros(NIP, dtype=np.int64)
+    ip = np.zeros(NI, dtype=np.int64)
     fp = np.zeros(NFP)
     ip[I_NY] = ny
     ip[I_METHOD] = method
@@ -248,6 +255,22 @@ def pack_scenario(sc) -> tuple[tuple, np.ndarray, list[str], str, list[str]]:
     S = _packed_model(model).copy()  # the kernels write their scratch into S: a copy per run
     y0 = np.concatenate([sc.q0, sc.qd0, z0]).astype(float)
     return (I, F, S, ends, tout), y0, states, method_name, warns
+
+
+def gain_slot(sc, I: np.ndarray, name: str, i: int, j: int) -> int:
+    """The element of the packed F that holds entry (i, j) of gain ``name`` of ``sc``, looked
+    up by name in the layout: G (1 + ng, d, d) (``_layout.LAYOUT``), K_vq first and then the
+    law's gains in declaration order, each in the top-left corner (what ``pack_scenario``
+    packs and the law kernel reads as K).  ``I`` the packed I of ``sc``.  KeyError for a gain
+    the law does not declare, IndexError for an entry outside the gain's own shape."""
+    order = ["K_vq", *sc.controller_cls.gains]
+    if name not in order:
+        raise KeyError(f"{name!r} is not a gain of law '{sc.controller}' ({', '.join(order)})")
+    rows, cols = np.shape(sc.gains[name])
+    if not (0 <= i < rows and 0 <= j < cols):
+        raise IndexError(f"gain {name} is {rows} x {cols}: no entry ({i}, {j})")
+    d = int(I[I_D])
+    return layout.offset("F", "G", I) + (order.index(name) * d + i) * d + j
 
 
 # --------------------------------------------------------------------------------- warm-up
