@@ -34,7 +34,7 @@ from denoc.kernels.udu import forward_dynamics
 
 from ..kernels import plane as kplane
 from ..kernels import task as ktask
-from ..kernels.control import common_torque
+from ..kernels.control import common_torque, held_torque, hold_torque
 from ..kernels.law import IW_LEN, NX, W_ROWS
 from ._lawcall import call_law
 from ._layout import (  # generated from _layout.LAYOUT, the one table of the packed arrays
@@ -156,11 +156,7 @@ def _torque_stage(I, F, R, G, t, y, mode):
     Kvq = view(G, 0, (d, d))
     if R[R_SMP, 1] == 1.0:
         # sampled (scenarios/loops/shared.py): the held torque, the joint damping continuous
-        for i in range(n):
-            acc = 0.0
-            for j in range(n):
-                acc += Kvq[i, j] * qd[j]
-            tau[i] = R[R_HOLD, i] - acc
+        held_torque(view(R, R_HOLD * w, n), Kvq, qd, tau)
         for k in range(nz):
             R[R_ZD, k] = R[R_HOLDZ, k]
         return 0
@@ -255,12 +251,10 @@ def start(I, F, S, R, G, SEG, t, y, mode):
     if st != ST_OK:
         return st
     n = I[I_N]
-    Kvq = G[0]
-    for i in range(n):
-        acc = 0.0
-        for j in range(n):
-            acc += Kvq[i, j] * y[n + j]
-        R[R_HOLD, i] = R[R_TAU, i] + acc
+    w = R.shape[1]
+    d = G.shape[1]
+    # tau_law + g_hat(q_k): the joint damping of the commanded torque taken back out
+    hold_torque(view(R, R_TAU * w, n), view(G, 0, (d, d)), view(y, n, n), view(R, R_HOLD * w, n))
     for k2 in range(I[I_NZ]):
         R[R_HOLDZ, k2] = R[R_ZD, k2]
     R[R_SMP, 0] = k + 1
