@@ -61,24 +61,23 @@ def _extents(sz):
     return out, at["NF"]
 
 
-@pytest.mark.parametrize("sz", SIZE_CASES[::7] + SIZE_CASES[-1:])
-def test_no_two_fields_overlap_and_each_lies_inside_its_array(sz):
-    ext, nf = _extents(sz)
-    total = {"I": layout.NI, "F": nf, "R": layout.NR}
-    for array in "IFR":
-        spans = sorted(v for (a, _), v in ext.items() if a == array)
-        for (_, a1), (b0, _) in itertools.pairwise(spans):
-            assert a1 <= b0, (array, spans)
-        assert spans[0][0] >= 0 and spans[-1][1] <= total[array], (array, spans, total)
-        if array in "IF":
-            # nothing unclaimed: every element of I and F belongs to a field
-            covered = sum(e - s for s, e in spans)
-            assert covered == total[array], (array, covered, total[array])
+def test_no_two_fields_overlap_and_each_lies_inside_its_array():
+    for sz in SIZE_CASES:
+        ext, nf = _extents(sz)
+        total = {"I": layout.NI, "F": nf, "R": layout.NR}
+        for array in "IFR":
+            spans = sorted(v for (a, _), v in ext.items() if a == array)
+            for (_, a1), (b0, _) in itertools.pairwise(spans):
+                assert a1 <= b0, (array, spans, sz)
+            assert spans[0][0] >= 0 and spans[-1][1] <= total[array], (array, spans, total)
+            if array in "IF":
+                # nothing unclaimed: every element of I and F belongs to a field
+                covered = sum(e - s for s, e in spans)
+                assert covered == total[array], (array, covered, total[array], sz)
 
 
-@pytest.mark.parametrize("sz", SIZE_CASES)
-def test_every_block_fits_what_its_field_reserves(sz):
-    for array, name, *_ in layout.LAYOUT:
+def test_every_block_fits_what_its_field_reserves():
+    for sz, (array, name, *_) in itertools.product(SIZE_CASES, layout.LAYOUT):
         shp = layout.shape(array, name, sz)
         assert all(k >= 0 for k in shp), (name, shp)
         room = layout.reserved(array, name, sz) * (sz["w"] if array == "R" else 1)
@@ -201,21 +200,22 @@ def test_a_gain_found_by_name_is_the_one_number_a_repack_with_it_changed_moves(p
 
 
 def test_a_gain_set_through_its_slot_runs_as_the_scenario_with_that_gain():
-    """Where the law reads it: the packed run with K_p[0, 0] set in F is, bit for bit, the run
-    of the scenario loaded with that gain (a short run of each robot)."""
+    """Where the loop and the law read them: the packed run with the diagonals of the joint
+    damping K_vq (G[0]) and of the position gain (one of the law's K) set in F entry by entry is,
+    bit for bit, the run of the scenario loaded with those gains (short runs of each robot)."""
     from scenarios.compiled import Run, gain_slot
 
-    for name in ("rp-hybrid", "kuka-impedance"):
-        sc = load_scenario(name, {"duration": 0.05})
-        gain = "K_p" if "K_p" in sc.controller_cls.gains else next(iter(sc.controller_cls.gains))
-        value = float(np.asarray(sc.gains[gain])[0, 0]) * 1.5
-        prob, y0, *_ = pack_scenario(sc)
-        prob[1][gain_slot(sc, prob[0], gain, 0, 0)] = value
-        a = Run(prob, y0)
-        a.run()
+    for name, gain, duration in (("rp-hybrid", "K_P", 0.3), ("kuka-impedance", "K_p", 0.05)):
+        sc = load_scenario(name, {"duration": duration})
         new = copy.copy(sc)
         new.gains = {k: np.array(v, dtype=float) for k, v in sc.gains.items()}
-        new.gains[gain][0, 0] = value
+        prob, y0, *_ = pack_scenario(sc)
+        for g in ("K_vq", gain):
+            for i in range(min(new.gains[g].shape)):
+                new.gains[g][i, i] = 1.5 * new.gains[g][i, i] + 1.0
+                prob[1][gain_slot(sc, prob[0], g, i, i)] = new.gains[g][i, i]
+        a = Run(prob, y0)
+        a.run()
         b = Run(*pack_scenario(new)[:2])
         b.run()
         c = Run(*pack_scenario(sc)[:2])
