@@ -3,7 +3,7 @@
     PYTHONPATH=/work/base python scripts/compiled_ab.py dump base.npz
     PYTHONPATH=$PWD       python scripts/compiled_ab.py dump new.npz
     python scripts/compiled_ab.py compare base.npz new.npz     # bit for bit, every column
-    PYTHONPATH=... python scripts/compiled_ab.py bench         # ns per right-hand side call
+    PYTHONPATH=... python scripts/compiled_ab.py bench [400]   # ns per right-hand side call
 
 ``dump`` runs every library scenario (scenarios.list_scenarios()) on ``denoc-compiled``, and
 three of them with a sampled controller ([control] rate_hz, the hold of _loop.start), and
@@ -12,7 +12,8 @@ stores every trajectory column, the event times and the step and right-hand-side
 
 ``bench`` times one right-hand side (``scenarios.compiled._loop.rhs``) at a state of the run in
 contact, as docs/compiled.md measured it: windows of 1000 calls from a numba loop (the Python
-call into it costs ~1 us of a ~0.5 ms window), 400 windows, min and median ns per call; RP
+call into it costs ~1 us of a ~0.5 ms window), 400 windows (or the number given), min and
+median ns per call; RP
 (rp-impedance) and KUKA (kuka-impedance).  It uses only names that both checkouts have.
 """
 
@@ -141,6 +142,6 @@ if __name__ == "__main__":
     elif cmd == "compare":
         sys.exit(compare(sys.argv[2], sys.argv[3]))
     elif cmd == "bench":
-        bench()
+        bench(*(int(a) for a in sys.argv[2:3]))
     else:
         sys.exit(f"unknown command {cmd!r}")
