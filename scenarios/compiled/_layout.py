@@ -185,7 +185,10 @@ def _build() -> tuple[dict, dict, dict]:
 
 
 _CONSTS, _FIXED, _SIZED = _build()
-globals().update(_CONSTS)  # I_N, F_PLANE, R_TAU, ..., NI, NFP, NR: numba reads them as globals
+# I_N, F_PLANE, R_TAU, ..., NI, NFP, NR as module globals, which numba freezes into the code:
+# generated rather than written out, so that no offset is kept by hand (what the table
+# replaced).  A name the table does not make fails where it is imported (ImportError).
+globals().update(_CONSTS)
 
 #: the first column of each block record() writes, as named by scenarios.result.columns
 COLUMN_KEYS = tuple(
