@@ -24,6 +24,7 @@ import numpy as np
 
 from ..controllers import ControlInput
 from ..events import SAMPLE_TOL, Stop, drive, new_progress, sample_times
+from ..kernels.control import held_torque, hold_torque
 from ..result import RunResult, build_result, columns, flag_warnings
 
 
@@ -51,7 +52,9 @@ class ClosedLoop:
         state rates until the next sample; returns :meth:`evaluate`'s dict."""
         self.held = None
         e = self.evaluate(t, y, mode, fc)
-        self.held = (e["tau"] + self.ctrl.Kvq @ e["qd"], e["zdot"].copy())
+        held = np.empty(self.n)
+        hold_torque(e["tau"], self.ctrl.Kvq, e["qd"], held)  # tau_law + g_hat(q_k)
+        self.held = (held, e["zdot"].copy())
         return e
 
     def evaluate(self, t: float, y: np.ndarray, mode: bool, fc: np.ndarray | None = None):
@@ -82,7 +85,8 @@ class ClosedLoop:
         if self.held is None:
             tau, zdot = self.ctrl.torque(u, g)
         else:  # sampled: the held torque, the joint damping continuous
-            tau, zdot = self.held[0] - self.ctrl.Kvq @ qd, self.held[1]
+            tau, zdot = np.empty(n), self.held[1]
+            held_torque(self.held[0], self.ctrl.Kvq, qd, tau)
         if rpy_sing:
             u.flags.add("rpy_singular")
         for fl in u.flags:

@@ -28,6 +28,7 @@ import time
 import numpy as np
 
 from ...events import Stop
+from ...kernels.control import held_torque
 from ...result import RunResult, build_result, columns, flag_warnings
 from ..shared import ClosedLoop
 
@@ -157,7 +158,12 @@ def run_native(
                 e = loop.evaluate(t, y, mode, fc)
             # the applied torque at t_i: its left limit, the held torque of the step that led
             # here less the engine's joint damping at the current qd (at t = 0: the first sample)
-            tau_rec = e["tau"] if held_prev is None else held_prev - loop.ctrl.Kvq @ qd
+            if held_prev is None:
+                tau_rec = e["tau"]
+            else:
+                tau_rec = np.empty(n)
+                qd_c = np.ascontiguousarray(qd, dtype=float)  # the kernel wants contiguous
+                held_torque(held_prev, loop.ctrl.Kvq, qd_c, tau_rec)
             if recording:
                 rows.append(
                     np.concatenate(
