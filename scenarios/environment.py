@@ -56,9 +56,26 @@ class PlaneMotion:
     def velocity(self, t: float) -> float:
         return _k.motion(self.packed, float(t))[1]
 
+    def acceleration(self, t: float) -> float:
+        """s''(t) (m/s^2): the acceleration of the segment in effect at t (s)."""
+        return float(_k.acceleration(self.packed, float(t)))
+
     def breakpoints(self) -> list[float]:
         """Times (s) where the acceleration jumps: the integrator restarts there."""
         return [s.t0 for s in self.segments[1:]]
+
+
+def penetrations(normal: np.ndarray, p: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """(N,) d_i = n . p_i - s_i (m), > 0 inside the plane: the penetration of the points p
+    (N, 3) (m, base frame) at the plane positions s (N,) (m, the ``plane_pos`` column) along the
+    unit normal n (3,).  NaN rows stay NaN.  The plane kernel's arithmetic, as the loops' gap."""
+    p = np.ascontiguousarray(p, dtype=float).reshape(-1, 3)
+    s = np.ascontiguousarray(s, dtype=float).reshape(-1)
+    if len(s) != len(p):
+        raise ValueError(f"penetrations: {len(p)} points but {len(s)} plane positions")
+    out = np.empty(len(p))
+    _k.penetrations(np.ascontiguousarray(normal, dtype=float), p, s, out)
+    return out
 
 
 def piecewise(s_start: float, pieces: list[tuple[float, float | None, float]]) -> PlaneMotion:

@@ -24,6 +24,8 @@ import math
 
 import numpy as np
 
+from .environment import penetrations
+
 #: relative band of the settling time (2 %, the usual control-engineering criterion)
 SETTLE_BAND = 0.02
 #: the force must have been in the band over this fraction of the time in contact, at the end
@@ -65,7 +67,7 @@ def force_metrics(
     if len(t) == 0:
         return out
     fn = np.sqrt(np.einsum("ij,ij->i", f, f))
-    pen = np.asarray(ee, dtype=float) @ np.asarray(normal, dtype=float) - plane_pos
+    pen = penetrations(normal, ee, plane_pos)
     out["max_penetration"] = max(0.0, float(np.max(pen))) if np.all(np.isfinite(pen)) else nan
     final = float(fn[-1])
     if desired is not None:

@@ -23,6 +23,7 @@ import numpy as np
 
 from reports.pages.figures import REFERENCE, aligned, columns, deviation_series
 from reports.pages.plotly_text import plotly_text
+from scenarios.environment import penetrations
 
 #: deviations below this (and exact zeros) are drawn at it: a log axis has no zero
 FLOOR = 1e-17
@@ -119,7 +120,7 @@ def motion_figure(name: str, runs, colors: dict[str, str], normal: np.ndarray | 
             pen = {}
             for b, df in runs:
                 p = aligned(ref, df, ["ee_x", "ee_y", "ee_z"])
-                pen[b] = p @ np.asarray(normal, float) - s
+                pen[b] = penetrations(normal, p, s)
             rows.append(("penetration n·p - s (m, > 0 inside the plane)", "m", pen))
     fig = make_subplots(
         rows=len(rows),

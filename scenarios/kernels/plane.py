@@ -20,20 +20,51 @@ from ._jit import JIT
 
 
 @njit(**JIT, inline="always")
-def motion(seg, t):
-    """(s(t) m, s'(t) m/s): the plane's position along its normal and its velocity."""
+def segment(seg, t):
+    """The index of the segment of ``seg`` in effect at t (s): the last one with t0 <= t, the
+    first one before it.  Every look-up of the motion (position, velocity, acceleration) goes
+    through this one."""
     k = 0
     for i in range(1, seg.shape[0]):
         if seg[i, 0] <= t:
             k = i
+    return k
+
+
+@njit(**JIT, inline="always")
+def motion(seg, t):
+    """(s(t) m, s'(t) m/s): the plane's position along its normal and its velocity."""
+    k = segment(seg, t)
     dt = t - seg[k, 0]
     return seg[k, 1] + seg[k, 2] * dt + 0.5 * seg[k, 3] * dt * dt, seg[k, 2] + seg[k, 3] * dt
 
 
 @njit(**JIT, inline="always")
+def acceleration(seg, t):
+    """s''(t) (m/s^2): the acceleration of the segment in effect at t (s)."""
+    return seg[segment(seg, t), 3]
+
+
+@njit(**JIT, inline="always")
+def penetration(P, p, s):
+    """d = n . p - s (m): the penetration of the point p (3,) into the plane at position s (m),
+    > 0 inside.  ``P`` holds the unit normal n in its first three entries (the packed ``P`` or
+    n (3,) itself).  The one place the penetration is computed (gap, force, the metrics)."""
+    return (P[0] * p[0] + P[1] * p[1] + P[2] * p[2]) - s
+
+
+@njit(**JIT, inline="always")
+def penetrations(P, p, s, out):
+    """out (N,) = n . p_i - s_i (m) for the points p (N, 3) and plane positions s (N,): the
+    penetration over a trajectory's samples (:func:`penetration` per row)."""
+    for i in range(p.shape[0]):
+        out[i] = penetration(P, p[i], s[i])
+
+
+@njit(**JIT, inline="always")
 def gap(P, seg, t, p):
     """d = n . p - s(t) (m): the penetration of the point p (3,) at t, > 0 inside the plane."""
-    return (P[0] * p[0] + P[1] * p[1] + P[2] * p[2]) - motion(seg, t)[0]
+    return penetration(P, p, motion(seg, t)[0])
 
 
 @njit(**JIT, inline="always")
@@ -52,7 +83,7 @@ def force(P, seg, t, p, v, contact, out):
     ny = P[1]
     nz = P[2]
     s_pl, v_pl = motion(seg, t)
-    d = (nx * p[0] + ny * p[1] + nz * p[2]) - s_pl
+    d = penetration(P, p, s_pl)
     vn = nx * v[0] + ny * v[1] + nz * v[2]
     dd = vn - v_pl
     mag = P[3] * d + P[4] * dd

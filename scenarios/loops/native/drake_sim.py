@@ -113,13 +113,6 @@ class BenchPlaneForce(LeafSystem):
         output.set_value([force])
 
 
-def _acceleration(motion, t: float) -> float:
-    """s''(t) (m/s^2): the acceleration of the motion's segment at t."""
-    seg = motion.packed
-    k = int(np.searchsorted(seg[:, 0], t, side="right")) - 1
-    return float(seg[max(k, 0), 3])
-
-
 class DrakeSim(Observed):
     """The robot in Drake for the native loop (methods as :class:`MujocoSim`'s)."""
 
@@ -234,7 +227,7 @@ class DrakeSim(Observed):
         m = self.plane.motion
         self.plane_joint.set_translation(self.ctx, m.position(t) + SPHERE_RADIUS)
         self.plane_joint.set_translation_rate(self.ctx, m.velocity(t))
-        self._plane_act.FixValue(self.ctx, np.array([PLANE_MASS * _acceleration(m, t)]))
+        self._plane_act.FixValue(self.ctx, np.array([PLANE_MASS * m.acceleration(t)]))
 
     def observe(self, t: float) -> None:
         if self.engine_contact:
