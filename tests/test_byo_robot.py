@@ -28,8 +28,11 @@ from reports.cli.main import main
 from reports.verdict.gate import load_profile
 from reports.verdict.summary import deviations
 from scenarios import ScenarioError, load_scenario, run_scenario
+from scenarios.controllers import registry
+from scenarios.controllers.base import has_starting_gains
 
-LAWS = ("stiffness", "impedance", "admittance", "hybrid")
+#: every law that can start a scenario (each declares its starting gains): any number of laws
+LAWS = tuple(n for n, c in registry().items() if has_starting_gains(c))
 DURATION = 0.3  # s: contact at ~0.1 s (a third of it), keeps the 40 runs to seconds
 ROBOTS = {
     # name: (example-robot-data file, ee_link)

@@ -11,6 +11,7 @@ from test_paper import force_norm, run_cached
 import denoc
 from scenarios import list_controllers, load_controller, load_scenario, run_scenario
 from scenarios.controllers import Controller, Gain
+from scenarios.controllers.base import has_starting_gains, kernel_of
 from scenarios.errors import ScenarioError
 from scenarios.task import TaskSpace, damped_solve, rpy_from_matrix, rpy_rate_matrix
 
@@ -65,11 +66,21 @@ def test_damped_solve():
     assert damped and np.linalg.norm(x) < 1e3
 
 
-def test_registry_lists_the_four_laws():
-    names = [c["name"] for c in list_controllers()]
-    assert names == ["stiffness", "impedance", "admittance", "hybrid"]
-    for c in list_controllers():
-        assert issubclass(load_controller(c["name"]), Controller)
+def test_every_discovered_law_is_complete():
+    # holds for any number of laws: each one found is a documented Controller with a kernel
+    # (the library's laws run compiled) and its own starting gains (init-scenario), listed in
+    # ``order``; the paper's four are among them
+    records = list_controllers()
+    names = [c["name"] for c in records]
+    assert len(set(names)) == len(names)
+    assert {"stiffness", "impedance", "admittance", "hybrid"} <= set(names)
+    classes = [load_controller(n) for n in names]
+    assert [c.order for c in classes] == sorted(c.order for c in classes)
+    for c, cls in zip(records, classes, strict=True):
+        assert issubclass(cls, Controller) and cls.name == c["name"]
+        assert c["description"] and c["compiled"], c
+        assert kernel_of(cls) is not None and has_starting_gains(cls), c
+        assert "K_vq" in cls.all_gains() and all(g.doc for g in cls.all_gains().values())
     with pytest.raises(ScenarioError, match="unknown controller"):
         load_controller("nosuch")
     with pytest.raises(ScenarioError, match="cannot import"):

@@ -80,8 +80,8 @@ def fifth_law(tmp_path, monkeypatch):
 
 def test_a_fifth_library_law_is_one_file(tmp_path, fifth_law):
     names = [c["name"] for c in controllers.list_controllers()]
-    assert names[:4] == ["stiffness", "impedance", "admittance", "hybrid"]
-    assert "spring-damper" in names
+    assert {"stiffness", "impedance", "admittance", "hybrid"} <= set(names)
+    assert "spring-damper" in names and len(set(names)) == len(names)
     K, B = 300.0, 100.0
     sc = load_scenario(
         _scenario(tmp_path, "spring-damper", {"K": [K, K], "B": [B, B], "K_vq": [0.0, 0.0]})

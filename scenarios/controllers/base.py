@@ -13,7 +13,9 @@ where ``g_hat`` is the plant's own gravity torque and ``K_vq qd`` equals the pap
 A law is one module: its gains, its states, its numba kernel (signature in
 :mod:`scenarios.controllers.kernel`) and this class, whose ``law()`` calls the kernel; the
 compiled loop calls the same kernel.  A plug-in law needs only ``law()`` (Python); with a
-``kernel`` it runs compiled too.
+``kernel`` it runs compiled too; with :meth:`Controller.starting_gains` (from a
+:class:`StartingPoint` to :class:`StartingGains`) ``denoc-bench init-scenario`` writes a
+starter scenario for it.
 """
 
 from __future__ import annotations
@@ -85,6 +87,100 @@ class ControlInput:
     flags: set = field(default_factory=set)
 
 
+def sig(x: float, digits: int = 4) -> float:
+    """x rounded to ``digits`` significant digits (the starter's gains are written so)."""
+    return float(f"{x:.{digits}g}")
+
+
+@dataclass(frozen=True)
+class StartingPoint:
+    """What ``init-scenario`` derived from the robot before asking a law for its starting gains
+    (scenarios/format/starter.py, docs/scenarios.md "init-scenario"); SI units, all at the start
+    pose q0, m task rows, n joints.
+
+    rows: the task rows (m); normal_row: the index in ``rows`` of the plane normal's axis;
+    sign: +1 / -1, the normal points along +axis / -axis; omega (rad/s): the pose loop's
+    bandwidth, zeta its damping ratio; m_task (m,): the inertia the end-effector shows along
+    each task row, 1 / (J M^-1 J^T)_ii (kg, kg m^2); mu_joint (n,): the inertia at each joint,
+    1 / (M^-1)_jj (kg m^2, kg); m_normal (kg): the inertia along the plane normal; stiffness
+    (N/m): the plane's k; force (N, > 0): the suggested magnitude of a desired contact force
+    (half of the robot's stiffness in series with k times the planned push); J (m, n): the
+    analytic task Jacobian; Jn (n,): n^T J_v, the normal's row of the translational Jacobian.
+    The methods are the rules every library law shares (so a new law can reuse them).
+    """
+
+    rows: tuple[str, ...]
+    normal_row: int
+    sign: float
+    omega: float
+    zeta: float
+    m_task: np.ndarray
+    mu_joint: np.ndarray
+    m_normal: float
+    stiffness: float
+    force: float
+    J: np.ndarray
+    Jn: np.ndarray
+
+    def unit(self) -> np.ndarray:
+        """(m,): 1 on the normal's row, 0 elsewhere."""
+        u = np.zeros(len(self.rows))
+        u[self.normal_row] = 1.0
+        return u
+
+    def pose_stiffness(self) -> np.ndarray:
+        """(m,) K_p_i = m_i omega^2 (N/m, N m/rad), 4 significant digits."""
+        return np.array([sig(m * self.omega**2) for m in self.m_task])
+
+    def pose_damping(self) -> np.ndarray:
+        """(m,) K_v_i = 2 zeta omega m_i = 2 zeta sqrt(m_i K_p_i) (N s/m, N m s/rad)."""
+        return np.array([sig(2.0 * self.zeta * self.omega * m) for m in self.m_task])
+
+    def joint_stiffness(self) -> np.ndarray:
+        """(n,) mu_j omega^2 (N m/rad, N/m)."""
+        return np.array([sig(u * self.omega**2) for u in self.mu_joint])
+
+    def joint_damping(self, zeta_q: float) -> np.ndarray:
+        """(n,) K_vq_j = 2 zeta_q omega mu_j (N m s/rad, N s/m) for the damping ratio zeta_q."""
+        return np.array([sig(2.0 * zeta_q * self.omega * u) for u in self.mu_joint])
+
+    def wrench(self, f: float) -> np.ndarray:
+        """(m,) a desired wrench pushing with f (N) along the plane normal."""
+        return self.unit() * self.sign * f
+
+    def plane_stiffness(self) -> np.ndarray:
+        """(n, n) k Jn Jn^T: the plane's spring seen at the joints."""
+        return self.stiffness * np.outer(self.Jn, self.Jn)
+
+
+@dataclass
+class StartingGains:
+    """A law's starting gains for ``init-scenario`` (:meth:`Controller.starting_gains`).
+
+    gains: name -> (m,) task diagonal or (n,) joint diagonal (a selection's 0/1 entries), in
+    the order the file lists them, K_vq included; equation: the law's torque in one line (the
+    comment of ``law =``); rules: gain name -> how it was chosen (the file's comments);
+    zeta_q: the damping ratio of K_vq, if it follows :meth:`StartingPoint.joint_damping`
+    (None: not said); w_D (m,): the desired wrench (N m, N; None: zero); loop_stiffness,
+    loop_damping (n, n): what the law adds to the loop linearised at q0 in contact, on top of
+    the plane's k Jn Jn^T and of K_vq plus the robot's joint damping (N m/rad, N m s/rad; None:
+    nothing), from which init-scenario picks an explicit or an implicit integrator.
+    """
+
+    gains: dict[str, np.ndarray]
+    equation: str = ""
+    rules: dict[str, str] = field(default_factory=dict)
+    zeta_q: float | None = None
+    w_D: np.ndarray | None = None
+    loop_stiffness: np.ndarray | None = None
+    loop_damping: np.ndarray | None = None
+
+
+#: damping ratio of K_vq relative to zeta where the law damps the task itself (impedance,
+#: hybrid): the joint damping is then only a light floor under the law's own
+ZETA_JOINT_LIGHT = 0.1
+
+
 class LawError(Exception):
     """A law raised or returned the wrong shape; the message names the law, where, and when."""
 
@@ -119,6 +215,13 @@ def kernel_of(cls: type):
     if law_owner is not None and not issubclass(owner, law_owner):
         return None
     return k
+
+
+def has_starting_gains(cls: type) -> bool:
+    """Whether Controller class ``cls`` (or a parent other than the base) declares
+    :meth:`Controller.starting_gains`."""
+    owner = _defined_in(cls, "starting_gains")
+    return owner is not None and owner is not Controller
 
 
 def describe_user_error(exc: BaseException, cls: type, label: str) -> str:
@@ -185,6 +288,15 @@ class Controller:
     @classmethod
     def all_gains(cls) -> dict[str, Gain]:
         return {**cls.gains, **cls.COMMON_GAINS}
+
+    @classmethod
+    def starting_gains(cls, start: StartingPoint) -> StartingGains:
+        """The gains ``denoc-bench init-scenario --controller NAME`` writes for this law, from
+        what it derived at the start pose (:class:`StartingPoint`: the task rows, the inertias
+        from the mass matrix, the plane's stiffness, the bandwidth).  A law that can start a
+        scenario overrides this classmethod; the base class has none
+        (:func:`has_starting_gains`)."""
+        raise NotImplementedError(f"{cls.__qualname__} declares no starting gains")
 
     def states(self) -> list[str]:
         """Column names of the law's ODE states (e.g. ``qa_x``); their count is the state size."""

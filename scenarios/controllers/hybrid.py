@@ -12,10 +12,20 @@ only integrates in its own subspace, so neither winds up while the other mode is
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..kernels.task import jt, wrap_row
-from .base import ControlInput, Controller, Gain
+from .base import (
+    ZETA_JOINT_LIGHT,
+    ControlInput,
+    Controller,
+    Gain,
+    StartingGains,
+    StartingPoint,
+    sig,
+)
 from .kernel import (
     X_POSE,
     X_POSE_D,
@@ -37,6 +47,8 @@ GAINS = {
     "K_If": Gain("task", "1/s", "wrench integral", 0.0),
     "K_Df": Gain("task", "s", "wrench derivative", 0.0),
 }
+#: init-scenario's damping ratio of the force loop against the plane (through K_Df)
+ZETA_FORCE = 0.5
 _S = gain_index(GAINS, "S")
 _KP = gain_index(GAINS, "K_P")
 _KI = gain_index(GAINS, "K_I")
@@ -97,3 +109,45 @@ class HybridController(Controller):
     def law(self, u: ControlInput) -> tuple[np.ndarray, np.ndarray]:
         """J^T [(1 - S) f_pos + S f_force] and the two integrators' rates: :func:`hybrid_kernel`."""
         return self.run_kernel(u)
+
+    @classmethod
+    def starting_gains(cls, start: StartingPoint) -> StartingGains:
+        """S on the normal's row; K_P_i = m_i omega^2, K_D_i = 2 zeta omega m_i on the pose
+        rows; on the normal's row K_Pf = 1, K_If = omega and K_Df = 2 zeta_f sqrt((1 + K_Pf)
+        m_n / k) (zeta_f = ZETA_FORCE: damps the contact ring); K_vq light (0.1 zeta); desired
+        wrench: the suggested force.  In contact the loop adds the pose PD on the free rows
+        and the wrench PD through the plane (K_Pf k Jn Jn^T, K_Df k Jn Jn^T)."""
+        unit = start.unit()
+        Kp, Kv = start.pose_stiffness(), start.pose_damping()
+        zq = start.zeta * ZETA_JOINT_LIGHT
+        K_Pf = 1.0
+        K_Df = sig(2.0 * ZETA_FORCE * math.sqrt((1.0 + K_Pf) * start.m_normal / start.stiffness))
+        gains = {
+            "S": unit.copy(),
+            "K_P": Kp,
+            "K_D": Kv,
+            "K_Pf": unit * K_Pf,
+            "K_If": unit * sig(start.omega),
+            "K_Df": unit * K_Df,
+            "K_vq": start.joint_damping(zq),
+        }
+        J, Jn, k = start.J, start.Jn, start.stiffness
+        sel = 1.0 - gains["S"]
+        return StartingGains(
+            gains=gains,
+            equation="tau = J^T [(1 - S) f_pos + S f_force] - K_vq qd + g (eq 27)",
+            rules={
+                "S": "the normal's row is force-controlled in contact",
+                "K_P": "K_P_i = m_i omega^2 (pose rows)",
+                "K_D": "K_D_i = 2 zeta omega m_i",
+                "K_Pf": "1 on the normal's row",
+                "K_If": "omega on the normal's row (1/s)",
+                "K_Df": "2 zeta_f sqrt((1 + K_Pf) m_n / k), zeta_f = 0.5: damps the contact ring",
+                "K_vq": "K_vq_j = 2 zeta_q omega mu_j",
+            },
+            zeta_q=zq,
+            w_D=start.wrench(start.force),
+            loop_stiffness=J.T @ np.diag(sel * Kp) @ J
+            + gains["K_Pf"].max() * start.plane_stiffness(),
+            loop_damping=J.T @ np.diag(sel * Kv) @ J + gains["K_Df"].max() * k * np.outer(Jn, Jn),
+        )

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels.task import jt, wrap_row
-from .base import ControlInput, Controller, Gain
+from .base import ZETA_JOINT_LIGHT, ControlInput, Controller, Gain, StartingGains, StartingPoint
 from .kernel import X_POSE, X_POSE_D, X_RATE, X_RATE_D, X_WS, gain_index, law_kernel
 
 GAINS = {
@@ -66,3 +66,24 @@ class ImpedanceController(Controller):
     def law(self, u: ControlInput) -> tuple[np.ndarray, np.ndarray]:
         """J^T [K_p (x_D - K_Fq w_s - x) + K_v (xd_D - K_Ft w_s - xd)]: :func:`impedance_kernel`."""
         return self.run_kernel(u)
+
+    @classmethod
+    def starting_gains(cls, start: StartingPoint) -> StartingGains:
+        """K_p_i = m_i omega^2, K_v_i = 2 zeta omega m_i (each task row a critically damped
+        spring-damper); K_vq light (0.1 zeta), the law damping the task itself.  In contact the
+        loop adds J^T K_p J to the stiffness and J^T K_v J to the damping."""
+        Kp, Kv = start.pose_stiffness(), start.pose_damping()
+        zq = start.zeta * ZETA_JOINT_LIGHT
+        J = start.J
+        return StartingGains(
+            gains={"K_p": Kp, "K_v": Kv, "K_vq": start.joint_damping(zq)},
+            equation="tau = J^T [K_p (x_D - x) + K_v (xd_D - xd)] - K_vq qd + g (eq 21-22)",
+            rules={
+                "K_p": "K_p_i = m_i omega^2",
+                "K_v": "K_v_i = 2 zeta sqrt(m_i K_p_i) = 2 zeta omega m_i",
+                "K_vq": "K_vq_j = 2 zeta_q omega mu_j",
+            },
+            zeta_q=zq,
+            loop_stiffness=J.T @ np.diag(Kp) @ J,
+            loop_damping=J.T @ np.diag(Kv) @ J,
+        )

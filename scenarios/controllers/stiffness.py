@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels.task import jt, wrap_row
-from .base import ControlInput, Controller, Gain
+from .base import ControlInput, Controller, Gain, StartingGains, StartingPoint
 from .kernel import X_POSE, X_POSE_D, X_WS, gain_index, law_kernel
 
 GAINS = {
@@ -54,3 +54,28 @@ class StiffnessController(Controller):
     def law(self, u: ControlInput) -> tuple[np.ndarray, np.ndarray]:
         """J^T K_p (x_D - K_F w_s - x): :func:`stiffness_kernel`."""
         return self.run_kernel(u)
+
+    @classmethod
+    def starting_gains(cls, start: StartingPoint) -> StartingGains:
+        """K_p_i = m_i omega^2; K_F = 1 / K_p on the normal's row, so that the robot yields at
+        half its stiffness; K_vq at zeta, the law's only damping.  In contact the loop adds
+        J^T K_p J to the plane's stiffness."""
+        Kp = start.pose_stiffness()
+        zq = start.zeta
+        J = start.J
+        return StartingGains(
+            gains={
+                "K_p": Kp,
+                "K_F": start.unit() / Kp[start.normal_row],
+                "K_vq": start.joint_damping(zq),
+            },
+            equation="tau = J^T K_p (x_D - K_F w_s - x) - K_vq qd + g (eq 13-16, 20)",
+            rules={
+                "K_p": "K_p_i = m_i omega^2",
+                "K_F": "1 / K_p on the normal's row (the robot yields at half its stiffness), "
+                "0 elsewhere",
+                "K_vq": "K_vq_j = 2 zeta_q omega mu_j",
+            },
+            zeta_q=zq,
+            loop_stiffness=J.T @ np.diag(Kp) @ J,
+        )

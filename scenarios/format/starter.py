@@ -2,8 +2,12 @@
 
 :func:`plan_scenario` derives everything a runnable scenario needs from the robot's mass matrix
 at the start pose (docs/scenarios.md, "init-scenario"): the start pose, the task rows, the plane
-(gap, speed, stiffness), the law's gains and desired force, and the integrator.  The CLI
-(reports/cli/commands/init_cmd.py) writes the result as a commented scenario file.
+(gap, speed, stiffness), the suggested desired force and the integrator.  The law's gains and
+desired wrench are the law's own rule: its ``starting_gains`` classmethod
+(:meth:`scenarios.controllers.base.Controller.starting_gains`), given a
+:class:`~scenarios.controllers.base.StartingPoint`, so any law on the law path can start a
+scenario.  The CLI (reports/cli/commands/init_cmd.py) writes the result as a commented
+scenario file.
 """
 
 from __future__ import annotations
@@ -14,26 +18,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from scenarios.controllers.base import StartingPoint, has_starting_gains
+
 
 class StarterError(ValueError):
     """A bad request (unknown law, bad axis, wrong start pose): the message names the option."""
 
 
-LAWS = ("stiffness", "impedance", "admittance", "hybrid")
 AXES = ("x", "y", "z")
 POSITION_ROWS = ("x", "y", "z")
 ALL_ROWS = ("roll", "pitch", "yaw", "x", "y", "z")
 
 #: damping ratio of the pose loop (1: critically damped, no overshoot that could lift off)
 ZETA = 1.0
-#: joint damping K_vq as a fraction of ZETA where the law has its own task damping
-ZETA_JOINT_LIGHT = 0.1
 #: plane stiffness: the contact along the normal rings at this multiple of the bandwidth
 CONTACT_RATIO = 10.0
-#: damping ratio of the hybrid law's force loop against the plane (through K_Df)
-ZETA_FORCE = 0.5
-#: admittance: the force loop's rate is about omega / ADMITTANCE_SLOWDOWN
-ADMITTANCE_SLOWDOWN = 5.0
 #: desired force = this fraction of (robot stiffness in series with the plane) x planned push
 FORCE_FRACTION = 0.5
 #: the zero pose is kept when 1/cond of the task Jacobian is at least this
@@ -76,6 +75,10 @@ class Plan:
     gains: dict[str, np.ndarray]
     w_D: np.ndarray
     f_plan: float
+    #: the law's torque in one line, how each gain was chosen, K_vq's damping ratio (or None)
+    equation: str
+    rules: dict[str, str]
+    zeta_q: float | None
     method: str
     rho: float
     atol: float
@@ -160,18 +163,66 @@ def _sig(x: float, digits: int = 4) -> float:
     return float(f"{x:.{digits}g}")
 
 
+def law_class(law, base_dir=None):
+    """The Controller class of ``law`` (a name on the law path, "module:Class" with module.py
+    in ``base_dir`` or importable, or the class itself), checked to declare its starting gains;
+    StarterError naming the law otherwise."""
+    from scenarios.controllers import load_controller
+    from scenarios.errors import ScenarioError
+
+    if isinstance(law, type):
+        cls = law
+    else:
+        try:
+            cls = load_controller(law, field="--controller", base_dir=base_dir)
+        except ScenarioError as exc:
+            raise StarterError(f"--controller: {exc.problem}") from None
+    if not has_starting_gains(cls):
+        where = f"{cls.__module__}:{cls.__qualname__}"
+        raise StarterError(
+            f"--controller: law '{getattr(cls, 'name', '') or law}' ({where}) declares no "
+            "starting gains: add a classmethod starting_gains(cls, start: StartingPoint) -> "
+            "StartingGains to it (scenarios/controllers/base.py, docs/controllers.md)"
+        )
+    return cls
+
+
+def _checked(cls, sg, m: int, n: int):
+    """The law's :class:`StartingGains` ``sg``, its shapes checked against the gains the law
+    declares (StarterError naming the law and the gain otherwise)."""
+    who = f"law '{cls.name or cls.__qualname__}' starting_gains"
+    known = cls.all_gains()
+    for g, v in sg.gains.items():
+        if g not in known:
+            raise StarterError(f"{who}: '{g}' is not one of its gains ({', '.join(known)})")
+        size = n if known[g].kind == "joint" else m
+        if np.shape(v) != (size,):
+            raise StarterError(f"{who}: {g} must be {size} diagonal entries, got {np.shape(v)}")
+    for what, v, shape in (
+        ("w_D", sg.w_D, (m,)),
+        ("loop_stiffness", sg.loop_stiffness, (n, n)),
+        ("loop_damping", sg.loop_damping, (n, n)),
+    ):
+        if v is not None and np.shape(v) != shape:
+            raise StarterError(f"{who}: {what} must have shape {shape}, got {np.shape(v)}")
+    return sg
+
+
 def plan_scenario(
     robot,
     robot_ref: str,
-    law: str,
+    law,
     *,
     axis: str = "x",
     gap: float = 0.02,
     duration: float = 1.0,
     bandwidth_hz: float = 5.0,
     q0=None,
+    base_dir=None,
 ) -> Plan:
-    """Derive a scenario for ``robot`` (a :class:`denoc.Robot`) under ``law``.
+    """Derive a scenario for ``robot`` (a :class:`denoc.Robot`) under ``law`` (a law name on the
+    law path, "module:Class" with module.py in ``base_dir`` (the scenario's directory) or
+    importable, or a Controller class that declares ``starting_gains``).
 
     Rules (omega = 2 pi bandwidth_hz rad/s, zeta = ZETA, all at the start pose q0):
 
@@ -179,21 +230,18 @@ def plan_scenario(
       the inertia the end-effector shows when pushed along row i alone (Lambda_ii for a
       diagonal Lambda = (J M^-1 J^T)^-1, never more than Lambda_ii);
       joint inertia mu_j = 1 / (M^-1)_jj likewise;
-    * K_p_i = m_i omega^2, K_v_i = 2 zeta sqrt(m_i K_p_i) = 2 zeta omega m_i;
-      K_vq_j = 2 zeta_q omega mu_j (zeta_q = zeta where the law has no task damping:
-      stiffness, admittance; 0.1 zeta otherwise); K_pa_j = mu_j omega^2;
     * plane: normal +-axis (away from the base), gap ahead of the end-effector, stiffness
       k = m_n (CONTACT_RATIO omega)^2 with m_n the inertia along the normal, velocity
       -3 gap / duration (contact at duration / 3; planned push 2 gap);
-    * desired force (admittance, hybrid): FORCE_FRACTION x (k_r in series with k) x 2 gap,
-      k_r = m_n omega^2 the robot's own stiffness along the normal;
+    * suggested desired force: FORCE_FRACTION x (k_r in series with k) x 2 gap, k_r = m_n
+      omega^2 the robot's own stiffness along the normal;
+    * the gains and desired wrench: the law's ``starting_gains`` from these (the library
+      laws: K_p_i = m_i omega^2, K_v_i = 2 zeta omega m_i, K_vq_j = 2 zeta_q omega mu_j, ...);
     * integrator: RK45, or Radau when the fastest mode of the linearized loop in contact,
       rho (1/s), needs more than MAX_EXPLICIT_STEPS explicit steps (rho T / 3.3).
     """
-    if law not in LAWS:
-        raise StarterError(
-            f"--controller: unknown law '{law}'; init-scenario writes gains for {', '.join(LAWS)}"
-        )
+    cls = law_class(law, base_dir)
+    law = law if isinstance(law, str) else cls.name
     if axis not in AXES:
         raise StarterError(f"--axis: must be x, y or z, got '{axis}'")
     for flag, v in (("--gap", gap), ("--duration", duration), ("--bandwidth", bandwidth_hz)):
@@ -227,41 +275,27 @@ def plan_scenario(
     k_r = m_n * omega**2
     push = 2.0 * gap
     f_plan = push / (1.0 / k_env + 1.0 / k_r)
-    f_D = _sig(FORCE_FRACTION * f_plan, 3)
     velocity = -_sig(3.0 * gap / duration, 6)
 
-    Kp = np.array([_sig(m * omega**2) for m in m_task])
-    Kv = np.array([_sig(2.0 * ZETA * omega * m) for m in m_task])
-    light = law in ("impedance", "hybrid")
-    zq = ZETA * (ZETA_JOINT_LIGHT if light else 1.0)
-    Kvq = np.array([_sig(2.0 * zq * omega * u) for u in mu])
-    unit = np.zeros(len(rows))
-    unit[i_n] = 1.0
-    w_D = np.zeros(len(rows))
-    gains: dict[str, np.ndarray] = {}
-    if law == "stiffness":
-        gains = {"K_p": Kp, "K_F": unit / Kp[i_n], "K_vq": Kvq}
-    elif law == "impedance":
-        gains = {"K_p": Kp, "K_v": Kv, "K_vq": Kvq}
-    elif law == "admittance":
-        A = unit * _sig(1.0 / (ADMITTANCE_SLOWDOWN * omega * m_n))
-        gains = {"A": A, "K_pa": np.array([_sig(u * omega**2) for u in mu]), "K_vq": Kvq}
-        w_D = unit * sign * f_D
-    else:
-        K_Pf = 1.0
-        K_Df = _sig(2.0 * ZETA_FORCE * math.sqrt((1.0 + K_Pf) * m_n / k_env))
-        gains = {
-            "S": unit.copy(),
-            "K_P": Kp,
-            "K_D": Kv,
-            "K_Pf": unit * K_Pf,
-            "K_If": unit * _sig(omega),
-            "K_Df": unit * K_Df,
-            "K_vq": Kvq,
-        }
-        w_D = unit * sign * f_D
+    start = StartingPoint(
+        rows=tuple(rows),
+        normal_row=i_n,
+        sign=sign,
+        omega=omega,
+        zeta=ZETA,
+        m_task=m_task,
+        mu_joint=mu,
+        m_normal=m_n,
+        stiffness=k_env,
+        force=_sig(FORCE_FRACTION * f_plan, 3),
+        J=J,
+        Jn=Jn,
+    )
+    sg = _checked(cls, cls.starting_gains(start), len(rows), n)
+    gains = {g: np.asarray(v, dtype=float) for g, v in sg.gains.items()}
+    w_D = np.zeros(len(rows)) if sg.w_D is None else np.asarray(sg.w_D, dtype=float)
 
-    rho = _fastest_mode(robot, q, J, law, gains, Jn, k_env)
+    rho = _fastest_mode(robot, q, gains, sg, Jn, k_env)
     steps = rho * duration / 3.3
     method = "Radau" if steps > MAX_EXPLICIT_STEPS else "RK45"
     return Plan(
@@ -288,6 +322,9 @@ def plan_scenario(
         gains=gains,
         w_D=w_D,
         f_plan=f_plan,
+        equation=sg.equation,
+        rules=dict(sg.rules),
+        zeta_q=sg.zeta_q,
         method=method,
         rho=rho,
         atol=1e-8 if method == "Radau" else 1e-10,
@@ -296,23 +333,19 @@ def plan_scenario(
     )
 
 
-def _fastest_mode(robot, q, J, law, gains, Jn, k_env) -> float:
-    """Largest |eigenvalue| (1/s) of the loop linearized at q, in contact with the plane."""
+def _fastest_mode(robot, q, gains, sg, Jn, k_env) -> float:
+    """Largest |eigenvalue| (1/s) of the loop linearized at q, in contact with the plane: the
+    plane's k Jn Jn^T, K_vq and the robot's joint damping, plus what the law adds
+    (``sg.loop_stiffness``, ``sg.loop_damping``)."""
     n = robot.dof
     M = robot.mass_matrix(q)
     diag = np.diag
     damping = np.array([j.damping for j in robot.model.joints])
     K = k_env * np.outer(Jn, Jn)
-    D = diag(gains["K_vq"]) + diag(damping)
-    if law == "admittance":
-        K += diag(gains["K_pa"])
-    elif law == "hybrid":
-        sel = 1.0 - gains["S"]
-        K += J.T @ diag(sel * gains["K_P"]) @ J + gains["K_Pf"].max() * K
-        D += J.T @ diag(sel * gains["K_D"]) @ J + gains["K_Df"].max() * k_env * np.outer(Jn, Jn)
-    else:
-        K += J.T @ diag(gains["K_p"]) @ J
-        if "K_v" in gains:
-            D += J.T @ diag(gains["K_v"]) @ J
+    D = diag(gains.get("K_vq", np.zeros(n))) + diag(damping)
+    if sg.loop_stiffness is not None:
+        K += sg.loop_stiffness
+    if sg.loop_damping is not None:
+        D += sg.loop_damping
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
     return float(np.max(np.abs(np.linalg.eigvals(A))))

@@ -23,12 +23,11 @@ from reports.cli.commands._args import add_ee_link
 from reports.cli.term import plural
 from scenarios.format.starter import (
     AXES,
-    LAWS,
     MAX_EXPLICIT_STEPS,
     ZETA,
-    ZETA_JOINT_LIGHT,
     Plan,
     StarterError,
+    law_class,
     plan_scenario,
 )
 
@@ -51,7 +50,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--controller",
         default="stiffness",
         metavar="LAW",
-        help=f"control law: {', '.join(LAWS)} (default: stiffness)",
+        help="control law: any law on the law path that declares its starting gains "
+        "(`denoc-bench list`), or module:Class with module.py next to the output file "
+        "(default: stiffness)",
     )
     p.add_argument(
         "--axis",
@@ -104,29 +105,6 @@ def _q(s: str) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-_LAW_TEXT = {
-    "stiffness": "tau = J^T K_p (x_D - K_F w_s - x) - K_vq qd + g (eq 13-16, 20)",
-    "impedance": "tau = J^T [K_p (x_D - x) + K_v (xd_D - xd)] - K_vq qd + g (eq 21-22)",
-    "admittance": "q_a' = A (w_D - w_s), tau = K_pa J^-1 (x_D + q_a - x) - K_vq qd + g (eq 23-26)",
-    "hybrid": "tau = J^T [(1 - S) f_pos + S f_force] - K_vq qd + g (eq 27)",
-}
-
-_GAIN_RULE = {
-    "K_p": "K_p_i = m_i omega^2",
-    "K_P": "K_P_i = m_i omega^2 (pose rows)",
-    "K_v": "K_v_i = 2 zeta sqrt(m_i K_p_i) = 2 zeta omega m_i",
-    "K_D": "K_D_i = 2 zeta omega m_i",
-    "K_F": "1 / K_p on the normal's row (the robot yields at half its stiffness), 0 elsewhere",
-    "K_vq": "K_vq_j = 2 zeta_q omega mu_j",
-    "K_pa": "K_pa_j = mu_j omega^2 (joint space)",
-    "A": "1 / (5 omega m_n) on the normal's row: the force loop settles at about omega / 5",
-    "S": "the normal's row is force-controlled in contact",
-    "K_Pf": "1 on the normal's row",
-    "K_If": "omega on the normal's row (1/s)",
-    "K_Df": "2 zeta_f sqrt((1 + K_Pf) m_n / k), zeta_f = 0.5: damps the contact ring",
-}
-
-
 def render(plan: Plan, robot_lines: list[str], name: str) -> str:
     """The scenario file text of ``plan``; ``robot_lines`` is the ``[robot]`` table's body."""
     w = plan.omega
@@ -147,9 +125,14 @@ def render(plan: Plan, robot_lines: list[str], name: str) -> str:
         + ", ".join(f"{u:.3g}" for u in plan.mu_joint),
         f"#   m_n  = {plan.m_normal:.4g} kg along the plane normal {ax}",
         "#   gains:",
-        *(f"#     {g}: {_GAIN_RULE[g]}" for g in plan.gains),
-        f"#   zeta_q = {ZETA * (ZETA_JOINT_LIGHT if plan.law in ('impedance', 'hybrid') else 1):g}"
-        " (1 where K_vq is the law's only damping, 0.1 where the law damps the task itself)",
+        *(f"#     {g}: {plan.rules.get(g, 'the law gives no rule')}" for g in plan.gains),
+    ]
+    if plan.zeta_q is not None:
+        lines.append(
+            f"#   zeta_q = {plan.zeta_q:g}"
+            " (1 where K_vq is the law's only damping, 0.1 where the law damps the task itself)"
+        )
+    lines += [
         "#   plane: stiffness k = m_n (10 omega)^2; it starts "
         f"{plan.gap:g} m ahead of the end-effector and moves at 3 gap / duration,",
         f"#          so contact comes at about t = {t_c:.4g} s and the planned push is "
@@ -203,7 +186,7 @@ def render(plan: Plan, robot_lines: list[str], name: str) -> str:
         f"velocity = {_num(plan.velocity)}   # m/s, towards the end-effector",
         "",
         "[controller]",
-        f"law = {_q(plan.law)}   # {_LAW_TEXT[plan.law]}",
+        f"law = {_q(plan.law)}" + (f"   # {plan.equation}" if plan.equation else ""),
         "[controller.gains]",
     ]
     for g, v in plan.gains.items():
@@ -246,12 +229,13 @@ def run(args: argparse.Namespace) -> int:
     from reports.io import write_text_atomic
     from scenarios import load_scenario
 
-    # bad choices first, before a robot is loaded
-    if args.controller not in LAWS:
-        raise UserError(
-            f"--controller: unknown law '{args.controller}'; init-scenario writes gains for "
-            f"{', '.join(LAWS)}"
-        )
+    # bad choices first, before a robot is loaded: the law must be found and declare its
+    # starting gains (a module:Class law is looked up next to the output, as the scenario's is)
+    law_dir = Path(args.output).resolve().parent
+    try:
+        law_class(args.controller, law_dir)
+    except StarterError as exc:
+        raise UserError(str(exc)) from None
     if args.axis not in AXES:
         raise UserError(f"--axis: must be x, y or z, got '{args.axis}'")
     locked = _locks(args.lock)
@@ -278,6 +262,7 @@ def run(args: argparse.Namespace) -> int:
             duration=args.duration,
             bandwidth_hz=args.bandwidth,
             q0=args.q0,
+            base_dir=law_dir,
         )
     except StarterError as exc:
         raise UserError(str(exc)) from None
