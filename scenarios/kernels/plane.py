@@ -1,5 +1,9 @@
 """The plane of eq 18 as kernels: its motion, the penalty contact force, the event gap.
 
+Written once: the segment look-up (:func:`segment`) serves the position, velocity and
+acceleration; the penetration n . p - s (:func:`penetration`) serves the gap, the force and,
+vectorised (:func:`penetrations`), the metrics and the report's plots.
+
 The plane's data travel as two arrays:
 
 * ``P`` (6,): the unit normal n (3,), pointing from the robot's side into the solid; the normal
