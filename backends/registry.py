@@ -146,7 +146,7 @@ def _register_tolerances(spec: EngineSpec, cls: type[Plant]) -> None:
     """Enter the plug-in's agreement tolerances in backends.tolerances.TOLERANCES (its own
     ``tolerances`` mapping, else :data:`PLUGIN_RTOL`), so that ``check`` compares it as it
     compares a built-in engine."""
-    from .tolerances import _ATOL, QUANTITIES, TOLERANCES, Tolerance
+    from .tolerances import ATOL, QUANTITIES, TOLERANCES, Tolerance
 
     if spec.name in TOLERANCES:
         return
@@ -154,7 +154,7 @@ def _register_tolerances(spec: EngineSpec, cls: type[Plant]) -> None:
     TOLERANCES[spec.name] = {
         q: Tolerance(
             float(own.get(q, PLUGIN_RTOL)),
-            _ATOL,
+            ATOL,
             f"{spec.name}: {'declared by' if q in own else 'default of'} the plug-in "
             f"{spec.dist or spec.module}",
         )

@@ -55,7 +55,9 @@ class Tolerance:
 # seeds, rounded to a power of ten: a new seed or robot of the same kind passes, while a
 # modelling error (a wrong axis, a transposed inertia, a missing armature, a mass off by 1e-6)
 # fails (tests/test_agreement.py::test_comparison_detects_a_modelling_error).
-_ATOL = 1e-14  # SI units; only matters where the reference is 0 over the whole sample
+#: absolute tolerance (SI units of each quantity) of every built-in engine, and of a plug-in:
+#: it only matters where the reference is 0 over the whole sample
+ATOL = 1e-14
 _PIN = (
     "pinocchio: the same double-precision recursions (CRBA, RNEA) on the same data; "
     "measured <= 2e-15 relative"
@@ -87,36 +89,36 @@ _DR_FD = (
 
 TOLERANCES: dict[str, dict[str, Tolerance]] = {
     "pinocchio": {
-        "mass_matrix": Tolerance(1e-13, _ATOL, _PIN),
-        "bias_forces": Tolerance(1e-13, _ATOL, _PIN),
-        "gravity_torques": Tolerance(1e-13, _ATOL, _PIN),
-        "jacobian": Tolerance(1e-13, _ATOL, _PIN),
-        "ee_pose": Tolerance(1e-13, _ATOL, _PIN),
-        "forward_dynamics": Tolerance(1e-12, _ATOL, _PIN_FD),
+        "mass_matrix": Tolerance(1e-13, ATOL, _PIN),
+        "bias_forces": Tolerance(1e-13, ATOL, _PIN),
+        "gravity_torques": Tolerance(1e-13, ATOL, _PIN),
+        "jacobian": Tolerance(1e-13, ATOL, _PIN),
+        "ee_pose": Tolerance(1e-13, ATOL, _PIN),
+        "forward_dynamics": Tolerance(1e-12, ATOL, _PIN_FD),
     },
     "mujoco": {
-        "mass_matrix": Tolerance(1e-13, _ATOL, _MJ),
-        "bias_forces": Tolerance(1e-13, _ATOL, _MJ),
-        "gravity_torques": Tolerance(1e-13, _ATOL, _MJ),
-        "jacobian": Tolerance(1e-13, _ATOL, _MJ),
-        "ee_pose": Tolerance(1e-13, _ATOL, _MJ),
-        "forward_dynamics": Tolerance(1e-11, _ATOL, _MJ_FD),
+        "mass_matrix": Tolerance(1e-13, ATOL, _MJ),
+        "bias_forces": Tolerance(1e-13, ATOL, _MJ),
+        "gravity_torques": Tolerance(1e-13, ATOL, _MJ),
+        "jacobian": Tolerance(1e-13, ATOL, _MJ),
+        "ee_pose": Tolerance(1e-13, ATOL, _MJ),
+        "forward_dynamics": Tolerance(1e-11, ATOL, _MJ_FD),
     },
     "pybullet": {
-        "mass_matrix": Tolerance(1e-13, _ATOL, _PB),
-        "bias_forces": Tolerance(1e-13, _ATOL, _PB),
-        "gravity_torques": Tolerance(1e-13, _ATOL, _PB),
-        "jacobian": Tolerance(1e-13, _ATOL, _PB),
-        "ee_pose": Tolerance(1e-13, _ATOL, _PB),
-        "forward_dynamics": Tolerance(1e-12, _ATOL, _PB_FD),
+        "mass_matrix": Tolerance(1e-13, ATOL, _PB),
+        "bias_forces": Tolerance(1e-13, ATOL, _PB),
+        "gravity_torques": Tolerance(1e-13, ATOL, _PB),
+        "jacobian": Tolerance(1e-13, ATOL, _PB),
+        "ee_pose": Tolerance(1e-13, ATOL, _PB),
+        "forward_dynamics": Tolerance(1e-12, ATOL, _PB_FD),
     },
     "drake": {
-        "mass_matrix": Tolerance(1e-13, _ATOL, _DR),
-        "bias_forces": Tolerance(1e-13, _ATOL, _DR),
-        "gravity_torques": Tolerance(1e-13, _ATOL, _DR),
-        "jacobian": Tolerance(1e-13, _ATOL, _DR),
-        "ee_pose": Tolerance(1e-13, _ATOL, _DR),
-        "forward_dynamics": Tolerance(1e-12, _ATOL, _DR_FD),
+        "mass_matrix": Tolerance(1e-13, ATOL, _DR),
+        "bias_forces": Tolerance(1e-13, ATOL, _DR),
+        "gravity_torques": Tolerance(1e-13, ATOL, _DR),
+        "jacobian": Tolerance(1e-13, ATOL, _DR),
+        "ee_pose": Tolerance(1e-13, ATOL, _DR),
+        "forward_dynamics": Tolerance(1e-12, ATOL, _DR_FD),
     },
 }
 

@@ -8,7 +8,7 @@ against the compiled loop's run (docs/reports.md).
 
 from __future__ import annotations
 
-from reports.pages.text import _isnum, esc, fmt
+from reports.pages.text import esc, fmt, is_number
 from reports.verdict import paper as paper_mod
 
 
@@ -53,7 +53,7 @@ def cpu_table(summary, backends: list[str]) -> str:
                 m = sub[(sub["scenario"] == s) & (sub["backend"] == b)]
                 if len(m) and str(m["status"].iloc[0]) == "ok":
                     cells.append(f"<td>{fmt(m['cpu_s'].iloc[0], 3)}</td>")
-                    if _isnum(m["sim_s"].iloc[0]):
+                    if is_number(m["sim_s"].iloc[0]):
                         sims.add(round(float(m["sim_s"].iloc[0]), 6))
                 elif len(m):
                     st = str(m["status"].iloc[0])
@@ -151,9 +151,9 @@ def _loop_note(summary, backend: str) -> str:
 def _ok_cpu(sub, scenario: str, backend: str) -> tuple[float | None, float | None]:
     """(cpu_s, sim_s) of an ok run of ``scenario`` on ``backend`` in ``sub``; Nones otherwise."""
     m = sub[(sub["scenario"] == scenario) & (sub["backend"] == backend)]
-    if len(m) and str(m["status"].iloc[0]) == "ok" and _isnum(m["cpu_s"].iloc[0]):
+    if len(m) and str(m["status"].iloc[0]) == "ok" and is_number(m["cpu_s"].iloc[0]):
         sim = m["sim_s"].iloc[0]
-        return float(m["cpu_s"].iloc[0]), float(sim) if _isnum(sim) else None
+        return float(m["cpu_s"].iloc[0]), float(sim) if is_number(sim) else None
     return None, None
 
 

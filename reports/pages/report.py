@@ -17,7 +17,7 @@ from pathlib import Path
 from reports.pages.cpu import cpu_table
 from reports.pages.palette import colors as palette_colors
 from reports.pages.plots_run import N_DISPLAY
-from reports.pages.text import _isnum, esc, fmt  # noqa: F401  (esc, fmt: used by html_sweep, html_study)
+from reports.pages.text import esc, fmt, is_number
 from reports.verdict import paper as paper_mod
 from reports.verdict.gate import Profile, evaluate
 from reports.words import plural
@@ -109,14 +109,14 @@ def paper_table(summary, backends: list[str], trajectories: dict | None = None) 
         sub = summary[summary["scenario"] == s]
         for label, pcol, ocol in PAPER_QUANTITIES:
             pv = sub[pcol].iloc[0] if pcol in sub.columns else None
-            if not _isnum(pv):
+            if not is_number(pv):
                 continue
             cells = [f'<td class="l">{esc(s)}</td><td class="l">{esc(label)}</td>']
             cells.append(f"<td>{fmt(pv, 4)}</td>")
             for b in backends:
                 m = sub[sub["backend"] == b]
                 v = m[ocol].iloc[0] if len(m) and ocol in m.columns else None
-                cells.append(f"<td>{fmt(v, 4)}</td>" if _isnum(v) else '<td class="na">-</td>')
+                cells.append(f"<td>{fmt(v, 4)}</td>" if is_number(v) else '<td class="na">-</td>')
             rows.append("<tr>" + "".join(cells) + "</tr>")
         fam = paper_mod.robot_family(str(sub["robot"].iloc[0]))
         for label, pv, q in paper_mod.PAPER_EXTRA.get((fam, str(sub["controller"].iloc[0])), []):
@@ -128,7 +128,7 @@ def paper_table(summary, backends: list[str], trajectories: dict | None = None) 
                     v = paper_mod.trajectory_quantity(df, q) if df is not None else None
                 except KeyError:  # a trajectory without that column (another robot)
                     v = None
-                cells.append(f"<td>{fmt(v, 4)}</td>" if _isnum(v) else '<td class="na">-</td>')
+                cells.append(f"<td>{fmt(v, 4)}</td>" if is_number(v) else '<td class="na">-</td>')
             rows.append("<tr>" + "".join(cells) + "</tr>")
     if not rows:
         return '<p class="note">No scenario of this matrix carries the paper\'s numbers.</p>'

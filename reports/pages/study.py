@@ -14,15 +14,18 @@ from pathlib import Path
 import numpy as np
 
 from reports.pages.palette import color as backend_color
-from reports.pages.report import esc, fmt
+from reports.pages.text import esc, fmt
 from reports.words import plural
 
 
-def _div(fig) -> str:
+def figure_div(fig) -> str:
+    """A plotly figure as an HTML <div> for a page that loads plotly.js once itself."""
     return fig.to_html(full_html=False, include_plotlyjs=False, config={"responsive": True})
 
 
-def _num(s):
+def numeric(s):
+    """A table column (pandas Series) as floats: booleans and 'true'/'false' text as 1.0/0.0,
+    anything else by ``pd.to_numeric`` with what does not parse as NaN."""
     import pandas as pd
 
     if s.dtype == bool:
@@ -40,10 +43,10 @@ def _study_figure(sub, measure: str, unit: str, floor: float | None):
     from reports.runs.accuracy import pareto
 
     fig = go.Figure()
-    finite = _num(sub[measure]).to_numpy()
+    finite = numeric(sub[measure]).to_numpy()
     finite = finite[np.isfinite(finite) & (finite > 0)]
     top = float(finite.max()) * 10 if len(finite) else 1.0
-    costs = _num(sub["cpu_per_sim_s"]).to_numpy()
+    costs = numeric(sub["cpu_per_sim_s"]).to_numpy()
     costs = costs[np.isfinite(costs) & (costs > 0)]
     left = float(costs.min()) / 2 if len(costs) else 1.0
     curves = list(dict.fromkeys(zip(sub["backend"], sub["method"], strict=True)))
@@ -66,9 +69,9 @@ def _study_figure(sub, measure: str, unit: str, floor: float | None):
         if len(bad):
             # a run that left nothing to judge (refused, no sample) sits on the top edge, and
             # one that cost nothing measurable on the left edge: shown, not dropped
-            y = _num(bad[measure]).to_numpy()
+            y = numeric(bad[measure]).to_numpy()
             y = np.where(np.isfinite(y) & (y > 0), y, top)
-            x = _num(bad["cpu_per_sim_s"]).to_numpy()
+            x = numeric(bad["cpu_per_sim_s"]).to_numpy()
             x = np.where(np.isfinite(x) & (x > 0), x, left)
             fig.add_trace(
                 go.Scatter(x=x, y=y,
@@ -81,7 +84,7 @@ def _study_figure(sub, measure: str, unit: str, floor: float | None):
             )  # fmt: skip
     for b in backends:
         sb = sub[(sub["backend"] == b) & (sub["status"] == "ok")]
-        mask = pareto(sb["cpu_per_sim_s"].to_numpy(), _num(sb[measure]).to_numpy())
+        mask = pareto(sb["cpu_per_sim_s"].to_numpy(), numeric(sb[measure]).to_numpy())
         front = sb[mask].sort_values("cpu_per_sim_s")
         if len(front):
             fig.add_trace(
@@ -90,7 +93,7 @@ def _study_figure(sub, measure: str, unit: str, floor: float | None):
                            opacity=0.25, hoverinfo="skip"),
             )  # fmt: skip
     if floor is not None and math.isfinite(floor) and floor > 0:
-        xs = _num(sub["cpu_per_sim_s"]).to_numpy()
+        xs = numeric(sub["cpu_per_sim_s"]).to_numpy()
         xs = xs[np.isfinite(xs) & (xs > 0)]
         if len(xs):
             fig.add_trace(
@@ -152,5 +155,5 @@ def study_section(out: Path) -> str:
         )
         for m in ERRORS:
             parts.append(f"<h4>{esc(s)}: {esc(m)} ({UNITS[m]})</h4>")
-            parts.append(_div(_study_figure(sub, m, UNITS[m], ref.get("self_" + m))))
+            parts.append(figure_div(_study_figure(sub, m, UNITS[m], ref.get("self_" + m))))
     return "".join(parts)

@@ -20,8 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from reports.pages.palette import color as backend_color
-from reports.pages.report import CSS, esc
-from reports.pages.study import _div, _num
+from reports.pages.report import CSS
+from reports.pages.study import figure_div, numeric
+from reports.pages.text import esc
 from reports.words import plural
 
 #: what a sweep page plots, in order (sweep.csv columns)
@@ -91,16 +92,16 @@ def _line_figure(df, key: str, metrics: list[str], backends: list[str]):
 
     rows = math.ceil(len(metrics) / 2)
     fig = make_subplots(rows=rows, cols=2, subplot_titles=metrics, vertical_spacing=0.3 / rows)
-    xall = _num(df[key]).to_numpy()
+    xall = numeric(df[key]).to_numpy()
     for b in backends:
         sub = df[df["backend"] == b].copy()
-        sub["_x"] = _num(sub[key])
+        sub["_x"] = numeric(sub[key])
         sub = sub.sort_values("_x")
         x = sub["_x"].to_numpy()
         bad = (sub["status"] != "ok").to_numpy()
         for k, m in enumerate(metrics):
             r, c = k // 2 + 1, k % 2 + 1
-            y = _num(sub[m]).to_numpy()
+            y = numeric(sub[m]).to_numpy()
             fig.add_trace(
                 go.Scatter(
                     x=x,
@@ -139,15 +140,15 @@ def _heatmaps(df, keys: list[str], metrics: list[str], backend: str):
 
     kx, ky = keys
     sub = df[df["backend"] == backend]
-    xs = np.sort(_num(sub[kx]).unique())
-    ys = np.sort(_num(sub[ky]).unique())
+    xs = np.sort(numeric(sub[kx]).unique())
+    ys = np.sort(numeric(sub[ky]).unique())
     ix = {v: i for i, v in enumerate(xs)}
     iy = {v: i for i, v in enumerate(ys)}
-    X, Y = _num(sub[kx]).to_numpy(), _num(sub[ky]).to_numpy()
+    X, Y = numeric(sub[kx]).to_numpy(), numeric(sub[ky]).to_numpy()
 
     def grid(col):
         Z = np.full((len(ys), len(xs)), np.nan)
-        for x, y, z in zip(X, Y, _num(sub[col]).to_numpy(), strict=True):
+        for x, y, z in zip(X, Y, numeric(sub[col]).to_numpy(), strict=True):
             Z[iy[y], ix[x]] = z
         return Z
 
@@ -192,11 +193,11 @@ def _scatter_matrix(df, keys: list[str], metric: str, backend: str):
     sub = df[df["backend"] == backend]
     n = len(keys)
     fig = make_subplots(rows=n, cols=n, horizontal_spacing=0.03, vertical_spacing=0.03)
-    z = _num(sub[metric]).to_numpy()
+    z = numeric(sub[metric]).to_numpy()
     bad = (sub["status"] != "ok").to_numpy()
     for i, ky in enumerate(keys):
         for j, kx in enumerate(keys):
-            x, y = _num(sub[kx]).to_numpy(), _num(sub[ky]).to_numpy()
+            x, y = numeric(sub[kx]).to_numpy(), numeric(sub[ky]).to_numpy()
             if i == j:
                 fig.add_trace(go.Histogram(x=x, showlegend=False, marker={"color": "#999"}),
                               row=i + 1, col=j + 1)  # fmt: skip
@@ -230,7 +231,7 @@ def sweep_section(out: Path) -> str:
     backends = list(dict.fromkeys(df["backend"].astype(str)))
     metrics = [m for m in SWEEP_METRICS if m in df.columns]  # every metric, even one all NaN
     n_ok = int((df["status"] == "ok").sum())
-    n_stable = int(_num(df["stable"]).fillna(0).sum())
+    n_stable = int(numeric(df["stable"]).fillna(0).sum())
     parts = [
         f"<h2>Sweep: {esc(', '.join(keys))}</h2>",
         f'<p class="note">{plural(len(df), "run")} '
@@ -243,7 +244,7 @@ def sweep_section(out: Path) -> str:
     if base:
         parts.append(f'<p class="note">Base overrides (--set): {base}</p>')
     if len(keys) == 1:
-        parts.append(_div(_line_figure(df, keys[0], metrics, backends)))
+        parts.append(figure_div(_line_figure(df, keys[0], metrics, backends)))
     else:
         for b in backends:
             sub = df[df["backend"] == b]
@@ -254,11 +255,11 @@ def sweep_section(out: Path) -> str:
                     '<p class="note">White outline: the boundary of the stable region; red '
                     "crosses: runs that did not end ok.</p>"
                 )
-                parts.append(_div(_heatmaps(df, keys, hm, b)))
+                parts.append(figure_div(_heatmaps(df, keys, hm, b)))
             else:
                 for m in ("final_force", "settling_time", "stable"):
                     if m in metrics:
-                        parts.append(_div(_scatter_matrix(df, keys, m, b)))
+                        parts.append(figure_div(_scatter_matrix(df, keys, m, b)))
     parts.append(_not_ok_list(df, keys))
     return "".join(parts)
 

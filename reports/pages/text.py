@@ -26,7 +26,8 @@ def fmt(v, digits: int = 4) -> str:
     return f"{x:.{digits}g}"
 
 
-def _isnum(v) -> bool:
+def is_number(v) -> bool:
+    """Whether ``v`` reads as a float that is not NaN (a table cell with a number to show)."""
     try:
         return not math.isnan(float(v))
     except (TypeError, ValueError):

@@ -204,7 +204,7 @@ def _bench_crashed(out: Path, task: RunTask) -> bool:
     return rec.fingerprint == task.fingerprint and is_bench_failure(rec.status, rec.reason)
 
 
-def _portable_source(sc) -> str:
+def portable_source(sc) -> str:
     """What a worker passes to load_scenario: the library name for a library scenario (so a
     remote Dask worker finds it in its own install), else the file's absolute path."""
     src = getattr(sc, "source", None)
@@ -252,7 +252,7 @@ def plan_matrix(
         digest = _source_digest(sc)
         for b in backends:
             fp = hashlib.sha256(f"{digest}|{b}|{versions.get(b, '')}".encode()).hexdigest()[:16]
-            src = _portable_source(sc)
+            src = portable_source(sc)
             parsed = parse_label(b)
             t = RunTask(
                 scenario=str(sc.name),

@@ -221,12 +221,12 @@ def load_with_overrides(
 ):
     """:func:`scenarios.load_scenario` with ``--set`` overrides (Override objects or
     ``KEY=VALUE`` texts) merged into the file's tables before the checks."""
-    from scenarios.format.schema import _resolve, load_scenario, parse_scenario
+    from scenarios.format.schema import load_scenario, parse_scenario, scenario_file
 
     ovs = [o if isinstance(o, Override) else parse_set(o) for o in overrides]
     if not ovs:
         return load_scenario(name_or_path)
-    path = _resolve(name_or_path)
+    path = scenario_file(name_or_path)
     src = str(path)
     raw = raw_tables(path)
     data = apply_overrides(raw, ovs, src)

@@ -95,7 +95,10 @@ def _library_dir() -> Path:
     return LIBRARY_DIR
 
 
-def _resolve(name_or_path: str | Path) -> Path:
+def scenario_file(name_or_path: str | Path) -> Path:
+    """The file of a scenario: ``name_or_path`` itself when it ends in ``.toml`` (and exists),
+    else the library scenario of that name; ScenarioError naming the library's scenarios when
+    it is neither."""
     text = str(name_or_path)
     p = Path(text)
     if p.suffix.lower() == ".toml":
@@ -127,7 +130,7 @@ def load_scenario(name_or_path: str | Path, overrides: dict | None = None) -> Sc
     """
     from denoc.limits import load_toml_file
 
-    path = _resolve(name_or_path)
+    path = scenario_file(name_or_path)
     src = str(path)
     # size-limited (DENOC_MAX_TOML_BYTES), UTF-8, depth-safe: see denoc.limits
     data = load_toml_file(path, lambda field, problem: ScenarioError(src, field, problem))

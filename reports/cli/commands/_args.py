@@ -5,6 +5,28 @@ from __future__ import annotations
 import argparse
 
 
+def positive_int(s: str) -> int:
+    """argparse type of a count (``--jobs``, ``--samples``): a whole number >= 1."""
+    try:
+        v = int(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {s!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
+    return v
+
+
+def positive_float(s: str) -> float:
+    """argparse type of a duration in seconds (``--timeout``): a number > 0."""
+    try:
+        v = float(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of seconds, got {s!r}") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {v}")
+    return v
+
+
 def add_ee_link(p: argparse.ArgumentParser) -> None:
     """``--ee-link LINK``: the end-effector link of a URDF robot (check, export, init-scenario)."""
     p.add_argument(

@@ -18,8 +18,7 @@ DEFAULT_BACKENDS = ("compiled", "shared")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from reports.cli.commands._args import add_set
-    from reports.cli.commands.matrix_cmd import _positive_float, _positive_int
+    from reports.cli.commands._args import add_set, positive_float, positive_int
 
     p.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="library name or .toml file")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -39,10 +38,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         dest="methods",
         help="only these integrators (repeatable; default every method of each loop's knob)",
     )
-    p.add_argument("--jobs", type=_positive_int, default=1, metavar="N", help="worker processes")
+    p.add_argument("--jobs", type=positive_int, default=1, metavar="N", help="worker processes")
     p.add_argument(
         "--wall-limit",
-        type=_positive_float,
+        type=positive_float,
         default=60.0,
         metavar="S",
         help="wall-clock limit of one run in seconds (default 60; a run past it is a failed "
@@ -81,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
         knob_of,
     )
     from reports.runs.executors import HARD_LIMIT_GRACE_S, LocalExecutor, RunTask, execute_task
-    from reports.runs.matrix import MatrixError, _portable_source, select_backends
+    from reports.runs.matrix import MatrixError, portable_source, select_backends
     from reports.runs.paths import slugify
     from scenarios.format.overrides import load_with_overrides, parse_sets
 
@@ -115,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
     def task(sc, backend, extra):
         return RunTask(
             scenario=str(sc.name),
-            source=_portable_source(sc),
+            source=portable_source(sc),
             backend=backend,
             slug=slugify(str(sc.name)),
             wall_limit_s=args.wall_limit,

@@ -8,7 +8,14 @@ from pathlib import Path
 
 from rich.console import Console
 
-from reports.cli.commands._args import add_set, progress_bar, sets_line, with_sets
+from reports.cli.commands._args import (
+    add_set,
+    positive_float,
+    positive_int,
+    progress_bar,
+    sets_line,
+    with_sets,
+)
 from reports.cli.commands._jit import warm_up_loops
 from reports.cli.commands.gate_cmd import add_tolerance_argument, load_profile_or_exit, report_gate
 from reports.cli.term import Tally, plural
@@ -17,26 +24,6 @@ HELP = (
     "run every scenario on every available backend (filters narrow it), write the CSVs, "
     "summary.csv, figures and report.html; resumes an interrupted matrix"
 )
-
-
-def _positive_int(s: str) -> int:
-    try:
-        v = int(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {s!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
-    return v
-
-
-def _positive_float(s: str) -> float:
-    try:
-        v = float(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number of seconds, got {s!r}") from None
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {v}")
-    return v
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -70,7 +57,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--jobs",
-        type=_positive_int,
+        type=positive_int,
         default=1,
         metavar="N",
         help="runs in parallel worker processes (default 1)",
@@ -87,7 +74,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_tolerance_argument(p)
     p.add_argument(
         "--timeout",
-        type=_positive_float,
+        type=positive_float,
         default=None,
         metavar="S",
         help="wall-clock limit of one run in seconds (default: the scenario's own, else 600); "

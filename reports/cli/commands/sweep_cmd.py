@@ -14,8 +14,7 @@ HELP = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from reports.cli.commands._args import add_set
-    from reports.cli.commands.matrix_cmd import _positive_float, _positive_int
+    from reports.cli.commands._args import add_set, positive_float, positive_int
 
     p.add_argument("scenario", metavar="SCENARIO", help="library scenario name or a .toml file")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -51,7 +50,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="KEY drawn in [LO, HI] by a seeded quasi-random design (--samples points over all "
         "--random keys together; repeatable)",
     )
-    p.add_argument("--samples", type=_positive_int, default=None, metavar="N")
+    p.add_argument("--samples", type=positive_int, default=None, metavar="N")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of --random (default 0)")
     p.add_argument(
         "--design",
@@ -60,7 +59,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="the --random design: Latin hypercube (default) or scrambled Sobol (scipy.stats.qmc)",
     )
     add_set(p)
-    p.add_argument("--jobs", type=_positive_int, default=1, metavar="N", help="worker processes")
+    p.add_argument("--jobs", type=positive_int, default=1, metavar="N", help="worker processes")
     p.add_argument(
         "--dask-scheduler",
         default=None,
@@ -74,7 +73,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--wall-limit",
-        type=_positive_float,
+        type=positive_float,
         default=None,
         metavar="S",
         help="wall-clock limit of one variant's run in seconds (default: the scenario's)",
@@ -89,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     from reports.cli.term import Tally, plural
     from reports.errors import UserError
     from reports.runs.executors import DaskExecutor, LocalExecutor
-    from reports.runs.matrix import MatrixError, _portable_source, select_backends
+    from reports.runs.matrix import MatrixError, portable_source, select_backends
     from reports.runs.sweep import SweepError, design, execute_chunk, plan_sweep, run_sweep, spec_of
     from scenarios.format.overrides import (
         Override,
@@ -127,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
         plan = plan_sweep(
             out,
             base,
-            _portable_source(base),
+            portable_source(base),
             sets,
             backends,
             keys,
