@@ -1,7 +1,7 @@
 """URDF robot files: the serial chain from the root link to an end-effector link.
 
-The file is parsed by yourdfpy (meshes are never loaded); this module turns the parsed tree
-into a :class:`~denoc.model.RobotModel`:
+The file is read and its link tree checked by :mod:`denoc.urdf_tree` (yourdfpy, meshes never
+loaded); this module turns the tree into a :class:`~denoc.model.RobotModel`:
 
 * The chain is the path from the root link to ``ee_link`` (default: the only leaf link).  Its
   revolute, continuous (a plain angle) and prismatic joints are the degrees of freedom.
@@ -20,8 +20,6 @@ error logged by it means the XML is malformed and is raised as such).
 
 from __future__ import annotations
 
-import logging
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,101 +27,11 @@ from typing import Any
 import numpy as np
 
 from .errors import RobotFileError
-from .limits import JOINTS, URDF_BYTES, read_user_text, too_many
 from .model import PRISMATIC, REVOLUTE, Joint, Link, RobotModel, check_inertia, rot_axis
+from .urdf_tree import MOVABLE, finite_float, finite_matrix, read_tree, unit_axis
 
-_MOVABLE = ("revolute", "continuous", "prismatic")
-_URDF_TYPES = (*_MOVABLE, "fixed", "floating", "planar")
+#: gravity of a URDF robot (m/s^2, base frame): URDF has no field for it
 GRAVITY = (0.0, 0.0, -9.81)
-
-
-class _Capture(logging.Handler):
-    """Collects yourdfpy's log records so that nothing reaches the terminal."""
-
-    def __init__(self) -> None:
-        super().__init__(level=logging.DEBUG)
-        self.records: list[logging.LogRecord] = []
-
-    def emit(self, record: logging.LogRecord) -> None:
-        self.records.append(record)
-
-
-def _precheck(src: str) -> None:
-    """Refuse, before any XML parsing, a file over ``DENOC_MAX_URDF_BYTES``, not UTF-8, or with
-    more ``<joint`` or ``<link`` elements than ``DENOC_MAX_JOINTS`` (a plain byte count: a
-    1e6-link file is refused in milliseconds instead of parsed for minutes)."""
-    text = read_user_text(
-        src, URDF_BYTES, "UTF-8 URDF (XML)", lambda f, p: RobotFileError(src, f, p)
-    )
-    head = text[: text.find("<robot")] if "<robot" in text else text
-    if "<!DOCTYPE" in head or "<!ENTITY" in text:
-        # a URDF needs no DTD; entities are how XML bombs (billion laughs) and external-entity
-        # reads (XXE) work: refused before any parser sees them
-        raise RobotFileError(
-            src, "xml", "DOCTYPE or ENTITY declarations are not allowed in a URDF file"
-        )
-    for tag, what in (("<joint", "<joint> elements"), ("<link", "<link> elements")):
-        # every joint has a child link, so links = joints + 1 in a tree: one more is allowed
-        n = text.count(tag + " ") + text.count(tag + "\n") + text.count(tag + "\t")
-        n -= tag == "<link"
-        if (problem := too_many(JOINTS, n, what)) is not None:
-            raise RobotFileError(src, "robot", problem)
-
-
-def _parse(src: str) -> Any:
-    """yourdfpy's parse of the file (a ``yourdfpy.URDF``), without meshes or scene graph."""
-    _precheck(src)  # before importing yourdfpy (and trimesh): ~0.5 s a refusal need not pay
-    import yourdfpy
-
-    logger = logging.getLogger("yourdfpy")
-    capture = _Capture()
-    old_propagate = logger.propagate
-    logger.addHandler(capture)
-    logger.propagate = False
-    failure = None
-    try:
-        urdf = yourdfpy.URDF.load(
-            src,
-            build_scene_graph=False,
-            build_collision_scene_graph=False,
-            load_meshes=False,
-            load_collision_meshes=False,
-        )
-    except Exception as e:  # yourdfpy raises bare KeyError/ValueError/... on bad files
-        failure = f"{type(e).__name__}: {e}"
-    finally:
-        logger.removeHandler(capture)
-        logger.propagate = old_propagate
-    errors = [r for r in capture.records if r.levelno >= logging.ERROR]
-    if errors:
-        # yourdfpy logs the XML syntax error, then re-parses in lxml's "recover" mode; a guessed
-        # robot is worse than an error.
-        raise RobotFileError(src, "xml", f"malformed XML: {errors[0].getMessage()}")
-    if failure is not None:
-        raise RobotFileError(src, "urdf", f"not a readable URDF file ({failure})")
-    return urdf
-
-
-def _finite_matrix(src: str, where: str, T: np.ndarray | None) -> np.ndarray:
-    if T is None:
-        return np.eye(4)
-    T = np.asarray(T, dtype=float)
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-        raise RobotFileError(src, where, "xyz and rpy must be finite numbers")
-    return T
-
-
-def _float(src: str, where: str, value: Any, default: float) -> float:
-    """A URDF attribute value (yourdfpy leaves some as strings) as a finite float."""
-    if value is None:
-        return default
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise RobotFileError(src, where, f"must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise RobotFileError(src, where, f"must be finite, got {value!r}")
-    return v
 
 
 @dataclass
@@ -143,10 +51,10 @@ def _link_mass(src: str, link: Any) -> _Mass:
         return _Mass(0.0, np.zeros(3), np.zeros((3, 3)))
     if inertial.mass is None:
         raise RobotFileError(src, f"{where}.inertial", "has no <mass>")
-    mass = _float(src, f"{where}.mass", inertial.mass, 0.0)
+    mass = finite_float(src, f"{where}.mass", inertial.mass, 0.0)
     if mass < 0:
         raise RobotFileError(src, f"{where}.mass", f"must not be negative, got {mass}")
-    T = _finite_matrix(src, f"{where}.inertial.origin", inertial.origin)
+    T = finite_matrix(src, f"{where}.inertial.origin", inertial.origin)
     if inertial.inertia is None:
         raise RobotFileError(src, f"{where}.inertial", "has no <inertia>")
     inertia = np.asarray(inertial.inertia, dtype=float)
@@ -181,17 +89,6 @@ def _motion(joint: Any, axis: np.ndarray, value: float) -> np.ndarray:
     return T
 
 
-def _unit_axis(src: str, joint: Any) -> np.ndarray:
-    where = f"joint '{joint.name}'.axis"
-    axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float)
-    if axis.shape != (3,) or not np.all(np.isfinite(axis)):
-        raise RobotFileError(src, where, f"must be 3 finite numbers, got {axis}")
-    norm = float(np.linalg.norm(axis))
-    if norm < 1e-12:
-        raise RobotFileError(src, where, "is the zero vector")
-    return axis / norm
-
-
 def _unit(value: str) -> str:
     return "m" if value == "prismatic" else "rad"
 
@@ -210,56 +107,9 @@ def load_urdf(
     ``<dynamics damping>`` becomes ``Joint.damping``.  Joint limits are not used.
     """
     src = str(path)
-    if not Path(src).is_file():
-        raise RobotFileError(src, "file", "no such file")
-    robot = _parse(src).robot
-
-    # -- the tree ------------------------------------------------------------------------------
-    links: dict[str, Any] = {}
-    for link in robot.links:
-        if link.name in links:
-            raise RobotFileError(src, f"link '{link.name}'", "is defined twice")
-        links[link.name] = link
-    if not links:
-        raise RobotFileError(src, "robot", "has no <link>")
-    joints: dict[str, Any] = {}
-    parent_joint: dict[str, Any] = {}
-    children: dict[str, list[Any]] = {name: [] for name in links}
-    for j in robot.joints:
-        where = f"joint '{j.name}'"
-        if j.name in joints:
-            raise RobotFileError(src, where, "is defined twice")
-        joints[j.name] = j
-        if j.type not in _URDF_TYPES:
-            raise RobotFileError(
-                src, where, f"unknown joint type {j.type!r} (URDF types: {', '.join(_URDF_TYPES)})"
-            )
-        for role, name in (("parent", j.parent), ("child", j.child)):
-            if name not in links:
-                raise RobotFileError(src, f"{where}.{role}", f"no link named {name!r}")
-        if j.child in parent_joint:
-            raise RobotFileError(
-                src,
-                f"link '{j.child}'",
-                f"is the child of joints '{parent_joint[j.child].name}' and '{j.name}'; "
-                "a URDF must be a tree",
-            )
-        parent_joint[j.child] = j
-        children[j.parent].append(j)
-    roots = [name for name in links if name not in parent_joint]
-    if len(roots) != 1:
-        problem = "no root link (the joints form a loop)" if not roots else f"several roots {roots}"
-        raise RobotFileError(src, "robot", f"{problem}; the links must form one tree")
-    root = roots[0]
-    reached, stack = set(), [root]
-    while stack:
-        name = stack.pop()
-        reached.add(name)
-        stack.extend(j.child for j in children[name])
-    if len(reached) != len(links):
-        loose = [name for name in links if name not in reached]
-        raise RobotFileError(src, "robot", f"links {loose} are not connected to the root '{root}'")
-    leaves = [name for name in links if not children[name]]
+    tree = read_tree(src)
+    robot, links, joints = tree.robot, tree.links, tree.joints
+    parent_joint, children, root, leaves = tree.parent_joint, tree.children, tree.root, tree.leaves
 
     # -- the chain -----------------------------------------------------------------------------
     if ee_link is None and len(leaves) != 1:
@@ -290,7 +140,7 @@ def load_urdf(
     on_path = {j.name for j in path_joints}
     for j in chain:
         where = f"joint '{j.name}'"
-        if j.type not in _MOVABLE:
+        if j.type not in MOVABLE:
             raise RobotFileError(
                 src,
                 where,
@@ -325,17 +175,17 @@ def load_urdf(
             raise RobotFileError(
                 src, where, f"joint '{name}' is on the chain to '{ee_link}', not lockable"
             )
-        if j.type not in _MOVABLE:
+        if j.type not in MOVABLE:
             raise RobotFileError(src, where, f"joint '{name}' is {j.type}; it takes no value")
         if value is None or isinstance(value, bool):
             raise RobotFileError(src, where, f"must be a number (rad or m), got {value!r}")
-        locked_joints[name] = _float(src, where, value, 0.0)
+        locked_joints[name] = finite_float(src, where, value, 0.0)
     values: dict[str, float] = {}
 
     def locked_value(j: Any, seen: tuple[str, ...] = ()) -> float:
         if j.name in values:
             return values[j.name]
-        if j.name in locked_joints or j.mimic is None or j.type not in _MOVABLE:
+        if j.name in locked_joints or j.mimic is None or j.type not in MOVABLE:
             v = locked_joints.get(j.name, 0.0)
         else:
             leader = joints.get(j.mimic.joint)
@@ -351,8 +201,8 @@ def load_urdf(
                 )
             if leader.name in seen:
                 raise RobotFileError(src, where, "mimic joints form a loop")
-            mult = _float(src, f"{where}.multiplier", j.mimic.multiplier, 1.0)
-            offset = _float(src, f"{where}.offset", j.mimic.offset, 0.0)
+            mult = finite_float(src, f"{where}.multiplier", j.mimic.multiplier, 1.0)
+            offset = finite_float(src, f"{where}.offset", j.mimic.offset, 0.0)
             v = mult * locked_value(leader, (*seen, j.name)) + offset
         values[j.name] = v
         return v
@@ -376,16 +226,16 @@ def load_urdf(
             if name == ee_link:
                 ee = T
             for j in children[name]:
-                origin = _finite_matrix(src, f"joint '{j.name}'.origin", j.origin)
+                origin = finite_matrix(src, f"joint '{j.name}'.origin", j.origin)
                 if j.name in chain_names:
                     nxt = T @ origin
                     continue
                 if j.type == "fixed":
                     stack.append((j.child, T @ origin))
                     continue
-                if j.type in _MOVABLE:
+                if j.type in MOVABLE:
                     v = locked_value(j)
-                    motion = _motion(j, _unit_axis(src, j), v)
+                    motion = _motion(j, unit_axis(src, j), v)
                     how = f"locked at {v:g} {_unit(j.type)}"
                     if j.mimic is not None and j.name not in locked_joints:
                         how += f" (mimics '{j.mimic.joint}')"
@@ -426,7 +276,7 @@ def load_urdf(
         where = f"joint '{j.name}'"
         origin = next_origin[k]
         assert origin is not None
-        damping = _float(
+        damping = finite_float(
             src, f"{where}.dynamics.damping", j.dynamics.damping if j.dynamics else None, 0.0
         )
         if damping < 0:
@@ -436,7 +286,7 @@ def load_urdf(
                 name=j.name,
                 type=PRISMATIC if j.type == "prismatic" else REVOLUTE,
                 origin=origin,
-                axis=_unit_axis(src, j),
+                axis=unit_axis(src, j),
                 damping=damping,
             )
         )

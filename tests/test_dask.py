@@ -30,7 +30,8 @@ def cluster():
 
 
 def test_matrix_on_a_dask_cluster_matches_local_runs_and_resumes(cluster, tmp_path):
-    from reports.runs.executors import RunTask, execute_task
+    from reports.runs.task import RunTask
+    from reports.runs.worker import execute_task
 
     out = tmp_path / "out"
     res = cli("matrix", *TWO, "--out", str(out), "--dask-scheduler", cluster.scheduler_address)
@@ -68,7 +69,8 @@ def test_matrix_on_a_dask_cluster_matches_local_runs_and_resumes(cluster, tmp_pa
 
 
 def test_an_engine_error_on_a_dask_worker_is_recorded(cluster, tmp_path):
-    from reports.runs.executors import DaskExecutor, RunTask
+    from reports.runs.dask_executor import DaskExecutor
+    from reports.runs.task import RunTask
 
     t = RunTask(scenario="nope", source="no-such-scenario", backend="denoc", slug="nope",
                 wall_limit_s=None, hard_limit_s=60)  # fmt: skip
@@ -83,7 +85,7 @@ def test_an_engine_error_on_a_dask_worker_is_recorded(cluster, tmp_path):
 
 
 def test_an_unreachable_scheduler_is_a_clear_error():
-    from reports.runs.executors import DaskExecutor
+    from reports.runs.dask_executor import DaskExecutor
 
     with pytest.raises(ConnectionError, match="cannot reach the Dask scheduler"):
         DaskExecutor("tcp://127.0.0.1:9", connect_timeout_s=1)
@@ -94,7 +96,8 @@ def exploding_worker(task):
 
 
 def test_a_task_that_raises_on_the_cluster_is_recorded_as_the_runs_error(cluster):
-    from reports.runs.executors import DaskExecutor, RunTask
+    from reports.runs.dask_executor import DaskExecutor
+    from reports.runs.task import RunTask
 
     tasks = [
         RunTask(scenario=s, source=s, backend="denoc", slug=s, wall_limit_s=None, hard_limit_s=60)

@@ -19,7 +19,9 @@ from pathlib import Path
 import pytest
 from cli_helpers import ROOT, SHARED, cli, shared_matrix
 
-from reports.runs.executors import LocalExecutor, RunTask, base_record, execute_task
+from reports.runs.executors import LocalExecutor
+from reports.runs.task import RunTask, base_record
+from reports.runs.worker import execute_task
 
 #: summary.csv's leading columns, in this order (issue 5's contract; issue 10 adds engine and
 #: loop right after backend)

@@ -14,8 +14,8 @@ import signal
 
 import pytest
 
-from reports.runs.executors import crash_reason, failure_outcome, is_bench_failure
 from reports.runs.matrix import plan_matrix, select_scenarios, store_outcome
+from reports.runs.task import crash_reason, failure_outcome, is_bench_failure
 
 
 def _plan(out):

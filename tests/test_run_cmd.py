@@ -179,7 +179,8 @@ def test_a_skipped_run_is_neither_a_pass_nor_a_failure(stand_in_loops, tmp_path,
 def test_traceback_of_an_exception_in_the_run_is_stored(tmp_path, capsys):
     """An exception outside the loop's own handling (here: the scenario fails to load in the
     worker) is an error record carrying the Python traceback."""
-    from reports.runs.executors import RunTask, execute_task
+    from reports.runs.task import RunTask
+    from reports.runs.worker import execute_task
 
     t = RunTask(scenario="x", source=str(tmp_path / "missing.toml"), backend="denoc", slug="x",
                 wall_limit_s=None, hard_limit_s=60)  # fmt: skip

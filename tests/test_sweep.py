@@ -91,7 +91,7 @@ def test_kf_sweep_reproduces_the_closed_form_steady_force(tmp_path):
 def test_the_fast_path_is_the_full_path(tmp_path):
     """Gains varied in the packed problem give bit for bit the run of the scenario loaded with
     the same --set and run by run_scenario."""
-    from reports.runs.sweep import SweepChunk, _fast_path, run_variant
+    from reports.runs.sweep_worker import SweepChunk, _fast_path, run_variant
 
     params = {"controller.gains.K_p": 325.0, "controller.gains.K_v[1]": 70.0}
     chunk = SweepChunk("rp-impedance", "rp-impedance", "denoc-compiled", "x", None, 100, ())

@@ -24,17 +24,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from reports.io import write_json_atomic, write_text_atomic
-from reports.runs.executors import (
-    HARD_LIMIT_GRACE_S,
-    Executor,
-    LocalExecutor,
-    Outcome,
-    RunTask,
-    is_bench_failure,
-)
+from reports.runs.executors import Executor, LocalExecutor
 from reports.runs.paths import RESERVED, PathError, safe_join, slugify  # noqa: F401  (re-exported)
 from reports.runs.record import SCHEMA as RECORD_SCHEMA
 from reports.runs.record import RecordError, RunRecord
+from reports.runs.task import HARD_LIMIT_GRACE_S, Outcome, RunTask, is_bench_failure
 from reports.verdict.summary import REFERENCE  # noqa: F401  (re-exported)
 
 #: the largest record file read back (bytes): bigger is not one of ours

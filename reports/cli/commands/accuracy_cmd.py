@@ -79,9 +79,11 @@ def run(args: argparse.Namespace) -> int:
         errors,
         knob_of,
     )
-    from reports.runs.executors import HARD_LIMIT_GRACE_S, LocalExecutor, RunTask, execute_task
+    from reports.runs.executors import LocalExecutor
     from reports.runs.matrix import MatrixError, portable_source, select_backends
     from reports.runs.paths import slugify
+    from reports.runs.task import HARD_LIMIT_GRACE_S, RunTask
+    from reports.runs.worker import execute_task
     from scenarios.format.overrides import load_with_overrides, parse_sets
 
     con = Console(highlight=False, soft_wrap=True)

@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     def check() -> None:
         if args.dask_scheduler:
             from reports.errors import UserError
-            from reports.runs.executors import validate_dask_address
+            from reports.runs.dask_executor import validate_dask_address
 
             try:
                 validate_dask_address(args.dask_scheduler)
@@ -135,7 +135,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from reports.cli.commands.report_cmd import build_all
-    from reports.runs.executors import DaskExecutor, LocalExecutor
+    from reports.runs.dask_executor import DaskExecutor
+    from reports.runs.executors import LocalExecutor
     from reports.runs.matrix import (
         MatrixError,
         plan_matrix,

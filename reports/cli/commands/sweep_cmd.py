@@ -87,9 +87,11 @@ def run(args: argparse.Namespace) -> int:
     from reports.cli.commands._jit import warm_up_loops
     from reports.cli.term import Tally, plural
     from reports.errors import UserError
-    from reports.runs.executors import DaskExecutor, LocalExecutor
+    from reports.runs.dask_executor import DaskExecutor
+    from reports.runs.executors import LocalExecutor
     from reports.runs.matrix import MatrixError, portable_source, select_backends
-    from reports.runs.sweep import SweepError, design, execute_chunk, plan_sweep, run_sweep, spec_of
+    from reports.runs.sweep import SweepError, design, plan_sweep, run_sweep, spec_of
+    from reports.runs.sweep_worker import execute_chunk
     from scenarios.format.overrides import (
         Override,
         format_value,
