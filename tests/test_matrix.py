@@ -231,7 +231,8 @@ def test_a_run_past_its_hard_limit_is_killed_and_recorded():
 def test_a_crash_in_the_matrix_is_recorded_in_the_output(tmp_path):
     """End to end through run_matrix: a crashing backend's run gets a record with its reason,
     the real run beside it a CSV and an ok record."""
-    from reports.runs.matrix import Plan, load_records, run_matrix, write_summary
+    from reports.runs.folder import load_records, write_summary
+    from reports.runs.matrix import Plan, run_matrix
 
     real = RunTask(
         scenario="rp-stiffness", source="rp-stiffness", backend="real", slug="rp-stiffness",

@@ -342,7 +342,7 @@ def write_figures(out: Path, records: list) -> list[Path]:
 
     matplotlib.use("Agg")
 
-    from reports.runs.matrix import load_trajectory
+    from reports.runs.folder import load_trajectory
 
     out = Path(out)
 

@@ -209,7 +209,7 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
     from reports.pages.native import native_section
     from reports.pages.scenarios import scenario_sections
     from reports.pages.speed import speed_section
-    from reports.runs.matrix import load_trajectory
+    from reports.runs.folder import load_trajectory
 
     backends = _backend_order(summary)
     colors = palette_colors(backends)
@@ -349,7 +349,7 @@ def _backend_order(summary) -> list[str]:
 def write_report(out: Path, summary=None, records=None, profile: Profile | None = None) -> Path:
     """Write DIR/report.html (atomically) from the records and summary; returns its path."""
     from reports.io import write_text_atomic
-    from reports.runs.matrix import load_records, read_summary, write_summary
+    from reports.runs.folder import load_records, read_summary, write_summary
     from reports.verdict.gate import load_profile
 
     out = Path(out)

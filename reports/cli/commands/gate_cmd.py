@@ -81,7 +81,7 @@ def report_gate(summary, profile, con: Console) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from reports.runs.matrix import read_summary, scan_records, write_summary
+    from reports.runs.folder import read_summary, scan_records, write_summary
 
     con = Console(highlight=False, soft_wrap=True)
     err = Console(stderr=True, highlight=False, soft_wrap=True)

@@ -223,7 +223,7 @@ def _run(args: argparse.Namespace) -> int:
     con.print(tally.closing_line(elapsed), markup=False)
     con.print(f"report: {path.resolve()}", markup=False)
     if args.gate:
-        from reports.runs.matrix import read_summary
+        from reports.runs.folder import read_summary
 
         return report_gate(read_summary(out), profile, con)
     return 0

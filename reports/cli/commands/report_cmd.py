@@ -23,7 +23,7 @@ def build_all(out: Path, profile, err: Console | None = None) -> Path:
     ``err`` naming the file and the key."""
     from reports.pages.figures import write_figures
     from reports.pages.report import write_report
-    from reports.runs.matrix import scan_records, write_summary
+    from reports.runs.folder import scan_records, write_summary
 
     records, rejected = scan_records(out)
     if err is not None:
@@ -35,7 +35,7 @@ def build_all(out: Path, profile, err: Console | None = None) -> Path:
 
 
 def run(args: argparse.Namespace) -> int:
-    from reports.runs.matrix import scan_records
+    from reports.runs.folder import scan_records
 
     con = Console(highlight=False, soft_wrap=True)
     err = Console(stderr=True, highlight=False, soft_wrap=True)

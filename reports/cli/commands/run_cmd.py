@@ -70,16 +70,16 @@ def _run(args: argparse.Namespace) -> int:
     from reports.cli.term import Col, print_table, say
     from reports.errors import UserError
     from reports.runs.executors import InProcessExecutor
+    from reports.runs.folder import write_summary
     from reports.runs.matrix import (
-        REFERENCE,
         MatrixError,
         plan_matrix,
         run_matrix,
         select_backends,
         select_scenarios,
-        write_summary,
     )
     from reports.runs.paths import PathError
+    from reports.verdict.summary import REFERENCE
 
     if args.wall_limit is not None and not args.wall_limit > 0:
         raise UserError(f"--wall-limit must be positive, got {args.wall_limit}")
