@@ -17,7 +17,7 @@ from pathlib import Path
 from reports.pages.cpu import cpu_table
 from reports.pages.palette import colors as palette_colors
 from reports.pages.plots_run import N_DISPLAY
-from reports.pages.text import _isnum, esc, fmt  # noqa: F401  (esc, fmt: used by html_sweep, html_study)
+from reports.pages.text import esc, fmt, is_number
 from reports.verdict import paper as paper_mod
 from reports.verdict.gate import Profile, evaluate
 from reports.verdict.pins import pin_notes
@@ -110,14 +110,14 @@ def paper_table(summary, backends: list[str], trajectories: dict | None = None) 
         sub = summary[summary["scenario"] == s]
         for label, pcol, ocol in PAPER_QUANTITIES:
             pv = sub[pcol].iloc[0] if pcol in sub.columns else None
-            if not _isnum(pv):
+            if not is_number(pv):
                 continue
             cells = [f'<td class="l">{esc(s)}</td><td class="l">{esc(label)}</td>']
             cells.append(f"<td>{fmt(pv, 4)}</td>")
             for b in backends:
                 m = sub[sub["backend"] == b]
                 v = m[ocol].iloc[0] if len(m) and ocol in m.columns else None
-                cells.append(f"<td>{fmt(v, 4)}</td>" if _isnum(v) else '<td class="na">-</td>')
+                cells.append(f"<td>{fmt(v, 4)}</td>" if is_number(v) else '<td class="na">-</td>')
             rows.append("<tr>" + "".join(cells) + "</tr>")
         fam = paper_mod.robot_family(str(sub["robot"].iloc[0]))
         for label, pv, q in paper_mod.PAPER_EXTRA.get((fam, str(sub["controller"].iloc[0])), []):
@@ -129,7 +129,7 @@ def paper_table(summary, backends: list[str], trajectories: dict | None = None) 
                     v = paper_mod.trajectory_quantity(df, q) if df is not None else None
                 except KeyError:  # a trajectory without that column (another robot)
                     v = None
-                cells.append(f"<td>{fmt(v, 4)}</td>" if _isnum(v) else '<td class="na">-</td>')
+                cells.append(f"<td>{fmt(v, 4)}</td>" if is_number(v) else '<td class="na">-</td>')
             rows.append("<tr>" + "".join(cells) + "</tr>")
     if not rows:
         return '<p class="note">No scenario of this matrix carries the paper\'s numbers.</p>'
@@ -210,7 +210,7 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
     from reports.pages.native import native_section
     from reports.pages.scenarios import scenario_sections
     from reports.pages.speed import speed_section
-    from reports.runs.matrix import load_trajectory
+    from reports.runs.folder import load_trajectory
 
     backends = _backend_order(summary)
     colors = palette_colors(backends)
@@ -357,7 +357,7 @@ def _backend_order(summary) -> list[str]:
 def write_report(out: Path, summary=None, records=None, profile: Profile | None = None) -> Path:
     """Write DIR/report.html (atomically) from the records and summary; returns its path."""
     from reports.io import write_text_atomic
-    from reports.runs.matrix import load_records, read_summary, write_summary
+    from reports.runs.folder import load_records, read_summary, write_summary
     from reports.verdict.gate import load_profile
 
     out = Path(out)
