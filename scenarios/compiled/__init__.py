@@ -21,7 +21,7 @@ from pathlib import Path
 import denoc.kernels  # the kernels keep their own cache: import (decorate) them first
 from denoc.kernels.cache import keyed_cache
 
-from ..kernels._jit import KERNELS_DIR  # (scenarios.kernels decorates its own first)
+from ..kernels.jit import KERNELS_DIR  # (scenarios.kernels decorates its own first)
 
 # keyed on the sources of every kernel the loop inlines (DeNOC's, scenarios/kernels, the
 # library laws of scenarios/controllers: _lawcall calls them directly) and its own

@@ -42,7 +42,7 @@ import math
 
 import numpy as np
 
-from ..kernels._jit import JIT
+from ..kernels.jit import JIT
 from ..kernels.law import IW_LEN, NX, W_ROWS
 
 # --- methods (the integrators' codes) ----------------------------------------------------------

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from ..kernels._jit import JIT, KERNELS_DIR
+from ..kernels.jit import JIT, KERNELS_DIR
 from ..kernels.law import (
     FLAG_DAMPED,
     IW_LEN,

@@ -19,7 +19,7 @@ that the shared loop (scenarios/loops/shared.py) calls, and the compiled loop
 They are decorated with the numba disk cache keyed on this package's sources
 (denoc/kernels/cache.py): an edit of any of them compiles afresh.  The law kernels
 (scenarios/controllers) and the compiled loop inline them and key their own caches on this
-directory too (:data:`._jit.KERNELS_DIR`).
+directory too (:data:`.jit.KERNELS_DIR`).
 """
 
 from pathlib import Path
@@ -27,7 +27,7 @@ from pathlib import Path
 import denoc
 from denoc.kernels.cache import keyed_cache
 
-from ._jit import JIT, KERNELS_DIR
+from .jit import JIT, KERNELS_DIR
 
 _DENOC_DIR = Path(denoc.__file__).resolve().parent
 

@@ -14,7 +14,7 @@ import math
 
 from numba import njit
 
-from ._jit import JIT
+from .jit import JIT
 
 
 @njit(**JIT)

@@ -15,7 +15,7 @@ from numba import njit
 
 from denoc.geometry import rpy_into
 
-from ._jit import JIT
+from .jit import JIT
 from .linalg import svd_jacobi
 
 #: below this |cos(pitch)| the roll-pitch-yaw Jacobian is taken as singular (det E = cos(pitch));
