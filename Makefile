@@ -11,7 +11,7 @@ OUT ?= out
 
 # Debian packages the tests use; installed with apt-get when missing (as root, or via sudo).
 # libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri: MUJOCO_GL=egl (Mesa's software renderer
-# where there is no GPU); libosmesa6: MUJOCO_GL=osmesa, the fallback (tests/test_export_visuals.py)
+# where there is no GPU); libosmesa6: MUJOCO_GL=osmesa, the fallback (tests/test_backends/test_export_visuals.py)
 SYSTEM_PACKAGES := chromium libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri libosmesa6
 
 system-deps:

@@ -19,7 +19,9 @@ origins and axes (the data under test) but none of denoc's code.
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,6 +29,17 @@ import pytest
 from denoc.model import PRISMATIC, RobotModel
 
 COMPLEX_STEP = 1e-30
+
+# The test modules live in one folder per package they test.  pytest (its default "prepend"
+# import mode) puts this folder on sys.path, for the helpers here, and the folder of each test
+# module it imports; a few modules import shared cases from a module of another folder
+# (test_paper's cached runs, test_metrics' slider, test_rp_closed_form's closed-form check), so
+# every test folder goes on sys.path from the start.  Test module basenames are unique.
+TESTS = Path(__file__).resolve().parent
+TIERS = ("test_denoc", "test_backends", "test_scenarios", "test_reports")
+for _tier in TIERS:
+    if str(TESTS / _tier) not in sys.path:
+        sys.path.append(str(TESTS / _tier))
 
 
 def skew(v: np.ndarray) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""The checks every dynamics-engine adapter passes, written once for tests/test_backend_*.py.
+"""The checks every dynamics-engine adapter passes, written once for
+tests/test_backends/test_backend_*.py.
 
 References: the dense numpy DeNOC reference of tests/conftest.py (armature and damping,
 gravity by eq 45 of Udai & Saha 2018) and two physical identities of the equation of motion

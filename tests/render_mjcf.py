@@ -1,4 +1,5 @@
-"""Render an exported MJCF file offscreen; run as a script by tests/test_export_visuals.py.
+"""Render an exported MJCF file offscreen; run as a script by
+tests/test_backends/test_export_visuals.py.
 
     MUJOCO_GL=egl|osmesa python tests/render_mjcf.py MODEL.xml OUT.npz
 

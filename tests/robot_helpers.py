@@ -2,8 +2,8 @@
 
 The slider is a prismatic joint along z carrying 2.5 kg: its joint-space and task-space
 inertia are both that mass exactly, so closed loops on it have closed forms
-(tests/test_sampled_control.py, the gain rule of tests/test_byo_robot.py, the metrics of
-tests/test_metrics.py).
+(tests/test_scenarios/test_sampled_control.py, the gain rule of
+tests/test_scenarios/test_byo_robot.py, the metrics of tests/test_scenarios/test_metrics.py).
 """
 
 from __future__ import annotations

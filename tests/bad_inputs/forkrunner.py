@@ -6,8 +6,9 @@ child changes directory and environment, sends its file descriptors 1 and 2 to t
 calls :func:`reports.cli.main`, the function ``python -m reports.cli`` calls, and exits with its
 return code; an exception escaping ``main`` is printed as Python would (a traceback, exit 1), so
 the corpus sees it.  The interpreter start-up (~1.5 s, mostly numba's import) is paid once; the
-hostile cases, whose time bound includes start-up, are run by tests/test_bad_inputs.py in fresh
-interpreters instead.  Prints one JSON line: [{"rc": int, "wall_s": float}, ...] in job order.
+hostile cases, whose time bound includes start-up, are run by tests/test_reports/test_bad_inputs.py
+in fresh interpreters instead.  Prints one JSON line:
+[{"rc": int, "wall_s": float}, ...] in job order.
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 LIB = ROOT / "scenarios" / "library"
 #: seconds to wait for a matrix event (a record written, a process gone) on a shared machine
 PATIENCE_S = 400.0

@@ -1,5 +1,5 @@
-"""drake-native beyond the tests every native engine shares (tests/test_native.py, which runs
-its free swing on the discrete plant, its bench and engine contact bounds, the gate's
+"""drake-native beyond the tests every native engine shares (tests/test_scenarios/test_native.py,
+which runs its free swing on the discrete plant, its bench and engine contact bounds, the gate's
 regressions and the sampled reference on drake-native too): the error-controlled integrators
 against their target accuracy, and Drake's compliant point contact against the bench's plane
 (docs/native.md, "Drake")."""
@@ -34,8 +34,8 @@ ACCURACY_ORDERS = [
 
 
 def _long_hold_swing_error(name: str, integrator: str, accuracy: float) -> float:
-    """max |q - q_ref| (rad, m) of a free swing (tests/test_native.py::_swing's, 0.4 s) held
-    over 20 ms samples, so that the target accuracy, not the hold, sets Drake's steps."""
+    """max |q - q_ref| (rad, m) of a free swing (test_native.py::_swing's, 0.4 s) held over
+    20 ms samples, so that the target accuracy, not the hold, sets Drake's steps."""
     from test_native import QD0, ZEROS
 
     n = 2 if name.startswith("rp") else 6
@@ -74,7 +74,7 @@ def test_free_swing_error_follows_the_target_accuracy(name, integrator, accuraci
 
 @pytest.mark.parametrize("name", ["rp-stiffness", "kuka-stiffness"])
 def test_free_swing_at_the_default_is_the_reference_motion(name):
-    # the default runge_kutta3 at accuracy 1e-6 with the 1 ms hold of tests/test_native.py:
+    # the default runge_kutta3 at accuracy 1e-6 with the 1 ms hold of test_native.py:
     # the hold limits the step, and the motion is the exact ZOH motion to (measured) 1.5e-10
     # rad (RP) and 2e-7 rad (KUKA at 4 ms); tight bounds
     err = _q_err(name, "drake-native", 1e-3, "runge_kutta3")
@@ -126,7 +126,7 @@ def test_discrete_plant_runs_and_says_so():
     r = _rp("bench", "discrete")
     assert "drake discrete" in r.stats["method"]
     ref = run_scenario(load_scenario("rp-stiffness"), "denoc")
-    # the same one-step bound as the other first-order engines (tests/test_native.py)
+    # the same one-step bound as the other first-order engines (tests/test_scenarios/test_native.py)
     assert abs(r.stats["final_force"] - ref.stats["final_force"]) <= 1e-3
 
 

@@ -1,6 +1,6 @@
 """denoc-bench accuracy on a case with a known solution: the 1-DOF mass-spring-damper of
-tests/test_metrics.py (its penetration is a closed-form step response).  The error measured
-against the DOP853 reference falls with rtol, equals the error against the closed form (the
+tests/test_scenarios/test_metrics.py (its penetration is a closed-form step response).  The error
+measured against the DOP853 reference falls with rtol, equals the error against the closed form (the
 reference is that close to the truth), and the reference's self-convergence figure is below the
 smallest error it judges."""
 

@@ -19,7 +19,7 @@ from tty_helpers import broken_names, piped_cli, too_wide, tty_cli
 
 from reports.cli.term import Col, Tally, plural, print_table, say
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 MODES = ["pipe", "tty80"]
 
 

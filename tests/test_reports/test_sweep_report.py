@@ -1,7 +1,7 @@
 """`denoc-bench report DIR` for sweeps (1 key: line plots, 2 keys: heatmaps with the stable
 region outlined, 3 keys: scatter matrix) and the speed-accuracy study: self-contained, escaped,
-every plot drawn in the real browser (Debian's chromium, as tests/test_report_html.py), runs that
-did not end ok shown, not dropped."""
+every plot drawn in the real browser (Debian's chromium, as tests/test_reports/test_report_html.py),
+runs that did not end ok shown, not dropped."""
 
 from __future__ import annotations
 

@@ -31,7 +31,7 @@ from denoc.generate import random_robot
 from reports.cli.commands.export_cmd import export_text
 from reports.cli.main import main
 
-HERE = Path(__file__).parent
+HERE = Path(__file__).resolve().parents[1]  # tests/, where render_mjcf.py is
 QUANTITIES = ("mass_matrix", "bias_forces", "gravity_torques", "jacobian", "ee_pose")
 
 

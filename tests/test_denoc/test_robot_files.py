@@ -408,7 +408,7 @@ def test_cli_unknown_command_is_one_usage_error():
 
 def test_docs_example_loads(tmp_path):
     """The full example of docs/robot-files.md is a valid robot file."""
-    doc = (Path(__file__).parents[1] / "docs" / "robot-files.md").read_text(encoding="utf-8")
+    doc = (Path(__file__).parents[2] / "docs" / "robot-files.md").read_text(encoding="utf-8")
     blocks = re.findall(r"```toml\n(.*?)```", doc, flags=re.S)
     assert len(blocks) == 1
     robot = denoc.load_robot(_write(tmp_path, blocks[0]))

@@ -4,7 +4,7 @@ References: the RP closed forms of Udai & Saha 2018 eq 29-35 (NOTES.md), the den
 DeNOC reference of tests/conftest.py (armature and damping) and physical identities, both
 checked by tests/engine_checks.py (shared by the engines), and Pinocchio's own behaviour that
 the adapter relies on (``aba`` ignores ``model.damping``; Data memory grows as n^3).
-Agreement over many robots and states is tests/test_agreement.py.
+Agreement over many robots and states is tests/test_backends/test_agreement.py.
 """
 
 from __future__ import annotations

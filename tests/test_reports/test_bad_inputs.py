@@ -36,8 +36,8 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-HERE = Path(__file__).parent / "bad_inputs"
+ROOT = Path(__file__).resolve().parents[2]
+HERE = Path(__file__).resolve().parents[1] / "bad_inputs"
 CASES = tomllib.loads((HERE / "cases.toml").read_text(encoding="utf-8"))["case"]
 
 #: the issue's bound for a hostile file, interpreter start-up included (s): on the CPU time of

@@ -122,7 +122,7 @@ def test_the_documented_keys_are_the_tested_ones():
     """docs/sweeps.md's key table and this test name the same keys."""
     from pathlib import Path
 
-    doc = (Path(__file__).resolve().parents[1] / "docs" / "sweeps.md").read_text()
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "sweeps.md").read_text()
     table = doc.split("<!-- keys -->")[1]
     documented = {line.split("`")[1] for line in table.splitlines() if line.startswith("| `")}
     tested = {t.split("=")[0].split("[")[0] for _, t, _, _ in ROUND_TRIPS}

@@ -6,8 +6,9 @@ identities (damping only in forward dynamics, armature only on the diagonal: tho
 dense reference are tests/engine_checks.py, shared by the engines; Drake's bias term free of
 gravity), the finalised MultibodyPlant itself (what Drake was given), and denoc through
 the CLI's ``check`` on rp, kuka_kr5_arc, the UR5 and the Panda of example-robot-data and seeded
-random robots.  The in-process agreement over 50 states per robot is tests/test_agreement.py,
-which is parametrised over every registered engine, drake included (checked below).
+random robots.  The in-process agreement over 50 states per robot is
+tests/test_backends/test_agreement.py, which is parametrised
+over every registered engine, drake included (checked below).
 """
 
 from __future__ import annotations

@@ -92,7 +92,7 @@ def check_plant_against_closed_forms(plant, model, rtol: float) -> None:
 
     ``rtol`` is relative to the largest entry of each quantity (h: of max(|h|, 1), as h
     vanishes at rest); the forward dynamics gets 10 rtol (cond(M) ~ 10).  Shared by the
-    engine adapters' tests (tests/test_backend_*.py).
+    engine adapters' tests (tests/test_backends/test_backend_*.py).
     """
     m1, m2 = model.links[0].mass, model.links[1].mass
     g = -model.gravity[1]

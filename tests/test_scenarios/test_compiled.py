@@ -6,10 +6,11 @@ References, none taken from the code under test:
   eight library scenarios: the compiled loop is a port of that loop and of scipy's RK45 and
   Radau, on the same DeNOC kernels;
 * (the integrators, the dense output and the event location on their own, against scipy and
-  closed forms: tests/test_compiled_solvers.py);
+  closed forms: tests/test_scenarios/test_compiled_solvers.py);
 * numpy's SVD and least squares for the damped inverse (the one kernel both loops call).
 
-The Python-path runs are shared with tests/test_paper.py and tests/test_scenarios_backends.py
+The Python-path runs are shared with tests/test_scenarios/test_paper.py and
+tests/test_backends/test_scenarios_backends.py
 (same cache, same durations: RP full, KUKA 0.3 s); the compiled runs are cached here.
 """
 
@@ -133,7 +134,7 @@ def test_cli_run_writes_the_csv(tmp_path):
 
 
 # (the integrators and the event driver on linear test systems, against closed forms and scipy:
-# tests/test_compiled_solvers.py)
+# tests/test_scenarios/test_compiled_solvers.py)
 
 
 def _variant(tmp_path, name: str, mutate) -> str:

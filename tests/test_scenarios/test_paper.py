@@ -2,7 +2,7 @@
 
 The references are the paper's reported outcomes (NOTES.md), where its set-up determines them;
 tolerances are those of the issue.  Runs are cached per session and shared with
-tests/test_scenarios_backends.py.
+tests/test_backends/test_scenarios_backends.py.
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ import denoc
 from denoc.errors import RobotFileError
 from denoc.urdf_loader import load_urdf
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 BRANCHY = DATA / "branchy_arm.urdf"
 N_STATES = 20
 # Pinocchio and denoc use different recursions (ABA/CRBA vs DeNOC) on the same data; the errors

@@ -60,7 +60,7 @@ def _pack_wheel(src: Path, dest: Path) -> Path:
         f"Summary: {proj.get('description', '')}\n"
     ).encode()
     files[f"{dist_info}/WHEEL"] = (
-        b"Wheel-Version: 1.0\nGenerator: tests/test_plugin_engine.py\n"
+        b"Wheel-Version: 1.0\nGenerator: tests/test_backends/test_plugin_engine.py\n"
         b"Root-Is-Purelib: true\nTag: py3-none-any\n"
     )
     eps = ""

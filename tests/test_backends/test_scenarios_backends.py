@@ -24,8 +24,8 @@ from scenarios.loops import parse_label
 RP = ["rp-stiffness", "rp-impedance", "rp-admittance", "rp-hybrid"]
 KUKA = ["kuka-stiffness", "kuka-impedance", "kuka-admittance", "kuka-hybrid"]
 # the native loop's labels step with their engine's own integrator and contact: they are held
-# to their measured bounds (tests/test_native.py, the gate's profile), not to the shared
-# integrator's agreement
+# to their measured bounds (tests/test_scenarios/test_native.py, the gate's profile), not to the
+# shared integrator's agreement
 OTHERS = [b for b in BACKENDS if b != "denoc" and parse_label(b).loop != "native"]
 
 

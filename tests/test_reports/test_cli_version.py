@@ -10,7 +10,7 @@ from cli_helpers import installed_cli
 
 from reports.cli.main import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _declared() -> str:

@@ -130,7 +130,7 @@ def test_shortcuts_agree_with_the_general_path():
 
 
 def test_shortcut_robot_against_dense_reference():
-    """Same bound as tests/test_dense_reference.py (1e-10 relative; observed ~1e-15)."""
+    """Same bound as tests/test_denoc/test_dense_reference.py (1e-10 relative; observed ~1e-15)."""
     robot, ref = Robot(MODEL), DenseReference(MODEL)
     for q, qd, tau in _states(3, seed=2):
         assert rel(robot.mass_matrix(q), ref.mass_matrix(q)) <= 1e-10

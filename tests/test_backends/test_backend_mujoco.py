@@ -5,7 +5,7 @@ DeNOC reference of tests/conftest.py (armature and damping), physical identities
 in forward dynamics; armature only on the diagonal; those and the dense reference are
 tests/engine_checks.py, shared by the engines), the compiled MuJoCo model itself (what
 MuJoCo was given), and denoc for a 1000-body chain.  Agreement over many robots and states is
-tests/test_agreement.py.
+tests/test_backends/test_agreement.py.
 """
 
 from __future__ import annotations

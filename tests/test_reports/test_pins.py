@@ -14,7 +14,7 @@ import pytest
 
 from reports.verdict.pins import PINS_FILE, pin_mismatches, pin_notes, read_pins
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _name(req: str) -> str:

@@ -74,8 +74,8 @@ ORDERS = [
     ("mujoco-native", "RK4", 4.0, (4e-3, 2e-3, 1e-3), 1e-11),
     ("pybullet-native", None, 1.0, (4e-3, 2e-3, 1e-3, 5e-4), 5e-4),
     # Drake's discrete plant: semi-implicit Euler, first order (its error-controlled integrators
-    # have no fixed order in dt: tests/test_native_drake.py); measured 5.3e-4 rad on the RP at
-    # 5e-4 s, the same first-order constant as the others' to 5 %
+    # have no fixed order in dt: tests/test_scenarios/test_native_drake.py); measured 5.3e-4 rad on
+    # the RP at 5e-4 s, the same first-order constant as the others' to 5 %
     ("drake-native", "discrete", 1.0, (4e-3, 2e-3, 1e-3, 5e-4), 1e-3),
 ]
 
@@ -314,7 +314,7 @@ def test_native_labels_run_through_the_cli_into_summary_and_report(tmp_path):
 
     from reports.verdict.summary import SUMMARY_COLUMNS
 
-    src = (Path(__file__).parents[1] / "scenarios/library/rp-stiffness.toml").read_text()
+    src = (Path(__file__).parents[2] / "scenarios/library/rp-stiffness.toml").read_text()
     scen = tmp_path / "rp-short.toml"
     scen.write_text(
         src.replace('name = "rp-stiffness"', 'name = "rp-short"').replace(
