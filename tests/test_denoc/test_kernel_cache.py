@@ -1,34 +1,51 @@
 """numba's disk cache of the kernels and of the compiled loop is keyed on their sources
 (denoc/kernels/cache.py): an edit anywhere in them selects a fresh directory, so a stale build
-that inlined old code or old layout constants is never loaded."""
+that inlined old code or old layout constants is never loaded.
+
+The expected keys are computed here, not with the helper under test: the directories are named
+from the repository's layout, and the digest is the one the helper documents (the first 16 hex
+digits of SHA-256 over each directory's ``*.py`` files in name order, name then contents)."""
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
-import denoc.kernels
 from denoc.kernels import entry
-from denoc.kernels.cache import cache_dir, source_digest
+from denoc.kernels.cache import cache_dir
 
-KERNELS = Path(denoc.kernels.__file__).resolve().parent
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _digest(*dirs: str) -> str:
+    """The documented key of the sources in ``dirs`` (paths relative to the repository)."""
+    h = hashlib.sha256()
+    for d in dirs:
+        files = sorted((ROOT / d).glob("*.py"))
+        assert files, d  # a directory that moved: the layout below is out of date
+        for p in files:
+            h.update(p.name.encode() + p.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def test_kernels_are_cached_under_their_source_digest():
-    digest = source_digest([KERNELS])
     path = Path(entry.forward_dynamics._cache._cache_path)
-    assert f"kernels-{digest}" in path.parts
+    assert f"kernels-{_digest('denoc/kernels')}" in path.parts
 
 
 def test_compiled_loop_is_keyed_on_the_kernels_too():
-    import scenarios.compiled
     from scenarios.compiled import _robot
-    from scenarios.kernels import KERNELS_DIR
 
-    here = Path(scenarios.compiled.__file__).resolve().parent
-    laws = here.parent / "controllers"
-    # denoc/*.py too: the task-space kernels inline denoc.geometry.rpy_into; the library laws
-    # too: the loop calls (inlines) their kernels directly (scenarios/compiled/_lawcall.py)
-    digest = source_digest([KERNELS, KERNELS.parent, KERNELS_DIR, laws, here])
+    # every source the loop inlines: DeNOC's kernels, denoc/*.py (the task-space kernels inline
+    # denoc.geometry.rpy_into), the loop kernels, the library laws (the loop calls their kernels
+    # directly, scenarios/compiled/_lawcall.py) and the loop itself
+    digest = _digest(
+        "denoc/kernels",
+        "denoc",
+        "scenarios/kernels",
+        "scenarios/controllers",
+        "scenarios/compiled",
+    )
     # the loop's one cached entry (the integrators and the driver compile into it)
     assert f"compiled-{digest}" in Path(_robot.drive_robot._cache._cache_path).parts
 

@@ -198,9 +198,9 @@ def test_report_renders_in_a_browser(report_dir, browser):
         "Object.fromEntries(document.querySelectorAll('div.plot[data-fig]')[1]._fullData"
         ".map(t => [t.name, t.line.color]))"
     )
-    from reports.pages.palette import color
-
-    assert colors == {b: color(b) for b in ("denoc", "pinocchio")}
+    # the palette's colours, stated here (not read from reports.pages.palette): the reference
+    # denoc near-black so it reads as the baseline, pinocchio matplotlib's tab:blue
+    assert colors == {"denoc": "#222222", "pinocchio": "#1f77b4"}
     assert errors == []
     page.close()
 

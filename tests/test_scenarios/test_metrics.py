@@ -25,7 +25,7 @@ from scipy.optimize import brentq
 
 from scenarios import run_scenario
 from scenarios.format.overrides import load_with_overrides
-from scenarios.metrics import SETTLE_BAND, force_metrics, trajectory_metrics
+from scenarios.metrics import force_metrics, trajectory_metrics
 
 M, K, KP, E = SLIDER_MASS, 1.0e4, 1.0e3, 0.01  # kg, N/m, N/m, m
 ZETA = 0.2
@@ -75,7 +75,8 @@ def f_closed(t):
 
 def settling_closed(target: float) -> float:
     """The last time |f(t) - target| = 2 % target, by brentq on the closed form."""
-    g = lambda t: abs(f_closed(t) - target) - SETTLE_BAND * target  # noqa: E731
+    # the band of docs/sweeps.md (settling_time: within 2 % of the target), not the code's
+    g = lambda t: abs(f_closed(t) - target) - 0.02 * target  # noqa: E731
     ts = np.linspace(0.0, T_END, 200_001)
     out = np.flatnonzero(g(ts) > 0)
     k = out[-1]
