@@ -7,7 +7,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: setup system-deps report test lint bench clean upgrade
+.PHONY: setup system-deps report test test-fast lint bench clean upgrade
 
 # Debian packages the tests use; installed with apt-get when missing (as root, or via sudo).
 # libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri: MUJOCO_GL=egl (Mesa's software renderer
@@ -31,8 +31,15 @@ report: setup
 	$(BIN)/denoc-bench matrix --out $(OUT) --jobs 2
 
 # pytest exits 5 when it collects no test: that is a failure here, as any non-zero exit.
+# One worker per core (pytest-xdist); --dist loadfile keeps a module's tests, and so its
+# module-scoped fixtures (a matrix, the browser, the bad-input corpus), in one worker.
 test: system-deps setup
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n auto --dist loadfile
+
+# The fast tier: every test not marked slow (pyproject.toml's markers); every package's test
+# folder keeps tests in it (tests/conftest.py refuses a tier that leaves one empty).
+test-fast: system-deps setup
+	$(BIN)/pytest -q -n auto --dist loadfile -m "not slow"
 
 # ruff, then the import contracts of .importlinter: denoc <- backends <- scenarios <- reports
 # and no import cycle inside any package

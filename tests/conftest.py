@@ -247,3 +247,32 @@ def require_label(label: str) -> None:
     if ALLOW_MISSING:
         pytest.skip(f"DENOC_ALLOW_MISSING_ENGINES=1: {msg}")
     pytest.fail(f"{msg} (set DENOC_ALLOW_MISSING_ENGINES=1 to skip missing engines)")
+
+
+# ------------------------------------------------------------------ tiers: the `slow` marker
+# `make test-fast` runs `-m "not slow"`.  Whenever a run deselects the slow tests that way, every
+# test folder (package) it collected tests from must keep at least one test that runs: a tier
+# that drops a package entirely is refused (a usage error, exit 4), not passed.
+_deselected: list[pytest.Item] = []
+
+
+def _tier(item: pytest.Item) -> str | None:
+    parts = Path(str(item.path)).resolve().relative_to(TESTS).parts
+    return parts[0] if len(parts) > 1 and parts[0] in TIERS else None
+
+
+def pytest_deselected(items):
+    _deselected.extend(items)
+
+
+@pytest.hookimpl(trylast=True)  # after the -m/-k deselection
+def pytest_collection_modifyitems(config, items):
+    if "not slow" not in " ".join((config.getoption("markexpr") or "").split()):
+        return
+    kept = {_tier(i) for i in items}
+    empty = sorted({_tier(i) for i in _deselected} - kept - {None})
+    if empty:
+        raise pytest.UsageError(
+            f"-m {config.getoption('markexpr')!r} leaves no test of {', '.join(empty)}: "
+            "every package keeps fast tests (unmark one, or mark less of it slow)"
+        )

@@ -216,6 +216,7 @@ def _cli(*args: str, tmp_path) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_check_cli_writes_records(tmp_path):
     out = tmp_path / "rp.json"
     p = _cli("rp", "--states", "10", "--json", str(out), tmp_path=tmp_path)
@@ -256,6 +257,7 @@ def test_check_cli_skips_an_engine_that_cannot_take_the_robot(tmp_path, capsys):
         assert f"NOT CHECKED: {', '.join(refused)}" in out
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_check_cli_bad_file_exits_2(tmp_path):
     """A user mistake in a real process: one message, exit 2, no traceback."""
     (tmp_path / "bad.toml").write_text('name = "bad"\ngravity = [0, 0]\n', encoding="utf-8")

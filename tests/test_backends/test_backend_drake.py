@@ -194,6 +194,7 @@ def test_invalid_inertia_is_unsupported():
     make_plant("drake", _with_inertia(model, 2, ok))
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_check_refuses_the_invalid_inertia_in_one_line(tmp_path):
     """Asked for by name, drake's refusal is check's answer (exit 2, one line naming the link;
     without --backend, check skips a refusing engine with a note, as for the others)."""
@@ -227,6 +228,7 @@ def _check(tmp_path: Path, robot: str, *extra: str) -> list[dict]:
     return json.loads(out.read_text())
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 @pytest.mark.parametrize(
     ("robot", "ee_link"),
     [
@@ -245,6 +247,7 @@ def test_check_passes_on_the_named_robots(tmp_path, robot, ee_link):
     assert all(r["max_rel"] is not None and r["max_rel"] < 1e-13 for r in records), records
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 @pytest.mark.parametrize(("n", "seed"), [(5, 41), (12, 42), (24, 43)])
 def test_check_passes_on_seeded_random_robots(tmp_path, n, seed):
     """Random robots written as URDF (revolute and prismatic joints, damping; URDF has no
@@ -274,6 +277,7 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_missing_pydrake_names_the_extra():
     """Without pydrake, drake is listed as unavailable and asking for it is one line naming the
     extra to install (exit 2), while the other engines still work."""

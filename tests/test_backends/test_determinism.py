@@ -14,10 +14,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from cli_helpers import ROOT, cli
 
 from reports.runs.paths import slugify
 from scenarios.loops import available_labels
+
+# slow: two CLI runs on every backend
+pytestmark = pytest.mark.slow
 
 
 def test_two_runs_give_byte_identical_csvs_on_every_backend(tmp_path: Path) -> None:

@@ -39,6 +39,7 @@ def _pybullet_mass_matrices(path: Path, states: list[np.ndarray]) -> list[np.nda
         p.disconnect(physicsClientId=c)
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_export_urdf_from_the_command_line(tmp_path, rng):
     out = tmp_path / "kuka.urdf"
     res = installed_cli("export", "kuka_kr5_arc", "--format", "urdf", "-o", str(out))
@@ -91,6 +92,7 @@ def test_format_from_suffix(tmp_path):
     assert ET.parse(tmp_path / "rp.xml").getroot().tag == "mujoco"
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_unknown_robot_exits_2_without_traceback(tmp_path):
     res = installed_cli("export", "no_such_robot", "-o", str(tmp_path / "x.urdf"))
     assert res.returncode == 2

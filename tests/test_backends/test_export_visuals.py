@@ -179,6 +179,7 @@ def _check_placements(visual, model) -> None:
                 np.testing.assert_array_equal(T[:3, 3], part[1])
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_urdf_visuals_leave_the_dynamics_unchanged(tmp_path):
     """URDF with visuals: the engines' own parsers give the numbers of the file without them,
     and `check` on the file gives the same records as on the file without them."""
@@ -251,6 +252,7 @@ def _render(path: Path, out: Path) -> str:
     )
 
 
+@pytest.mark.slow  # an offscreen render in a subprocess
 def test_exported_kuka_renders_offscreen(tmp_path):
     xml = _export("kuka_kr5_arc", tmp_path / "kuka.xml")
     gl = _render(xml, tmp_path / "render.npz")

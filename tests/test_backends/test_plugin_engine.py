@@ -29,6 +29,9 @@ from pathlib import Path
 import pytest
 from cli_helpers import ROOT
 
+# slow: a wheel installed into a scratch environment, the CLI in a subprocess
+pytestmark = pytest.mark.slow
+
 PLUGIN_SRC = ROOT / "tests" / "data" / "plugin_engine"
 _MAIN = "import sys; from reports.cli import main; sys.exit(main(sys.argv[1:]))"
 

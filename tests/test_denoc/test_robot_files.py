@@ -392,6 +392,7 @@ def test_plain_lists_are_accepted(rp):
 
 
 # -- the CLI prints no traceback ----------------------------------------------------------------
+@pytest.mark.slow  # the installed CLI in a subprocess
 def test_cli_list_runs():
     res = installed_cli("list")
     assert res.returncode == 0, res.stderr
@@ -399,6 +400,7 @@ def test_cli_list_runs():
     assert "kuka_kr5_arc" in res.stdout and "rp" in res.stdout
 
 
+@pytest.mark.slow  # the installed CLI in a subprocess
 def test_cli_unknown_command_is_one_usage_error():
     res = installed_cli("no-such-command")
     assert res.returncode == 2

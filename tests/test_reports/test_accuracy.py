@@ -33,6 +33,7 @@ def study(tmp_path_factory):
     return d, out, res.stdout
 
 
+@pytest.mark.slow  # the accuracy study through the CLI (the study fixture)
 def test_error_falls_with_rtol_and_is_the_error_against_the_closed_form(study):
     d, out, _ = study
     df = pd.read_csv(out / "accuracy.csv")
@@ -61,6 +62,7 @@ def test_error_falls_with_rtol_and_is_the_error_against_the_closed_form(study):
     assert math.isfinite(sc.duration)
 
 
+@pytest.mark.slow  # the accuracy study through the CLI (the study fixture)
 def test_reference_is_converged_below_what_it_judges(study):
     d, out, stdout = study
     ref = json.loads((out / "accuracy.json").read_text())["reference"]["msd"]

@@ -327,10 +327,12 @@ def test_corpus_is_large_and_well_formed() -> None:
         assert c["exit"] in (1, 2), c["id"]  # a bad input never succeeds
 
 
+@pytest.mark.slow  # the corpus: one CLI process per case (the results fixture)
 def test_nothing_beside_the_sandboxes(results) -> None:
     assert results["__stray__"] == []
 
 
+@pytest.mark.slow  # the corpus: one CLI process per case (the results fixture)
 @pytest.mark.parametrize("case", CASES, ids=[c["id"] for c in CASES])
 def test_case(case: dict, results) -> None:
     r = results[case["id"]]
@@ -363,6 +365,7 @@ def test_every_command_has_a_case() -> None:
     assert set(COMMANDS) <= {c["args"][0] for c in CASES if c["args"]}
 
 
+@pytest.mark.slow  # the corpus: one CLI process per case (the results fixture)
 @pytest.mark.parametrize("case", CASES, ids=[c["id"] for c in CASES])
 def test_error_prefix(case: dict, results) -> None:
     """Every refusal says ``denoc-bench COMMAND: error: ...`` on stderr (``denoc-bench:

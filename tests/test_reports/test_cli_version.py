@@ -17,6 +17,7 @@ def _declared() -> str:
     return tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
 
 
+@pytest.mark.slow  # the installed CLI in a subprocess
 def test_version_of_the_installed_command():
     res = installed_cli("--version", timeout=60)
     assert res.returncode == 0, res.stderr

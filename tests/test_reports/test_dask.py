@@ -29,6 +29,7 @@ def cluster():
         yield c
 
 
+@pytest.mark.slow  # a LocalCluster and the CLI in a subprocess
 def test_matrix_on_a_dask_cluster_matches_local_runs_and_resumes(cluster, tmp_path):
     from reports.runs.executors import RunTask, execute_task
 
@@ -67,6 +68,7 @@ def test_matrix_on_a_dask_cluster_matches_local_runs_and_resumes(cluster, tmp_pa
     assert {p: p.stat().st_mtime_ns for p in out.glob("*/*.csv")} == mtimes
 
 
+@pytest.mark.slow  # a LocalCluster and the CLI in a subprocess
 def test_an_engine_error_on_a_dask_worker_is_recorded(cluster, tmp_path):
     from reports.runs.executors import DaskExecutor, RunTask
 
@@ -93,6 +95,7 @@ def exploding_worker(task):
     raise RuntimeError(f"boom in {task.scenario}")
 
 
+@pytest.mark.slow  # a LocalCluster and the CLI in a subprocess
 def test_a_task_that_raises_on_the_cluster_is_recorded_as_the_runs_error(cluster):
     from reports.runs.executors import DaskExecutor, RunTask
 

@@ -27,6 +27,9 @@ from pathlib import Path
 
 import pytest
 
+# slow: real matrices in subprocesses, killed and resumed
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[2]
 LIB = ROOT / "scenarios" / "library"
 #: seconds to wait for a matrix event (a record written, a process gone) on a shared machine

@@ -115,12 +115,14 @@ def test_verdicts_on_a_hand_made_summary():
 # CLI
 
 
+@pytest.mark.slow  # a matrix through the CLI (shared_matrix)
 def test_gate_passes_on_a_real_matrix(matrix_dir):
     res = cli("gate", str(matrix_dir))
     assert res.returncode == 0, res.stdout + res.stderr
     assert "gate: PASS" in res.stdout
 
 
+@pytest.mark.slow  # a matrix through the CLI (shared_matrix)
 def test_a_tightened_file_fails_and_names_scenario_backend_quantity(matrix_dir, tmp_path):
     s = pd.read_csv(matrix_dir / "summary.csv")
     observed = float(s.loc[s["backend"] == "pinocchio", "dev_f_max"].min())
@@ -144,6 +146,7 @@ def test_a_tightened_file_fails_and_names_scenario_backend_quantity(matrix_dir, 
     assert "rp-stiffness / pinocchio / dev_f_max" in res.stdout
 
 
+@pytest.mark.slow  # a matrix through the CLI (shared_matrix)
 def test_a_bad_tolerance_file_exits_2(matrix_dir, tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[default]\ndev_f_max = 'tight'\n")
@@ -154,5 +157,6 @@ def test_a_bad_tolerance_file_exits_2(matrix_dir, tmp_path):
         assert str(bad) in res.stderr and "default.dev_f_max" in res.stderr
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_gate_help_exits_0():
     assert cli("gate", "--help").returncode == 0

@@ -48,6 +48,7 @@ def copy_of(out: Path, tmp_path: Path) -> Path:
     return dst
 
 
+@pytest.mark.slow  # the small matrix through the CLI (the small fixture)
 def test_layout_and_report_path(small):
     out, res = small
     for s in ("rp-stiffness", "rp-admittance"):
@@ -63,6 +64,7 @@ def test_layout_and_report_path(small):
     assert "Traceback" not in res.stderr
 
 
+@pytest.mark.slow  # the small matrix through the CLI (the small fixture)
 def test_summary_has_the_exact_columns(small):
     out, _ = small
     header = (out / "summary.csv").read_text().splitlines()[0].split(",")
@@ -73,6 +75,7 @@ def test_summary_has_the_exact_columns(small):
     assert len(rows) == 4
 
 
+@pytest.mark.slow  # the small matrix through the CLI (the small fixture)
 def test_trajectory_csv_has_the_exact_columns(small):
     out, _ = small
     n = 2  # the RP robot
@@ -89,6 +92,7 @@ def test_trajectory_csv_has_the_exact_columns(small):
         assert header[: len(expected)] == expected, b
 
 
+@pytest.mark.slow  # the small matrix through the CLI (the small fixture)
 def test_record_is_written_after_its_csv(small):
     out, _ = small
     for b in ("denoc", "pinocchio"):
@@ -101,6 +105,7 @@ def test_record_is_written_after_its_csv(small):
     assert not list(out.rglob("*.tmp"))
 
 
+@pytest.mark.slow  # the small matrix through the CLI (the small fixture)
 def test_resume_skips_finished_runs(small, tmp_path):
     out = copy_of(small[0], tmp_path)
     files = sorted(p for p in out.glob("*/*") if p.suffix in (".csv", ".json"))
@@ -112,6 +117,7 @@ def test_resume_skips_finished_runs(small, tmp_path):
     assert {p: p.stat().st_mtime_ns for p in files} == before
 
 
+@pytest.mark.slow  # the small matrix through the CLI (the small fixture)
 def test_rerun_forces_runs(small, tmp_path):
     out = copy_of(small[0], tmp_path)
     rec_p = out / "rp-stiffness" / "denoc.json"
@@ -129,6 +135,7 @@ def test_rerun_forces_runs(small, tmp_path):
     assert len((out / "summary.csv").read_text().splitlines()) == 5
 
 
+@pytest.mark.slow  # the small matrix through the CLI (the small fixture)
 def test_a_stale_record_is_run_again(small, tmp_path):
     """A record whose CSV went missing (an interrupted write) or whose scenario file changed
     does not count as finished."""
@@ -149,6 +156,7 @@ def test_a_stale_record_is_run_again(small, tmp_path):
     assert [t.backend for t in plan.tasks] == ["denoc"]
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_a_failing_run_is_recorded_while_others_go_on(tmp_path):
     lib = ROOT / "scenarios" / "library" / "rp-stiffness.toml"
     text = lib.read_text()
@@ -250,6 +258,7 @@ def test_a_crash_in_the_matrix_is_recorded_in_the_output(tmp_path):
 # CLI contract
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 @pytest.mark.parametrize("cmd", ["matrix", "report", "gate"])
 def test_help_exits_0(cmd):
     res = cli(cmd, "--help")
@@ -257,6 +266,7 @@ def test_help_exits_0(cmd):
     assert "usage" in res.stdout
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
@@ -277,6 +287,7 @@ def test_bad_input_exits_2_without_traceback(args, needle, tmp_path):
     assert needle in res.stderr
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_an_empty_directory_is_bad_input(tmp_path):
     for cmd in ("report", "gate"):
         res = cli(cmd, str(tmp_path))

@@ -69,6 +69,7 @@ def open_page(browser, path: Path):
     return page, errors, urls
 
 
+@pytest.mark.slow  # a matrix through the CLI (report_dir: shared_matrix)
 def test_report_is_self_contained(report_dir):
     from html.parser import HTMLParser
 
@@ -98,6 +99,7 @@ def test_report_is_self_contained(report_dir):
         assert f'<h3 id="scen-{s}">{s} <span class="sub">rp, ' in text
 
 
+@pytest.mark.slow  # a matrix through the CLI (report_dir: shared_matrix)
 def test_cpu_table_has_the_papers_numbers(report_dir):
     text = (report_dir / "report.html").read_text(encoding="utf-8")
     i = text.index("CPU time (paper")
@@ -176,6 +178,7 @@ def check_page(browser, path: Path, loads: int = 3) -> dict:
     return {"size": size, "render_ms": min(times), "plots": n, "traces": traces}
 
 
+@pytest.mark.slow  # the real browser
 def test_report_renders_in_a_browser(report_dir, browser):
     got = check_page(browser, report_dir / "report.html", loads=1)
     # the speed section's CPU-time figure, then per scenario: motion and contact, torques,
@@ -222,6 +225,7 @@ def default_matrix(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow  # the default matrix (every library scenario on every backend) and the browser
 def test_default_matrix_report_is_light_and_fast(default_matrix, browser):
     import pandas as pd
 
@@ -237,6 +241,7 @@ def test_default_matrix_report_is_light_and_fast(default_matrix, browser):
     assert text.count('class="plot replay"') == summary["scenario"].nunique()
 
 
+@pytest.mark.slow  # the real browser
 def test_names_from_user_files_are_escaped(report_dir, tmp_path, browser):
     out = tmp_path / "evil"
     shutil.copytree(report_dir, out)
@@ -261,6 +266,7 @@ def test_names_from_user_files_are_escaped(report_dir, tmp_path, browser):
     page.close()
 
 
+@pytest.mark.slow  # a matrix through the CLI (report_dir: shared_matrix)
 def test_figures_are_pngs_with_content(report_dir):
     import matplotlib.image as mpimg
 
@@ -274,6 +280,7 @@ def test_figures_are_pngs_with_content(report_dir):
         assert img[..., :3].std() > 0.05  # not a blank canvas
 
 
+@pytest.mark.slow  # a matrix through the CLI (report_dir: shared_matrix)
 def test_report_rebuilds_from_the_csvs(report_dir, tmp_path):
     out = tmp_path / "re"
     shutil.copytree(report_dir, out)
@@ -346,6 +353,7 @@ def ur5_report(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow  # the real browser
 def test_report_of_a_users_robot(ur5_report, browser):
     got = check_page(browser, ur5_report / "report.html")
     assert got["plots"] == 1 + 4  # CPU dots; motion, torques (6 panels), deviations, replay
@@ -367,6 +375,7 @@ def test_report_of_a_users_robot(ur5_report, browser):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow  # a matrix through the CLI (report_dir: shared_matrix)
 def test_replay_kinematics_match_the_recorded_end_effector(ur5_report, report_dir):
     """The replay's links come from denoc's forward kinematics of the recorded q; its last
     point must be the end-effector each engine recorded (pinocchio's own kinematics in its
@@ -390,6 +399,7 @@ def test_replay_kinematics_match_the_recorded_end_effector(ur5_report, report_di
             assert np.max(np.abs(pts[:, -1] - ee)) < 1e-9, (scen, b)
 
 
+@pytest.mark.slow  # a matrix through the CLI (report_dir: shared_matrix)
 def test_deviation_plot_draws_exact_agreement_at_the_floor(report_dir):
     """A run identical to the reference has deviation 0 everywhere: drawn at the 1e-17 floor
     (not dropped: a log axis has no 0), every point of it."""

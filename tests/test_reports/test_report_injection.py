@@ -12,8 +12,12 @@ from __future__ import annotations
 import json
 import shutil
 
+import pytest
 from cli_helpers import cli
 from test_report_html import browser, open_page, report_dir  # noqa: F401  (fixtures)
+
+# slow: a matrix and the real browser
+pytestmark = pytest.mark.slow
 
 TARGET = "https://evil.example/"
 LINK = f'<a href="{TARGET}">click me</a>'

@@ -33,6 +33,7 @@ def _short(tmp_path: Path, name: str, base: str = "rp-stiffness", duration: floa
     return p
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_run_writes_the_matrix_layout_and_adds_up(tmp_path):
     out = tmp_path / "out"
     a = _short(tmp_path, "short-a")
@@ -72,6 +73,7 @@ def test_run_writes_the_matrix_layout_and_adds_up(tmp_path):
     assert "gate: PASS: 4 runs ok" in g.stdout
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 @pytest.mark.parametrize("cmd", ["run", "matrix"])
 def test_names_cannot_leave_out(tmp_path, cmd):
     """Scenario names that look like paths become slugs inside --out, for run and matrix."""
@@ -213,6 +215,7 @@ def test_record_round_trip_and_validation(tmp_path):
         RunRecord.from_dict(bad, "f.json")
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_records_of_the_previous_schema_are_rerun_or_rejected(tmp_path):
     out = tmp_path / "out"
     sc = str(_short(tmp_path, "short-old", duration=0.05))

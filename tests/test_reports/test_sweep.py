@@ -60,6 +60,7 @@ def test_design_grid_range_and_random():
             design(**bad)
 
 
+@pytest.mark.slow  # sweeps through the CLI
 def test_kf_sweep_reproduces_the_closed_form_steady_force(tmp_path):
     """Stiffness control, static contact along x: the robot pushes f = K_p (x_D - K_F f - x)
     with x = s + f / k inside the plane at s, so f = K_p e / (1 + K_p K_F), e = x_D - x, i.e.
@@ -116,6 +117,7 @@ def test_the_fast_path_is_the_full_path(tmp_path):
     np.testing.assert_array_equal(res2.trajectory.to_numpy(), ref2.trajectory.to_numpy())
 
 
+@pytest.mark.slow  # sweeps through the CLI
 def test_resume_skips_finished_variants_and_redoes_a_cut_line(tmp_path):
     out = tmp_path / "r"
     args = ["sweep", "rp-hybrid", "--out", str(out), "--set", "duration=0.7"]
@@ -161,6 +163,7 @@ class Crash(Controller):
 '''
 
 
+@pytest.mark.slow  # sweeps through the CLI
 def test_a_crashing_variant_is_isolated(tmp_path):
     (tmp_path / "crashy.py").write_text(CRASHY)
     text = (ROOT / "scenarios" / "library" / "rp-stiffness.toml").read_text()
@@ -179,6 +182,7 @@ def test_a_crashing_variant_is_isolated(tmp_path):
     assert by[1000][0] == "error" and "crashed" in by[1000][1], by
 
 
+@pytest.mark.slow  # a LocalCluster and a sweep through the CLI
 def test_sweep_on_a_dask_cluster_matches_local(cluster, tmp_path):  # noqa: F811
     grid = ["--grid", "controller.gains.K_p=200,300,400"]
     a, b = tmp_path / "dask", tmp_path / "local"
@@ -194,6 +198,7 @@ def test_sweep_on_a_dask_cluster_matches_local(cluster, tmp_path):  # noqa: F811
     assert not math.isnan(da["final_force"].iloc[0])
 
 
+@pytest.mark.slow  # sweeps through the CLI
 def test_keep_trajectories(tmp_path):
     out = tmp_path / "t"
     res = cli("sweep", "rp-impedance", "--out", str(out), "--grid", "controller.gains.K_p=200,300",

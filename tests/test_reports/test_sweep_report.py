@@ -14,6 +14,9 @@ from cli_helpers import cli
 from test_metrics import SCENARIO, SLIDER
 from test_report_html import browser, open_page, plots_drawn  # noqa: F401  (the fixture)
 
+# slow: sweeps and a study through the CLI, then the real browser
+pytestmark = pytest.mark.slow
+
 # rp-admittance: A[0] = 3 m/(N s) with K_pa[0] = 3000 runs away (measured: diverged at 0.019 s)
 ADM = ["sweep", "rp-admittance"]
 

@@ -74,6 +74,7 @@ def _generated(base: Path, robot: str, law: str) -> Path:
 
 
 # ------------------------------------------------------------------------- the [robot] table
+@pytest.mark.slow  # the CLI in a subprocess
 def test_generated_file_uses_a_relative_robot_table(workdir):
     path = _generated(workdir, "ur5", "stiffness")
     data = tomllib.loads(path.read_text())
@@ -96,6 +97,7 @@ def _panda_with(workdir: Path, robot_table: str, name: str) -> Path:
     return path
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_locked_joints_as_a_list_and_as_a_table(workdir):
     table = 'file = "../robots/panda.urdf"\nee_link = "panda_hand"\n'
     fingers = '["panda_finger_joint1", "panda_finger_joint2"]'
@@ -171,6 +173,7 @@ ROBOT_ERRORS = [
 ]
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 @pytest.mark.parametrize("case,body,field,words", ROBOT_ERRORS, ids=[e[0] for e in ROBOT_ERRORS])
 def test_robot_table_errors_name_the_field(workdir, case, body, field, words):
     path = _panda_with(workdir, body, f"bad-{case}")
@@ -292,6 +295,7 @@ BACKENDS = ("denoc", "pinocchio", "mujoco", "pybullet", "drake", "denoc-compiled
 PROFILE = load_profile()  # the gate's defaults: reports/verdict/tolerance_profile.toml
 
 
+@pytest.mark.slow  # a generated scenario on every engine
 @pytest.mark.parametrize("law", LAWS)
 @pytest.mark.parametrize("robot", list(ROBOTS))
 def test_generated_scenario_runs_and_agrees_on_every_engine(workdir, robot, law):

@@ -234,6 +234,7 @@ def test_the_package_imports_no_private_scipy_module():
 
 
 # ------------------------------------------------------------------ the disk cache
+@pytest.mark.slow  # numba's compile of the robot loop, then a second interpreter
 def test_the_robot_loop_loads_from_the_disk_cache():
     # a system's functions reach the driver as overloads, so the cached entry (drive_robot)
     # holds no dynamic global: a second process loads it instead of compiling (~1 min)

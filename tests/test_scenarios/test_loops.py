@@ -92,6 +92,7 @@ def test_every_command_resolves_the_same_way(args, needle, tmp_path, monkeypatch
     assert needle in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_list_shows_the_loops_of_each_engine(tmp_path):
     import json
 

@@ -308,6 +308,7 @@ def test_a_measured_status_passes_only_when_it_recurs():
         parse_profile({"backend": {"x": {"status": "fine"}}}, "p.toml")
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_native_labels_run_through_the_cli_into_summary_and_report(tmp_path):
     import pandas as pd
     from cli_helpers import cli

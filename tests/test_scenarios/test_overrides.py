@@ -169,6 +169,7 @@ def test_later_set_wins_and_the_value_text_is_kept():
     assert (o.key, o.text, o.value) == ("controller.gains.K_p", "[100, 2000]", [100, 2000])
 
 
+@pytest.mark.slow  # the CLI in a subprocess
 def test_run_and_matrix_record_the_overrides_and_the_report_shows_them(tmp_path):
     out = tmp_path / "out"
     sets = ["--set", "controller.gains.K_p[0]=300", "--set", "integrator.rtol=1e-6"]
