@@ -33,6 +33,8 @@ def _run(name: str, backend: str):
     return run_cached(name, backend, None if name in RP else 0.3)
 
 
+# an engine sweep: every library scenario on every engine (7 to 21 s a case under load 7 to 9)
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", OTHERS)
 @pytest.mark.parametrize("name", RP + KUKA)
 def test_backend_agrees_with_denoc(name, backend):

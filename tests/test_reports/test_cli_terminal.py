@@ -159,6 +159,7 @@ def _list_names() -> set[str]:
     return names
 
 
+@pytest.mark.slow  # the CLI in a subprocess (a pseudo-terminal or a pipe)
 @pytest.mark.parametrize("mode", MODES)
 def test_list(mode: str) -> None:
     rc, out = _cli(mode, "list")
@@ -181,6 +182,7 @@ def long_robot(tmp_path_factory) -> Path:
     return p
 
 
+@pytest.mark.slow  # the CLI in a subprocess (a pseudo-terminal or a pipe)
 @pytest.mark.parametrize("mode", MODES)
 def test_check(mode: str, long_robot: Path) -> None:
     from backends.tolerances import QUANTITIES
@@ -207,6 +209,7 @@ def long_scenario(tmp_path_factory, long_robot: Path) -> Path:
 LONG_SCENARIO = "rp-stiffness-" + "-".join(["of-a-user-who-names-scenarios-at-length"] * 3)
 
 
+@pytest.mark.slow  # the CLI in a subprocess (a pseudo-terminal or a pipe)
 @pytest.mark.parametrize("mode", MODES)
 def test_run(mode: str, long_scenario: Path, long_robot: Path, tmp_path: Path) -> None:
     assert len(LONG_SCENARIO) > 100
@@ -221,6 +224,7 @@ def test_run(mode: str, long_scenario: Path, long_robot: Path, tmp_path: Path) -
         assert re.search(rf"│ {re.escape(label)} +│ ok ", out), out
 
 
+@pytest.mark.slow  # the CLI in a subprocess (a pseudo-terminal or a pipe)
 @pytest.mark.parametrize("mode", MODES)
 def test_bench(mode: str) -> None:
     rc, out = _cli(mode, "bench", "--sizes", "6", "--backend", "denoc", "--no-compile-time")
@@ -243,6 +247,7 @@ def _closing(out: str) -> tuple[int, int, int, int, str]:
     return n, ok, failed, skipped, m[0]
 
 
+@pytest.mark.slow  # the CLI in a subprocess (a pseudo-terminal or a pipe)
 def test_matrix_closing_line_one_run(tmp_path: Path) -> None:
     rc, out = piped_cli("matrix", "--scenario", "rp-stiffness", "--backend", "denoc",
                         "--out", str(tmp_path / "m"))  # fmt: skip
@@ -251,6 +256,7 @@ def test_matrix_closing_line_one_run(tmp_path: Path) -> None:
     assert "matrix: 1 scenario x 1 backend (denoc) = 1 run;" in out
 
 
+@pytest.mark.slow  # the CLI in a subprocess (a pseudo-terminal or a pipe)
 def test_matrix_closing_line_counts_failures(tmp_path: Path) -> None:
     """rp-stiffness, and a copy of it started at a joint rate above the runaway limit (it
     diverges at once, a divergence no profile measured): 2 runs, 1 ok, 1 failed, named."""
@@ -267,6 +273,7 @@ def test_matrix_closing_line_counts_failures(tmp_path: Path) -> None:
     assert "1 run failed (1 diverged); their reasons are in the report" in out
 
 
+@pytest.mark.slow  # the CLI in a subprocess (a pseudo-terminal or a pipe)
 def test_matrix_counts_a_measured_divergence_ok(tmp_path: Path) -> None:
     """kuka-admittance on pybullet-native diverges, as the shipped tolerance profile measured:
     counted ok (the gate passes it too), and said so on its own line."""

@@ -58,6 +58,7 @@ TOL = {
 }
 
 
+@pytest.mark.slow  # the eight library scenarios on both loops (KUKA on the Python path)
 @pytest.mark.parametrize("name", RP + KUKA)
 def test_agrees_with_the_python_path(name):
     ref = run_cached(name, "denoc", _duration(name))

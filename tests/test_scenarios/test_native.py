@@ -80,6 +80,7 @@ ORDERS = [
 ]
 
 
+@pytest.mark.slow  # a sweep: free swings at four steps on every native engine, both robots
 @pytest.mark.parametrize("name", ["rp-stiffness", "kuka-stiffness"])
 @pytest.mark.parametrize(("label", "integrator", "order", "dts", "bound"), ORDERS)
 def test_free_swing_error_falls_at_the_integrators_order(

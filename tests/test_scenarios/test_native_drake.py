@@ -13,6 +13,9 @@ from test_native import _q_err
 
 from scenarios import load_scenario, run_scenario
 
+# slow: drake-native (a Python system in Drake's diagram) at several integrators and accuracies
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(autouse=True)
 def _drake():

@@ -50,6 +50,7 @@ def test_every_backend_is_tested():
     }
 
 
+@pytest.mark.slow  # an engine sweep: the RP scenario on every backend
 def test_rp_stiffness(backend):
     r = run_cached("rp-stiffness", backend)
     assert r.status == "ok", r.reason
@@ -62,6 +63,7 @@ def test_rp_stiffness(backend):
     assert abs((x0 - x1) - 0.032) <= 0.003
 
 
+@pytest.mark.slow  # an engine sweep: the RP scenario on every backend
 def test_rp_impedance(backend):
     r = run_cached("rp-impedance", backend)
     assert r.status == "ok", r.reason
@@ -69,6 +71,7 @@ def test_rp_impedance(backend):
     assert abs(r.stats["contact_t"] - 0.58) <= 0.02
 
 
+@pytest.mark.slow  # an engine sweep: the RP scenario on every backend
 def test_rp_admittance(backend):
     r = run_cached("rp-admittance", backend)
     assert r.status == "ok", r.reason
@@ -84,6 +87,7 @@ def test_rp_admittance(backend):
     assert np.all(np.abs(f - 20.0) <= 1.0)
 
 
+@pytest.mark.slow  # an engine sweep: the RP scenario on every backend
 def test_rp_hybrid(backend):
     r = run_cached("rp-hybrid", backend)
     assert r.status == "ok", r.reason

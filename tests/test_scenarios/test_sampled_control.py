@@ -149,6 +149,7 @@ def test_control_and_native_tables_refuse_bad_input(tmp_path, table, problem):
     assert str(path) in str(exc.value)
 
 
+@pytest.mark.slow  # the KUKA on the shared loop at several rates
 @pytest.mark.parametrize(
     ("name", "rate"), [("rp-stiffness", 500.0), ("rp-hybrid", 1000.0), ("kuka-admittance", 1000.0)]
 )
