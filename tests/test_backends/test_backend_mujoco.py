@@ -158,6 +158,7 @@ def test_state_calls_do_not_leak(damped, rng):
 
 
 # -- size and export ---------------------------------------------------------------------------
+@pytest.mark.slow  # MuJoCo compiles a 1000-body model (16 s under load)
 def test_1000_body_chain_compiles():
     """MjSpec has no nesting limit (MJCF text fails beyond about 500 nested bodies)."""
     model = chain(1000)

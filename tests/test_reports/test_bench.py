@@ -29,6 +29,7 @@ def test_growth_exponent_recovers_a_known_power_law():
     assert e["n_range"] == [100, 1000]  # n < 100 is left out: per-call overhead dominates
 
 
+@pytest.mark.slow  # bench workers in their own processes (5 to 15 s under load)
 def test_worker_times_every_quantity_in_its_own_process():
     recs = run_in_worker(Case("denoc", "kuka_kr5_arc", 6))
     assert sorted(r["quantity"] for r in recs) == sorted(QUANTITIES)
@@ -38,6 +39,7 @@ def test_worker_times_every_quantity_in_its_own_process():
         assert r["peak_mem_mb"] >= 0
 
 
+@pytest.mark.slow  # bench workers in their own processes (5 to 15 s under load)
 def test_paper_robots_time_every_engine_in_one_process():
     # rp and kuka_kr5_arc: all engines in one worker, interleaved, for same-process ratios
     todo = cases(["denoc", "pinocchio", "pybullet"], (6,))
@@ -56,6 +58,7 @@ def test_paper_robots_time_every_engine_in_one_process():
         assert r["plant_median_us"] > 0 and r["peak_mem_mb"] >= 0
 
 
+@pytest.mark.slow  # bench workers in their own processes (5 to 15 s under load)
 def test_a_refused_case_becomes_an_error_record():
     # pybullet refuses a chain above its joint limit: an error record, not a crash
     recs = run_in_worker(Case("pybullet", "chain", 200))

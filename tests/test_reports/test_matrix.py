@@ -209,6 +209,7 @@ def _task(backend: str, scenario: str = "s", hard: float = 60.0) -> RunTask:
     )  # fmt: skip
 
 
+@pytest.mark.slow  # a matrix with a crashing worker pool (5 to 10 s under load)
 def test_a_crashed_worker_is_recorded_and_the_pool_recreated():
     tasks = [_task("good", "a"), _task("segfault", "b"), _task("good", "c"), _task("good", "d")]
     ex = LocalExecutor(2, worker=fake_worker)
@@ -234,6 +235,7 @@ def test_a_run_past_its_hard_limit_is_killed_and_recorded():
     assert time.monotonic() - t0 < 60
 
 
+@pytest.mark.slow  # a matrix with a crashing worker pool (5 to 10 s under load)
 def test_a_crash_in_the_matrix_is_recorded_in_the_output(tmp_path):
     """End to end through run_matrix: a crashing backend's run gets a record with its reason,
     the real run beside it a CSV and an ok record."""

@@ -117,6 +117,7 @@ def _force_rate(ref) -> float:
     return abs(np.polyfit(t[k], f[k], 1)[0])
 
 
+@pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
 @pytest.mark.parametrize("label", NATIVE)
 def test_bench_contact_steady_force_within_a_step_of_lag(label, rp_reference):
     # The bound derived from dt: the native loop samples the law at each step and holds it
@@ -145,6 +146,7 @@ ENGINE_FORCE_BOUND = {"mujoco-native": 1e-3, "pybullet-native": 1e-2, "drake-nat
 ENGINE_ONSET_BOUND = {"mujoco-native": 1e-4, "pybullet-native": 7e-4, "drake-native": 1e-4}
 
 
+@pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
 @pytest.mark.parametrize("label", NATIVE)
 def test_engine_contact_steady_force_within_the_measured_bound(label, rp_reference):
     sc, r = _contact(label, "engine", 1e-4)
@@ -235,10 +237,12 @@ def _gate_failures(label: str, rp_reference) -> list[str]:
     return [q for q, b in bounds.items() if not d[q] <= b]
 
 
+@pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
 def test_the_profile_passes_the_right_mujoco_run(rp_reference):
     assert _gate_failures("mujoco-native", rp_reference) == []
 
 
+@pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
 def test_a_wrong_contact_mapping_fails_the_gate(monkeypatch, rp_reference):
     import scenarios.loops.native.mujoco_sim as ms
 
@@ -247,11 +251,13 @@ def test_a_wrong_contact_mapping_fails_the_gate(monkeypatch, rp_reference):
     assert _gate_failures("mujoco-native", rp_reference)
 
 
+@pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
 def test_the_profile_passes_the_right_pybullet_run(rp_reference):
     require_label("pybullet-native")
     assert _gate_failures("pybullet-native", rp_reference) == []
 
 
+@pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
 def test_pybullets_series_spring_mistake_fails_the_gate(monkeypatch, rp_reference):
     # K_E on the plane body too: Bullet puts the two springs in series, K_E / 2 (the first
     # version of pybullet_sim.py did this)
@@ -263,6 +269,7 @@ def test_pybullets_series_spring_mistake_fails_the_gate(monkeypatch, rp_referenc
     assert _gate_failures("pybullet-native", rp_reference)
 
 
+@pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
 def test_a_wrong_force_sign_fails_the_gate(monkeypatch, rp_reference):
     import scenarios.loops.native.mujoco_sim as ms
 
@@ -276,6 +283,7 @@ def test_a_wrong_force_sign_fails_the_gate(monkeypatch, rp_reference):
     assert _gate_failures("mujoco-native", rp_reference)
 
 
+@pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
 @pytest.mark.parametrize("label", NATIVE)
 def test_a_torque_on_the_wrong_joint_fails_the_gate(monkeypatch, label, rp_reference):
     import importlib
@@ -351,6 +359,7 @@ def test_native_labels_run_through_the_cli_into_summary_and_report(tmp_path):
     assert "Each engine&#x27;s own simulator" in html or "Each engine's own simulator" in html
 
 
+@pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
 @pytest.mark.parametrize("label", NATIVE)
 def test_a_sampled_scenario_has_an_exact_rate_reference(label):
     # rp-stiffness with the law sampled at 500 Hz (every 20 engine steps), bench contact: the
