@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Synthetic test arm for tests/test_urdf.py: one 4-dof chain world -> tcp (continuous,
+<!-- Synthetic test arm for tests/test_denoc/test_urdf.py: one 4-dof chain world -> tcp (continuous,
      revolute, prismatic on a tilted axis, revolute) with every kind of thing to merge:
      a fixed world -> base offset, a fixed "cover" link between j1 and j2, inertial origins
      with rpy, a movable side branch on the base, a movable antenna in the middle of the chain,

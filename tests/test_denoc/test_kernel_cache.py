@@ -66,3 +66,20 @@ def test_an_edit_selects_a_fresh_directory_and_drops_the_stale_one(tmp_path, mon
     assert not first.exists()  # the stale build is gone
     (src / "new_kernel.py").write_text("")  # a new file counts too
     assert cache_dir("k-", [src], src) != second
+
+
+def test_loop_kernels_are_keyed_on_denoc_too():
+    from scenarios.kernels import plane
+
+    # the loop kernels inline denoc.geometry.rpy_into: denoc/*.py is in their key
+    digest = _digest("scenarios/kernels", "denoc")
+    assert f"loopkernels-{digest}" in Path(plane.gap._cache._cache_path).parts
+
+
+def test_library_laws_are_keyed_on_the_loop_kernels():
+    from scenarios.controllers.admittance import admittance_kernel
+
+    # a law kernel inlines scenarios/kernels; its cache lies beside the law (its own package)
+    path = Path(admittance_kernel._cache._cache_path)
+    assert f"laws-{_digest('scenarios/kernels')}" in path.parts
+    assert (ROOT / "scenarios" / "controllers" / "__pycache__") in path.parents
