@@ -250,9 +250,9 @@ def require_label(label: str) -> None:
 
 
 # ------------------------------------------------------------------ tiers: the `slow` marker
-# `make test-fast` runs `-m "not slow"`.  Whenever a run deselects the slow tests that way, every
-# test folder (package) it collected tests from must keep at least one test that runs: a tier
-# that drops a package entirely is refused (a usage error, exit 4), not passed.
+# `make test-fast` runs `-m "not slow"`.  When a run over every package's folder deselects the
+# slow tests that way, each folder must keep at least one test that runs: a tier that drops a
+# package entirely is refused (a usage error, exit 4), not passed.
 _deselected: list[pytest.Item] = []
 
 
@@ -270,8 +270,9 @@ def pytest_collection_modifyitems(config, items):
     if "not slow" not in " ".join((config.getoption("markexpr") or "").split()):
         return
     kept = {_tier(i) for i in items}
-    empty = sorted({_tier(i) for i in _deselected} - kept - {None})
-    if empty:
+    seen = kept | {_tier(i) for i in _deselected}
+    empty = sorted(set(TIERS) - kept)
+    if set(TIERS) <= seen and empty:  # a run over every package (make test-fast)
         raise pytest.UsageError(
             f"-m {config.getoption('markexpr')!r} leaves no test of {', '.join(empty)}: "
             "every package keeps fast tests (unmark one, or mark less of it slow)"
