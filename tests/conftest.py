@@ -19,7 +19,9 @@ origins and axes (the data under test) but none of denoc's code.
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,6 +29,17 @@ import pytest
 from denoc.model import PRISMATIC, RobotModel
 
 COMPLEX_STEP = 1e-30
+
+# The test modules live in one folder per package they test.  pytest (its default "prepend"
+# import mode) puts this folder on sys.path, for the helpers here, and the folder of each test
+# module it imports; a few modules import shared cases from a module of another folder
+# (test_paper's cached runs, test_metrics' slider, test_rp_closed_form's closed-form check), so
+# every test folder goes on sys.path from the start.  Test module basenames are unique.
+TESTS = Path(__file__).resolve().parent
+TIERS = ("test_denoc", "test_backends", "test_scenarios", "test_reports")
+for _tier in TIERS:
+    if str(TESTS / _tier) not in sys.path:
+        sys.path.append(str(TESTS / _tier))
 
 
 def skew(v: np.ndarray) -> np.ndarray:
@@ -234,3 +247,33 @@ def require_label(label: str) -> None:
     if ALLOW_MISSING:
         pytest.skip(f"DENOC_ALLOW_MISSING_ENGINES=1: {msg}")
     pytest.fail(f"{msg} (set DENOC_ALLOW_MISSING_ENGINES=1 to skip missing engines)")
+
+
+# ------------------------------------------------------------------ tiers: the `slow` marker
+# `make test-fast` runs `-m "not slow"`.  When a run over every package's folder deselects the
+# slow tests that way, each folder must keep at least one test that runs: a tier that drops a
+# package entirely is refused (a usage error, exit 4), not passed.
+_deselected: list[pytest.Item] = []
+
+
+def _tier(item: pytest.Item) -> str | None:
+    parts = Path(str(item.path)).resolve().relative_to(TESTS).parts
+    return parts[0] if len(parts) > 1 and parts[0] in TIERS else None
+
+
+def pytest_deselected(items):
+    _deselected.extend(items)
+
+
+@pytest.hookimpl(trylast=True)  # after the -m/-k deselection
+def pytest_collection_modifyitems(config, items):
+    if "not slow" not in " ".join((config.getoption("markexpr") or "").split()):
+        return
+    kept = {_tier(i) for i in items}
+    seen = kept | {_tier(i) for i in _deselected}
+    empty = sorted(set(TIERS) - kept)
+    if set(TIERS) <= seen and empty:  # a run over every package (make test-fast)
+        raise pytest.UsageError(
+            f"-m {config.getoption('markexpr')!r} leaves no test of {', '.join(empty)}: "
+            "every package keeps fast tests (unmark one, or mark less of it slow)"
+        )

@@ -1,0 +1,141 @@
+"""The bench machinery: growth exponents, worker records, and the report's speed section."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from reports.pages.speed import speed_section
+from reports.runs.bench import QUANTITIES, Case, cases, growth_exponents, run_in_worker
+
+
+def test_growth_exponent_recovers_a_known_power_law():
+    # t = 3 n^1.5 exactly: the fitted slope is 1.5 to rounding
+    recs = [
+        {
+            "backend": "x",
+            "robot": "chain",
+            "n": n,
+            "quantity": "forward_dynamics",
+            "median_us": 3.0 * n**1.5,
+        }
+        for n in (6, 100, 400, 1000)
+    ]
+    (e,) = growth_exponents(recs)
+    assert e["exponent"] == pytest.approx(1.5, abs=1e-12)
+    assert e["n_range"] == [100, 1000]  # n < 100 is left out: per-call overhead dominates
+
+
+@pytest.mark.slow  # bench workers in their own processes (5 to 15 s under load)
+def test_worker_times_every_quantity_in_its_own_process():
+    recs = run_in_worker(Case("denoc", "kuka_kr5_arc", 6))
+    assert sorted(r["quantity"] for r in recs) == sorted(QUANTITIES)
+    for r in recs:
+        assert r["n"] == 6 and r["backend"] == "denoc"
+        assert 0 < r["p10_us"] <= r["median_us"] <= r["p90_us"]
+        assert r["peak_mem_mb"] >= 0
+
+
+@pytest.mark.slow  # bench workers in their own processes (5 to 15 s under load)
+def test_paper_robots_time_every_engine_in_one_process():
+    # rp and kuka_kr5_arc: all engines in one worker, interleaved, for same-process ratios
+    todo = cases(["denoc", "pinocchio", "pybullet"], (6,))
+    assert [(c.robot, c.together) for c in todo[:2]] == [
+        ("rp", ("denoc", "pinocchio", "pybullet")),
+        ("kuka_kr5_arc", ("denoc", "pinocchio", "pybullet")),
+    ]
+    assert all(not c.together and c.robot == "chain" for c in todo[2:])
+    recs = run_in_worker(Case("denoc", "kuka_kr5_arc", 6, ("denoc", "pinocchio")))
+    assert sorted((r["backend"], r["quantity"]) for r in recs) == sorted(
+        (b, q) for b in ("denoc", "pinocchio") for q in QUANTITIES
+    )
+    for r in recs:
+        assert r["same_process"] == ["denoc", "pinocchio"]
+        assert 0 < r["p10_us"] <= r["median_us"] <= r["p90_us"]
+        assert r["plant_median_us"] > 0 and r["peak_mem_mb"] >= 0
+
+
+@pytest.mark.slow  # bench workers in their own processes (5 to 15 s under load)
+def test_a_refused_case_becomes_an_error_record():
+    # pybullet refuses a chain above its joint limit: an error record, not a crash
+    recs = run_in_worker(Case("pybullet", "chain", 200))
+    assert len(recs) == len(QUANTITIES)
+    assert all("error" in r and "200" in r["error"] for r in recs)
+
+
+def test_speed_section_plots_the_scaling_study(tmp_path):
+    summary = pd.DataFrame(
+        [{"scenario": "rp-stiffness", "backend": "denoc", "status": "ok", "cpu_s": 1.0}]
+    )
+    html = speed_section(tmp_path, summary, ["denoc"], {"denoc": "#000"})
+    assert "CPU time per scenario" in html and "Scaling study" not in html
+    recs = [
+        {
+            "backend": "denoc",
+            "robot": "chain",
+            "n": int(n),
+            "quantity": "forward_dynamics",
+            "median_us": float(n),
+        }
+        for n in np.array([100, 1000])
+    ]
+    (tmp_path / "bench.json").write_text(json.dumps(recs))
+    html = speed_section(tmp_path, summary, ["denoc"], {"denoc": "#000"})
+    assert "Scaling study" in html and "1.00" in html
+
+
+@pytest.mark.parametrize("backend", ["denoc", "pinocchio", "mujoco", "pybullet", "drake"])
+def test_native_calls_compute_the_plant_quantities(backend):
+    # the bench times Plant.native_calls: they must do the work of the quantity they are timed
+    # for, so their results are checked against the plant's (same engine, same state)
+    import denoc
+    from backends import make_plant
+
+    plant = make_plant(backend, denoc.load_robot("kuka_kr5_arc").model)
+    rng = np.random.default_rng(3)
+    q, qd, tau = rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6), rng.uniform(-5, 5, 6)
+    calls = plant.native_calls(q, qd, tau)
+    assert sorted(calls) == sorted(QUANTITIES)
+
+    # the same engine calls, only without the adapter's checks: equal to round-off (1e-12
+    # relative; PyBullet's forward dynamics is the same numpy solve)
+    def close(got, want):
+        got, want = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
+        assert np.max(np.abs(got - want)) <= 1e-12 * max(1.0, np.max(np.abs(want)))
+
+    close(calls["forward_dynamics"](), plant.forward_dynamics(q, qd, tau))
+    close(np.triu(np.asarray(calls["mass_matrix"]())), np.triu(plant.mass_matrix(q)))
+    # the inverse dynamics at qdd = 0 of Pinocchio, MuJoCo and PyBullet includes gravity (the
+    # same work either way); Drake's CalcBiasTerm and denoc's are C(q, qd) qd alone
+    want_h = plant.bias_forces(q, qd)
+    if backend not in ("denoc", "drake"):
+        want_h = want_h + plant.gravity_torques(q)
+    close(calls["bias_forces"](), want_h)
+    J = calls["jacobian"]()
+    if backend not in ("denoc", "drake"):  # these engines put the linear rows first
+        J = np.vstack(J) if isinstance(J, tuple) else np.asarray(J)
+        J = np.vstack([J[3:], J[:3]])
+    close(J, plant.jacobian(q))
+
+
+def test_one_failing_engine_does_not_cost_the_others_their_records(monkeypatch):
+    # run_together in this process, with PyBullet's Jacobian made to raise
+    from backends.pybullet_backend import PybulletPlant
+    from reports.runs.bench import run_together
+
+    original = PybulletPlant.native_calls
+
+    def broken(self, q, qd, tau):
+        calls = original(self, q, qd, tau)
+        calls["jacobian"] = lambda: 1 / 0
+        return calls
+
+    monkeypatch.setattr(PybulletPlant, "native_calls", broken)
+    recs = run_together(("denoc", "pybullet"), "rp", block_s=0.001, blocks=3)
+    by = {(r["backend"], r["quantity"]): r for r in recs}
+    assert "ZeroDivisionError" in by[("pybullet", "jacobian")]["error"]
+    assert by[("pybullet", "forward_dynamics")]["median_us"] > 0
+    assert all(by[("denoc", q)]["median_us"] > 0 for q in QUANTITIES)
