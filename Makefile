@@ -31,11 +31,13 @@ report: setup
 	$(BIN)/denoc-bench matrix --out $(OUT) --jobs 2
 
 # pytest exits 5 when it collects no test: that is a failure here, as any non-zero exit.
-# Serial: on 2 cores, two xdist workers did not shorten the full suite (15 min 39 s against
-# 14 min 13 s serial, both from a cold numba cache, which each worker compiles for itself) and
-# the browser's render-time bounds failed beside the other worker (README.md, "Tests").
+# One xdist worker per core, --dist loadfile keeping a module's tests (and so its module-scoped
+# fixtures: a matrix, the browser, the bad-input corpus) in one worker; then, alone, the tests
+# marked `timing` (the report's render-time bounds, which fail with another worker beside
+# them).  Measured in README.md, "Tests".
 test: system-deps setup
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n auto --dist loadfile -m "not timing"
+	$(BIN)/pytest -q -m timing
 
 # The fast tier: every test not marked slow (pyproject.toml's markers); every package's test
 # folder keeps tests in it (tests/conftest.py refuses a tier that leaves one empty).

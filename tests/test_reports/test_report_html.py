@@ -226,6 +226,7 @@ def default_matrix(tmp_path_factory) -> Path:
 
 
 @pytest.mark.slow  # the default matrix (every library scenario on every backend) and the browser
+@pytest.mark.timing  # its render-time bound holds only with no other test beside it
 def test_default_matrix_report_is_light_and_fast(default_matrix, browser):
     import pandas as pd
 
@@ -354,6 +355,7 @@ def ur5_report(tmp_path_factory) -> Path:
 
 
 @pytest.mark.slow  # the real browser
+@pytest.mark.timing  # its render-time bound holds only with no other test beside it
 def test_report_of_a_users_robot(ur5_report, browser):
     got = check_page(browser, ur5_report / "report.html")
     assert got["plots"] == 1 + 4  # CPU dots; motion, torques (6 panels), deviations, replay
