@@ -223,17 +223,14 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
         else '<p class="verdict-fail"><b>Gate: FAILED</b>: see the red cells (hover for the '
         "margin).</p>"
     )
-    versions = {}
+    versions, engine_versions = {}, {}  # by backend label (shown), by engine (against the pins)
     for row in summary.to_dict("records"):
         v = row.get("engine_version")
         if isinstance(v, str) and v:
             versions.setdefault(str(row["backend"]), v)
+            if isinstance(row.get("engine"), str):
+                engine_versions.setdefault(row["engine"], v)
     vers = ", ".join(f"{esc(b)} {esc(versions.get(b, '?'))}" for b in backends)
-    engine_versions = {}
-    for row in summary.to_dict("records"):
-        v = row.get("engine_version")
-        if isinstance(v, str) and v and isinstance(row.get("engine"), str):
-            engine_versions.setdefault(row["engine"], v)
     pins = pin_notes(engine_versions)
     n_ok = int((summary["status"].astype(str) == "ok").sum())
 
