@@ -94,11 +94,14 @@ def load_trajectory(out: Path, rec: RunRecord):
         return None
 
 
-def summary_frame(out: Path, records: list[RunRecord] | None = None):
-    """summary.csv's rows (a DataFrame), from the records and CSVs in ``out``."""
+def summary_frame(out: Path, records: list[RunRecord] | None = None, profile=None):
+    """summary.csv's rows (a DataFrame), from the records and CSVs in ``out``; ``profile``: the
+    tolerance profile whose regression record the verdicts apply (default: the shipped one)."""
     import pandas as pd
 
+    from reports.verdict.gate import library_names, load_profile
     from reports.verdict.summary import SUMMARY_COLUMNS, summary_row
+    from reports.verdict.verdict import Judge, with_verdict
 
     records = load_records(out) if records is None else records
     rows = []
@@ -108,9 +111,12 @@ def summary_frame(out: Path, records: list[RunRecord] | None = None):
         if rec.backend == REFERENCE and rec.ok:
             refs[rec.dir] = load_trajectory(out, rec)
             ref_recs[rec.dir] = rec
+    judge, library = Judge(), library_names()
+    profile = load_profile() if profile is None else profile
     for rec in records:
         traj = load_trajectory(out, rec)
-        rows.append(summary_row(rec, traj, refs.get(rec.dir), ref_recs.get(rec.dir)))
+        row = summary_row(rec, traj, refs.get(rec.dir), ref_recs.get(rec.dir))
+        rows.append(with_verdict(row, rec, traj, refs.get(rec.dir), judge, profile, library))
     cols = list(SUMMARY_COLUMNS)
     df = pd.DataFrame(rows)
     extra = [c for c in df.columns if c not in cols]
@@ -120,9 +126,10 @@ def summary_frame(out: Path, records: list[RunRecord] | None = None):
     return df[cols + extra]
 
 
-def write_summary(out: Path, records: list[RunRecord] | None = None):
-    """Rebuild DIR/summary.csv from the records; returns the DataFrame."""
-    df = summary_frame(out, records)
+def write_summary(out: Path, records: list[RunRecord] | None = None, profile=None):
+    """Rebuild DIR/summary.csv from the records (verdicts with ``profile``'s regression
+    record, default the shipped one); returns the DataFrame."""
+    df = summary_frame(out, records, profile)
     write_text_atomic(Path(out) / "summary.csv", df.to_csv(index=False))
     return df
 
@@ -135,3 +142,60 @@ def read_summary(out: Path):
     if not p.is_file():
         raise FileNotFoundError(p)
     return pd.read_csv(p, keep_default_na=True)
+
+
+class LiveVerdicts:
+    """The verdicts of a matrix's runs as they finish, for its run lines: a run is judged once
+    its scenario's reference (denoc) run is finished (in this call, or on disk from an earlier
+    one); until then its line waits.  :meth:`add` returns the (task, record, verdict row)
+    triples now ready, :meth:`flush` the rest (judged with whatever reference there is)."""
+
+    def __init__(self, out: Path, profile=None) -> None:
+        from reports.verdict.gate import library_names, load_profile
+        from reports.verdict.verdict import Judge
+
+        self.out = Path(out)
+        self.profile = load_profile() if profile is None else profile
+        self.library = library_names()
+        self.judge = Judge()
+        self.waiting: dict[str, list] = {}
+        self.refs: dict[str, RunRecord | None] = {}
+
+    def _ref(self, slug: str, backend: str) -> RunRecord | None:
+        if slug not in self.refs:
+            try:
+                rec = read_record(record_path(self.out, slug, REFERENCE))
+            except (RecordError, OSError):
+                return None
+            rec.dir = slug
+            self.refs[slug] = rec
+        return self.refs[slug]
+
+    def _row(self, task, rec: RunRecord) -> dict:
+        from reports.verdict.summary import summary_row
+
+        rec.dir = task.slug
+        ref = self._ref(task.slug, task.backend)
+        ok_ref = ref if ref is not None and ref.ok else None
+        ref_traj = load_trajectory(self.out, ok_ref) if ok_ref is not None else None
+        traj = load_trajectory(self.out, rec)
+        return summary_row(rec, traj, ref_traj, ok_ref, self.judge, self.profile, self.library)
+
+    def add(self, task, rec: RunRecord, pending_reference: bool) -> list[tuple]:
+        """Judge ``rec`` (of ``task``) now if it can be; ``pending_reference``: the scenario's
+        reference run is still to come in this call."""
+        if task.backend == REFERENCE:
+            rec.dir = task.slug
+            self.refs[task.slug] = rec
+            ready = [(task, rec)] + self.waiting.pop(task.slug, [])
+            return [(t, r, self._row(t, r)) for t, r in ready]
+        if pending_reference:
+            self.waiting.setdefault(task.slug, []).append((task, rec))
+            return []
+        return [(task, rec, self._row(task, rec))]
+
+    def flush(self) -> list[tuple]:
+        """Every waiting run, judged now."""
+        out = [(t, r, self._row(t, r)) for v in self.waiting.values() for t, r in v]
+        self.waiting.clear()
+        return out

@@ -61,10 +61,33 @@ class Profile:
     #: level -> the status a run is measured to end with (see the module doc), by the same
     #: keys as the bounds: "default", backend name, scenario name, (scenario, backend)
     status: dict = None  # type: ignore[assignment]
+    #: level -> the verdict a run is recorded with ("disagrees": a known disagreement of the
+    #: library, which the gate passes while its deviations stay within the record), same keys
+    verdict: dict = None  # type: ignore[assignment]
+    #: True for the shipped profile: its entries are the library's regression record and
+    #: apply to the library's scenarios only; ``user`` is the user's file merged into it
+    library_only: bool = False
+    user: Profile | None = None
 
     def __post_init__(self) -> None:
         if self.status is None:
             self.status = {}
+        if self.verdict is None:
+            self.verdict = {}
+
+    def for_scenario(self, scenario: str, library: set[str] | None) -> Profile:
+        """The profile that applies to ``scenario``: all of it for a library scenario (or when
+        ``library`` is None), else only the user's file (none: an empty profile)."""
+        if not self.library_only or library is None or scenario in library:
+            return self
+        return self.user if self.user is not None else Profile({}, {}, {}, {}, [])
+
+    def expected_verdict(self, scenario: str, backend: str) -> str:
+        """The verdict the profile records for the run ("agrees" unless a level names one)."""
+        for key in ((scenario, backend), ("scenario", scenario), ("backend", backend)):
+            if key in self.verdict:
+                return self.verdict[key]
+        return "agrees"
 
     def expected_status(self, scenario: str, backend: str) -> str:
         """The status the run should end with ("ok" unless a level names another)."""
@@ -97,6 +120,9 @@ class Profile:
             pair=merge(self.pair, other.pair),
             sources=self.sources + other.sources,
             status={**self.status, **other.status},
+            verdict={**self.verdict, **other.verdict},
+            library_only=self.library_only,
+            user=other if self.user is None else self.user.merged(other),
         )
 
 
@@ -110,6 +136,17 @@ def _status(src: str, where: str, table, into: dict, key) -> None:
     if v not in STATUSES or v == "skipped":
         allowed = [x for x in STATUSES if x != "skipped"]
         raise ToleranceError(src, f"{where}.status", f"must be one of {allowed}, got {v!r}")
+    into[key] = v
+
+
+def _verdict(src: str, where: str, table, into: dict, key) -> None:
+    """Move a table's ``verdict`` entry into ``into[key]``, checked (only "disagrees": a
+    known disagreement of the library; docs/reports.md)."""
+    if not isinstance(table, dict) or "verdict" not in table:
+        return
+    v = table.pop("verdict")
+    if v != "disagrees":
+        raise ToleranceError(src, f"{where}.verdict", f"must be 'disagrees', got {v!r}")
     into[key] = v
 
 
@@ -143,9 +180,11 @@ def parse_profile(data: dict, source: str | Path = "<profile>") -> Profile:
     if not isinstance(bt, dict):
         raise ToleranceError(src, "backend", "must be a table of [backend.NAME] tables")
     status: dict = {}
+    verdict: dict = {}
     for name, tab in bt.items():
         tab = dict(tab) if isinstance(tab, dict) else tab
         _status(src, f"backend.{name}", tab, status, ("backend", name))
+        _verdict(src, f"backend.{name}", tab, verdict, ("backend", name))
         backend[name] = _quantities(src, f"backend.{name}", tab, known)
     scenario, pair = {}, {}
     st = data.get("scenario", {})
@@ -157,14 +196,16 @@ def parse_profile(data: dict, source: str | Path = "<profile>") -> Profile:
         tab = dict(tab)
         sub = tab.pop("backend", {})
         _status(src, f"scenario.{name}", tab, status, ("scenario", name))
+        _verdict(src, f"scenario.{name}", tab, verdict, ("scenario", name))
         scenario[name] = _quantities(src, f"scenario.{name}", tab, known)
         if not isinstance(sub, dict):
             raise ToleranceError(src, f"scenario.{name}.backend", "must be a table of tables")
         for b, btab in sub.items():
             btab = dict(btab) if isinstance(btab, dict) else btab
             _status(src, f"scenario.{name}.backend.{b}", btab, status, (name, b))
+            _verdict(src, f"scenario.{name}.backend.{b}", btab, verdict, (name, b))
             pair[(name, b)] = _quantities(src, f"scenario.{name}.backend.{b}", btab, known)
-    return Profile(default, backend, scenario, pair, [src], status)
+    return Profile(default, backend, scenario, pair, [src], status, verdict)
 
 
 def load_profile(path: str | Path | None = None) -> Profile:
@@ -188,7 +229,17 @@ def _read(path: Path) -> Profile:
         return ToleranceError(path, f"({field})", problem)
 
     data = load_toml_file(path, error)
-    return parse_profile(data, path)
+    profile = parse_profile(data, path)
+    profile.library_only = Path(path).resolve() == DEFAULT_PROFILE.resolve()
+    return profile
+
+
+def library_names() -> set[str]:
+    """The names of the library's scenarios (the shipped profile's regression record is
+    theirs)."""
+    from scenarios.format.library import list_scenarios
+
+    return {str(s["name"]) for s in list_scenarios()}
 
 
 @dataclass(frozen=True)
@@ -216,58 +267,81 @@ def _num(v) -> float:
         return math.nan
 
 
-def evaluate(summary, profile: Profile) -> list[Check]:
-    """Every check of every summary row (a DataFrame with the summary columns)."""
+def evaluate(summary, profile: Profile, library: set[str] | None = None) -> list[Check]:
+    """Every check of every summary row (a DataFrame with the summary columns); ``library``:
+    the library's scenario names (default :func:`library_names`), to which the shipped
+    profile applies."""
+    if library is None and profile.library_only:
+        library = library_names()
     checks: list[Check] = []
     for row in summary.to_dict("records"):
-        sc, be = str(row["scenario"]), str(row["backend"])
-        status = str(row.get("status"))
-        ok = status == "ok"
-        reason = row.get("reason")
-        reason = (
-            "" if reason is None or (isinstance(reason, float) and math.isnan(reason)) else reason
+        checks += run_checks(row, profile, library)
+    return checks
+
+
+def _text(v) -> str:
+    return "" if v is None or (isinstance(v, float) and math.isnan(v)) else str(v)
+
+
+def run_checks(row: dict, profile: Profile, library: set[str] | None) -> list[Check]:
+    """The checks of one summary row: its status (against a recorded divergence), its verdict
+    (when the row has one; against a recorded disagreement) and the regression record's
+    bounds on its deviations (the profile that applies to its scenario)."""
+    sc, be = str(row["scenario"]), str(row["backend"])
+    p = profile.for_scenario(sc, library)
+    status = str(row.get("status"))
+    ok = status == "ok"
+    reason = _text(row.get("reason"))
+    if status == "skipped":
+        msg = f"skipped: {reason}".rstrip(": ")
+        return [Check(sc, be, "status", status, None, None, msg)]
+    checks: list[Check] = []
+    expected = p.expected_status(sc, be)
+    if expected != "ok":  # measured to end so (the native loop's divergences)
+        passed = status == expected
+        msg = (
+            f"{status} as measured (profile): {reason}".rstrip(": ")
+            if passed
+            else f"status {status}, the profile expects {expected}: re-measure it"
         )
-        if status == "skipped":
-            msg = f"skipped: {reason}".rstrip(": ")
-            checks.append(Check(sc, be, "status", status, None, None, msg))
-            continue
-        expected = profile.expected_status(sc, be)
-        if expected != "ok":  # measured to end so (the native loop's divergences)
-            passed = status == expected
-            msg = (
-                f"{status} as measured (profile): {reason}".rstrip(": ")
-                if passed
-                else f"status {status}, the profile expects {expected}: re-measure it"
-            )
-            checks.append(Check(sc, be, "status", status, None, passed, msg))
-            continue
-        checks.append(
-            Check(
-                sc,
-                be,
-                "status",
-                status,
-                None,
-                ok,
-                "ok" if ok else f"status {status}: {reason}".rstrip(": "),
-            )
+        return [Check(sc, be, "status", status, None, passed, msg)]
+    checks.append(
+        Check(
+            sc,
+            be,
+            "status",
+            status,
+            None,
+            ok,
+            "ok" if ok else f"status {status}: {reason}".rstrip(": "),
         )
-        if not ok or be == REFERENCE:
+    )
+    if not ok:
+        return checks
+    verdict = _text(row.get("verdict"))
+    if verdict and be != REFERENCE:
+        why = _text(row.get("verdict_reason"))
+        if verdict == "agrees":
+            checks.append(Check(sc, be, "verdict", verdict, None, True, "agrees"))
+        elif verdict == "disagrees" and p.expected_verdict(sc, be) == "disagrees":
+            msg = f"disagrees as the profile records: {why}".rstrip(": ")
+            checks.append(Check(sc, be, "verdict", verdict, None, True, msg))
+        else:
+            checks.append(Check(sc, be, "verdict", verdict, None, False, f"{verdict}: {why}"))
+    if be == REFERENCE:
+        return checks
+    for q, bound in p.bounds(sc, be).items():
+        v = _num(row.get(q))
+        if math.isnan(v):
+            checks.append(Check(sc, be, q, v, bound, False, f"{q} missing (no ok reference run?)"))
             continue
-        for q, bound in profile.bounds(sc, be).items():
-            v = _num(row.get(q))
-            if math.isnan(v):
-                checks.append(
-                    Check(sc, be, q, v, bound, False, f"{q} missing (no ok reference run?)")
-                )
-                continue
-            passed = v <= bound
-            if passed:
-                msg = f"{q} = {v:.3g} <= {bound:.3g}"
-            else:
-                factor = v / bound if bound > 0 else math.inf
-                msg = f"{q} = {v:.3g} exceeds {bound:.3g} by {v - bound:.3g} ({factor:.3g}x)"
-            checks.append(Check(sc, be, q, v, bound, passed, msg))
+        passed = v <= bound
+        if passed:
+            msg = f"{q} = {v:.3g} <= {bound:.3g}"
+        else:
+            factor = v / bound if bound > 0 else math.inf
+            msg = f"{q} = {v:.3g} exceeds {bound:.3g} by {v - bound:.3g} ({factor:.3g}x)"
+        checks.append(Check(sc, be, q, v, bound, passed, msg))
     return checks
 
 

@@ -65,6 +65,12 @@ SUMMARY_COLUMNS = [
     "max_penetration",
     "force_err_final",
     "cpu_per_sim_s",
+    # the verdict (issue 21; reports/verdict/verdict.py): after every earlier column
+    "verdict",
+    "bound_ee",
+    "bound_f",
+    "bound_q",
+    "verdict_reason",
 ]
 
 
@@ -102,7 +108,8 @@ def summary_row(record, trajectory, reference_trajectory, reference=None) -> dic
     ``trajectory``: the run's trajectory DataFrame (None when it left none);
     ``reference_trajectory``: the denoc run's trajectory of the same scenario, or None;
     ``reference``: that run's record (for the onset and final-force errors), or None.
-    The paper's numbers come from the record (the scenario file's ``[paper]`` table).
+    The verdict columns are left empty (:func:`reports.verdict.verdict.with_verdict` fills
+    them).  The paper's numbers come from the record (the scenario file's ``[paper]`` table).
     """
     s = record.stats
     row = {

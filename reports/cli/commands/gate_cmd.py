@@ -38,10 +38,34 @@ def load_profile_or_exit(path: str | None, err: Console, command: str):
         return None
 
 
+def verdict_line(summary, profile) -> str:
+    """``N runs: A agrees, B disagrees, ...`` of a summary (reports.verdict.verdict), with how
+    many of the disagreements and divergences the tolerance profile records as known."""
+    from reports.verdict.gate import evaluate
+    from reports.verdict.verdict import counts_text, verdict_counts
+
+    line = counts_text(verdict_counts(summary))
+    checks = evaluate(summary, profile)
+    known = {}
+    for c in checks:
+        if c.passed and (
+            (c.quantity == "status" and c.value not in ("ok", "skipped"))
+            or (c.quantity == "verdict" and c.value == "disagrees")
+        ):
+            known[c.value] = known.get(c.value, 0) + 1
+    if known:
+        what = ", ".join(f"{n} {v}" for v, n in sorted(known.items()))
+        line += f" ({what} as the tolerance profile records for the library)"
+    return line
+
+
 def report_gate(summary, profile, con: Console) -> int:
     """Print the gate's verdict, every failure and every skipped run; returns 0 (pass) or 1
-    (fail).  A skipped run counts neither way; a DIR with nothing but skipped runs fails (no
-    run to check)."""
+    (fail).  The gate is the runs' verdicts (summary.csv's ``verdict``): it fails on a run
+    that disagrees, errs, is unchecked, or diverges, except where the tolerance profile records
+    that disagreement or divergence for a library run (and the run stays within the profile's
+    regression record).  A skipped run counts neither way; a DIR with nothing but skipped runs
+    fails (no run to check)."""
     from reports.verdict.gate import evaluate, failures, skipped
 
     checks = evaluate(summary, profile)
@@ -53,21 +77,17 @@ def report_gate(summary, profile, con: Console) -> int:
         con.print("gate: FAIL: no run to check", markup=False)
         code = 1
     elif not bad:
-        n = sum(1 for c in checks if c.quantity != "status")
-        extra = f"; {len(skip)} skipped" if skip else ""
-        measured = [c for c in checks if c.quantity == "status" and c.passed and c.value != "ok"]
-        if measured:  # diverged as the profile measured (the native loop)
-            n_runs -= len(measured)
-            extra += f"; {len(measured)} {measured[0].value} as the profile measured"
+        n = sum(1 for c in checks if c.quantity.startswith("dev_"))
         con.print(
-            f"gate: PASS: {plural(n_runs, 'run')} ok, {plural(n, 'deviation')} within "
-            f"tolerance{extra}",
+            f"gate: PASS: {verdict_line(summary, profile)}; {plural(n, 'deviation')} within "
+            "the regression record",
             markup=False,
         )
         code = 0
     else:
         con.print(
-            f"gate: FAIL: {plural(len(bad), 'check')} failed over {plural(n_runs, 'run')}",
+            f"gate: FAIL: {plural(len(bad), 'check')} failed over {plural(n_runs, 'run')}; "
+            f"{verdict_line(summary, profile)}",
             markup=False,
         )
         for c in bad:

@@ -17,8 +17,15 @@ from reports.cli.commands._args import (
     with_sets,
 )
 from reports.cli.commands._jit import warm_up_loops
-from reports.cli.commands.gate_cmd import add_tolerance_argument, load_profile_or_exit, report_gate
+from reports.cli.commands.gate_cmd import (
+    add_tolerance_argument,
+    load_profile_or_exit,
+    report_gate,
+    verdict_line,
+)
 from reports.cli.term import Tally, plural
+from reports.runs.folder import LiveVerdicts
+from reports.verdict.summary import REFERENCE
 
 HELP = (
     "run every scenario on every available backend (filters narrow it), write the CSVs, "
@@ -98,17 +105,22 @@ def add_traceback_argument(p: argparse.ArgumentParser) -> None:
     )
 
 
-def run_line(task, rec, traceback: bool = False) -> list[str]:
-    """The terminal lines of one finished run: status, scenario, backend, wall time, reason;
-    then its stored traceback when asked for and the run ended in error."""
+def run_line(task, rec, traceback: bool = False, verdict: dict | None = None) -> list[str]:
+    """The terminal lines of one finished run: its verdict (``verdict``: the run's verdict
+    columns, reports/verdict/verdict.py; without it, its status), scenario, backend, wall
+    time, and why when it did not agree; then its stored traceback when asked for and the
+    run ended in error."""
     wall = rec.stats.get("wall_s")
     wall_txt = ""
     if isinstance(wall, int | float) and wall == wall:
         # the compiled loop's runs last milliseconds
         wall_txt = f"{wall:7.1f} s " if wall >= 1.0 else f"{wall * 1e3:7.1f} ms"
-    line = f"  {rec.status:<7} {task.scenario:<22} {task.backend:<14} {wall_txt}"
+    word = str(verdict["verdict"]) if verdict else rec.status
+    line = f"  {word:<9} {task.scenario:<22} {task.backend:<14} {wall_txt}"
     if not rec.ok:
         line += f" {rec.reason}"
+    elif verdict and word != "agrees" and verdict.get("verdict_reason"):
+        line += f" {verdict['verdict_reason']}"
     lines = [line.rstrip()]
     if traceback and rec.status == "error" and rec.traceback:
         lines += ["    " + x for x in rec.traceback.rstrip().splitlines()]
@@ -196,6 +208,8 @@ def _run(args: argparse.Namespace) -> int:
     warm_up_loops(con, [t.backend for t in plan.tasks])  # before the clock: not in the wall time
     t0 = time.perf_counter()
     tally = Tally(profile)
+    live = LiveVerdicts(out, profile)
+    pending = {t.slug for t in plan.tasks if t.backend == REFERENCE}
     if plan.tasks:
         con.print(f"running on {executor.description}", markup=False)
         with progress_bar(
@@ -205,8 +219,11 @@ def _run(args: argparse.Namespace) -> int:
 
             def on_result(task, rec) -> None:
                 tally.add(task.scenario, task.backend, rec.status)
-                for line in run_line(task, rec, args.traceback):
-                    progress.console.print(line, markup=False)
+                if task.backend == REFERENCE:
+                    pending.discard(task.slug)
+                for t, r, v in live.add(task, rec, task.slug in pending):
+                    for line in run_line(t, r, args.traceback, v):
+                        progress.console.print(line, markup=False)
                 progress.advance(bar)
 
             try:
@@ -214,16 +231,20 @@ def _run(args: argparse.Namespace) -> int:
             except PathError as exc:
                 err.print(f"denoc-bench matrix: error: {exc}", markup=False)
                 return 2
+            for t, r, v in live.flush():
+                for line in run_line(t, r, args.traceback, v):
+                    con.print(line, markup=False)
     else:
         executor.close()
     elapsed = time.perf_counter() - t0
     path = build_all(out, profile, err)
     for line in tally.notes():
         con.print(line, markup=False)
-    con.print(tally.closing_line(elapsed), markup=False)
+    from reports.runs.folder import read_summary
+
+    # the folder's runs by verdict: the same counts as the report's header and the gate's
+    con.print(f"{verdict_line(read_summary(out), profile)} in {elapsed:.1f} s wall", markup=False)
     con.print(f"report: {path.resolve()}", markup=False)
     if args.gate:
-        from reports.runs.folder import read_summary
-
         return report_gate(read_summary(out), profile, con)
     return 0

@@ -29,7 +29,7 @@ def build_all(out: Path, profile, err: Console | None = None) -> Path:
     if err is not None:
         for line in rejected:
             err.print(f"note: left out {line}", markup=False)
-    summary = write_summary(out, records)
+    summary = write_summary(out, records, profile)
     write_figures(out, records)
     return write_report(out, summary, records, profile)
 
