@@ -21,7 +21,6 @@ from reports.pages.text import esc, fmt, is_number
 from reports.verdict import paper as paper_mod
 from reports.verdict.gate import Profile, evaluate
 from reports.verdict.pins import pin_notes
-from reports.words import plural
 
 CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:1.5em auto;
@@ -49,8 +48,16 @@ def agreement_table(summary, profile: Profile) -> tuple[str, bool]:
     by_run: dict[tuple[str, str], dict[str, object]] = {}
     for c in checks:
         by_run.setdefault((c.scenario, c.backend), {})[c.quantity] = c
-    qs = sorted({c.quantity for c in checks if c.quantity != "status"}, key=_qorder)
-    head = "".join(f"<th>{esc(q)}</th>" for q in qs)
+    qs = sorted(
+        {c.quantity for c in checks if c.quantity not in ("status", "verdict")}, key=_qorder
+    )
+    derived = "verdict" in summary.columns
+    head = (
+        '<th class="l">verdict</th><th>dev_ee_max (derived bound)</th>'
+        "<th>dev_f_max (derived bound)</th>"
+        if derived
+        else ""
+    ) + "".join(f"<th>{esc(q)} (profile)</th>" for q in qs)
     rows = []
     for row in summary.to_dict("records"):
         key = (str(row["scenario"]), str(row["backend"]))
@@ -65,6 +72,28 @@ def agreement_table(summary, profile: Profile) -> tuple[str, bool]:
             f'<td class="l">{esc(key[0])}</td><td class="l">{esc(key[1])}</td>',
             f'<td class="l {cls}"{reason}>{esc(row.get("status"))}</td>',
         ]
+        if derived:
+            vc = cs.get("verdict")
+            v = str(row.get("verdict"))
+            vcls = "skip" if v == "skipped" else ("pass" if v == "agrees" else "fail")
+            if vc is not None and vc.passed:
+                vcls = "pass"  # a disagreement the profile records for the library
+            why = row.get("verdict_reason")
+            why = f' title="{esc(why)}"' if isinstance(why, str) and why else ""
+            cells.append(f'<td class="l {vcls}"{why}>{esc(v)}</td>')
+            for dq, bq in (("dev_ee_max", "bound_ee"), ("dev_f_max", "bound_f")):
+                d, b = row.get(dq), row.get(bq)
+                try:
+                    inside = float(d) <= float(b)
+                except (TypeError, ValueError):
+                    inside = None
+                dcls = (
+                    "na" if inside is None or d != d or b != b else ("pass" if inside else "fail")
+                )
+                cells.append(
+                    f'<td class="{dcls}">{fmt(d, 3)} <span class="note">&le; {fmt(b, 2)}</span>'
+                    "</td>"
+                )
         for q in qs:
             c = cs.get(q)
             if c is None:
@@ -82,6 +111,7 @@ def agreement_table(summary, profile: Profile) -> tuple[str, bool]:
         '<table class="agreement"><tr><th class="l">scenario</th><th class="l">backend</th>'
         f'<th class="l">status</th>{head}</tr>' + "".join(rows) + "</table>"
     )
+    # the counts of the header's line, by verdict (the terminal's and the gate's)
     return table, ok
 
 
@@ -217,8 +247,8 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
     summary, records = _in_report_order(summary, records, backends)
     agree, ok = agreement_table(summary, profile)
     verdict = (
-        '<p class="verdict-pass"><b>Gate: every backend agrees with denoc within the profile.</b>'
-        "</p>"
+        '<p class="verdict-pass"><b>Gate: passes: every run agrees with denoc within the bounds '
+        "derived for it, or ends as the tolerance profile records for the library.</b></p>"
         if ok
         else '<p class="verdict-fail"><b>Gate: FAILED</b>: see the red cells (hover for the '
         "margin).</p>"
@@ -232,7 +262,10 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
                 engine_versions.setdefault(row["engine"], v)
     vers = ", ".join(f"{esc(b)} {esc(versions.get(b, '?'))}" for b in backends)
     pins = pin_notes(engine_versions)
-    n_ok = int((summary["status"].astype(str) == "ok").sum())
+    from reports.verdict.verdict import counts_text, verdict_counts
+
+    # the same counts as the terminal's closing line and the gate's (reports/verdict/verdict.py)
+    counts_html = esc(counts_text(verdict_counts(summary)))
 
     trajectories: dict[tuple[str, str], object] = {}
     for rec in records:
@@ -278,7 +311,7 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
 </head><body>
 <h1>denoc-bench: force control of serial robots, DeNOC cross-validated</h1>
 <p class="note">Generated {esc(generated)} from <code>{esc(Path(out).resolve())}</code>;
-{plural(len(summary), "run")}, {n_ok} ok. Backends: {vers}. Reference: denoc.
+{counts_html}. Backends: {vers}. Reference: denoc.
 <span class="pins">{esc(pins)}</span>
 Plotly {esc(plotly.__version__)}.
 {about}</p>

@@ -112,21 +112,32 @@ def _run(args: argparse.Namespace) -> int:
         say(con, f"scenario {sc.name}: robot {robot}, {sc.controller} control")
     warm_up_loops(con, [t.backend for t in plan.tasks])
     mine: list[tuple[str, str]] = []
+    from reports.runs.folder import LiveVerdicts
+
+    live = LiveVerdicts(out)
+    pending = {t.slug for t in plan.tasks if t.backend == REFERENCE}
+
+    def show(ready) -> None:
+        for t, r, v in ready:
+            for line in run_line(t, r, args.traceback, v):
+                say(con, line)
+            for w in r.warnings:
+                say(con, f"    warning: {w}")
 
     def on_result(task, rec) -> None:
         mine.append((task.scenario, task.backend))
-        for line in run_line(task, rec, args.traceback):
-            say(con, line)
-        for w in rec.warnings:
-            say(con, f"    warning: {w}")
+        if task.backend == REFERENCE:
+            pending.discard(task.slug)
+        show(live.add(task, rec, task.slug in pending))
 
     try:
         records = run_matrix(out, plan, InProcessExecutor(), on_result)
     except PathError as exc:
         raise UserError(str(exc)) from None
+    show(live.flush())
     summary = write_summary(out)
 
-    cols = [Col(c) for c in ("scenario", "backend", "status")] + [
+    cols = [Col(c) for c in ("scenario", "backend", "status", "verdict")] + [
         Col(c, "right")
         for c in (
             "contact s",
@@ -136,7 +147,9 @@ def _run(args: argparse.Namespace) -> int:
             "rhs",
             "wall s",
             "dev ee m",
+            "bound ee m",
             "dev f N",
+            "bound f N",
         )
     ]
     rows = [
@@ -144,6 +157,7 @@ def _run(args: argparse.Namespace) -> int:
             str(r["scenario"]),
             str(r["backend"]),
             str(r["status"]),
+            str(r["verdict"]),
             _fmt(r["contact_t"], ".4f"),
             _fmt(r["peak_force"], ".2f"),
             _fmt(r["final_force"], ".2f"),
@@ -151,11 +165,22 @@ def _run(args: argparse.Namespace) -> int:
             _fmt(r["rhs_evals"], ".0f"),
             _fmt(r["wall_s"], ".3g"),
             _fmt(r["dev_ee_max"], ".1e"),
+            _fmt(r["bound_ee"], ".1e"),
             _fmt(r["dev_f_max"], ".1e"),
+            _fmt(r["bound_f"], ".1e"),
         ]
         for r in summary.to_dict("records")
         if (str(r["scenario"]), str(r["backend"])) in mine
     ]
     # in a narrow terminal: one table per scenario, then the columns split (reports/cli/term.py)
     print_table(con, cols, rows, title=f"runs ({out / 'summary.csv'})", keys=2, group=0)
+    from reports.verdict.verdict import counts_text, verdict_counts
+
+    own = summary[
+        [
+            (str(a), str(b)) in mine
+            for a, b in zip(summary["scenario"], summary["backend"], strict=True)
+        ]
+    ]
+    say(con, counts_text(verdict_counts(own)))
     return 0 if all(r.status in ("ok", "skipped") for r in records) else 1
