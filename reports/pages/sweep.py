@@ -3,7 +3,7 @@ self-contained (plotly.js embedded once, opens offline), every plot SVG (no WebG
 from a user file escaped.
 
 Sweep: one swept key gives a line plot of every metric against it; two keys on a full grid give
-a heatmap per metric with the ``stable`` region outlined (a contour of stable at 1/2); two keys
+a heatmap per metric with the ``stable`` region outlined along the cells' edges; two keys
 of a random design, or more keys, give a scatter matrix of the keys coloured by each metric.
 Runs that did not end ok are marked (red crosses) and listed.
 
@@ -169,11 +169,10 @@ def _heatmaps(df, keys: list[str], metrics: list[str], backend: str):
         if bad.any():
             fig.add_trace(_bad_marks(X, Y, bad), row=r, col=c)
         if np.nanmax(stable, initial=0) > 0 and np.nanmin(stable, initial=1) < 1:
+            lx, ly = stable_outline(xs, ys, stable, _log_axis(xs), _log_axis(ys))
             fig.add_trace(
-                go.Contour(x=xs, y=ys, z=stable, showscale=False, contours={
-                    "start": 0.5, "end": 0.5, "size": 1, "coloring": "none"},
-                    line={"color": "white", "width": 3}, name="stable region",
-                    showlegend=k == 0, hoverinfo="skip"),
+                go.Scatter(x=lx, y=ly, mode="lines", line={"color": "white", "width": 3},
+                           name="stable region", showlegend=k == 0, hoverinfo="skip"),
                 row=r, col=c,
             )  # fmt: skip
     for ax, vals in (("x", xs), ("y", ys)):
@@ -183,6 +182,49 @@ def _heatmaps(df, keys: list[str], metrics: list[str], backend: str):
     fig.update_yaxes(title_text=ky)
     fig.update_layout(height=300 * rows, margin={"t": 40, "b": 40})
     return fig
+
+
+def cell_edges(vals, log: bool) -> np.ndarray:
+    """(n + 1,) the edges of the heatmap's cells around the n sorted grid values: midway
+    between neighbours (geometrically on a log axis), half a step beyond the outer ones."""
+    v = np.log10(np.asarray(vals, dtype=float)) if log else np.asarray(vals, dtype=float)
+    if len(v) == 1:
+        e = np.array([v[0] - 0.5, v[0] + 0.5])
+    else:
+        mid = 0.5 * (v[1:] + v[:-1])
+        e = np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+    return 10.0**e if log else e
+
+
+def stable_outline(xs, ys, stable, log_x: bool, log_y: bool) -> tuple[list, list]:
+    """The outline of the stable cells (``stable`` (len(ys), len(xs)), 1 stable, 0 or NaN
+    not) along the cells' edges: every edge between a stable cell and a cell that is not, or
+    the grid's border; (x, y) lists of segments separated by None (one plotly trace)."""
+    S = np.nan_to_num(np.asarray(stable, dtype=float), nan=0.0) > 0.5
+    ex, ey = cell_edges(xs, log_x), cell_edges(ys, log_y)
+    P = np.pad(S, 1, constant_values=False)
+    lx: list = []
+    ly: list = []
+    ny, nx = S.shape
+    for i in range(ny):
+        for j in range(nx):
+            if not S[i, j]:
+                continue
+            if not P[i, j + 1]:  # below
+                lx += [ex[j], ex[j + 1], None]
+                ly += [ey[i], ey[i], None]
+            if not P[i + 1, j + 2]:  # right
+                lx += [ex[j + 1], ex[j + 1], None]
+                ly += [ey[i], ey[i + 1], None]
+            if not P[i + 2, j + 1]:  # above
+                lx += [ex[j], ex[j + 1], None]
+                ly += [ey[i + 1], ey[i + 1], None]
+            if not P[i + 1, j]:  # left
+                lx += [ex[j], ex[j], None]
+                ly += [ey[i], ey[i + 1], None]
+    return [float(x) if x is not None else None for x in lx], [
+        float(y) if y is not None else None for y in ly
+    ]
 
 
 def _scatter_matrix(df, keys: list[str], metric: str, backend: str):

@@ -173,13 +173,15 @@ class LiveVerdicts:
 
     def _row(self, task, rec: RunRecord) -> dict:
         from reports.verdict.summary import summary_row
+        from reports.verdict.verdict import with_verdict
 
         rec.dir = task.slug
         ref = self._ref(task.slug, task.backend)
         ok_ref = ref if ref is not None and ref.ok else None
         ref_traj = load_trajectory(self.out, ok_ref) if ok_ref is not None else None
         traj = load_trajectory(self.out, rec)
-        return summary_row(rec, traj, ref_traj, ok_ref, self.judge, self.profile, self.library)
+        row = summary_row(rec, traj, ref_traj, ok_ref)
+        return with_verdict(row, rec, traj, ref_traj, self.judge, self.profile, self.library)
 
     def add(self, task, rec: RunRecord, pending_reference: bool) -> list[tuple]:
         """Judge ``rec`` (of ``task``) now if it can be; ``pending_reference``: the scenario's

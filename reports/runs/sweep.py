@@ -197,7 +197,7 @@ def failure_rows(chunk: SweepChunk, reason: str) -> list[dict]:
         r = {"variant": vid, **dict(items), "backend": chunk.backend, "status": "error"}
         r.update(reason=reason, method="", stable=False)
         r.update({k: math.nan for k in RUN_STATS if k != "method"})
-        r.update({k: math.nan for k in METRICS if k != "stable"})
+        r.update({k: math.nan for k in METRICS if k not in ("stable", "outcome")}, outcome="error")
         rows.append(r)
     return rows
 

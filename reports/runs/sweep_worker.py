@@ -154,7 +154,7 @@ def execute_chunk(chunk: SweepChunk) -> dict:
         if res is None:
             row.update(status="error", reason=err)
             row.update({k: math.nan for k in RUN_STATS if k != "method"}, method="")
-            row.update({k: math.nan for k in METRICS}, stable=False)
+            row.update({k: math.nan for k in METRICS}, stable=False, outcome="error")
         else:
             row.update(status=res.status, reason=res.reason)
             row.update({k: res.stats.get(k, math.nan) for k in RUN_STATS})
