@@ -234,17 +234,23 @@ def test_bench(mode: str) -> None:
 
 
 # -- the matrix's closing line ------------------------------------------------------------------
-CLOSING = re.compile(r"^(\d+) (runs?): (\d+) ok, (\d+) failed, (\d+) skipped in \d+\.\d s wall$")
+# the folder's runs by verdict (reports/verdict/verdict.py), the report's header's counts
+CLOSING = re.compile(
+    r"^(\d+) (runs?): (\d+) agrees, (\d+) disagrees, (\d+) diverged, (\d+) error, "
+    r"(\d+) skipped, (\d+) unchecked( \(.*\))? in \d+\.\d s wall$"
+)
 
 
-def _closing(out: str) -> tuple[int, int, int, int, str]:
+def _closing(out: str) -> tuple:
+    """(runs, agrees, disagrees, diverged, error, skipped, unchecked, the line)."""
     lines = [m for x in out.splitlines() if (m := CLOSING.match(x))]
     assert len(lines) == 1, out
     m = lines[0]
-    n, ok, failed, skipped = (int(m[i]) for i in (1, 3, 4, 5))
+    n = int(m[1])
+    counts = tuple(int(m[i]) for i in range(3, 9))
     assert m[2] == ("run" if n == 1 else "runs")
-    assert ok + failed + skipped == n
-    return n, ok, failed, skipped, m[0]
+    assert sum(counts) == n
+    return (n, *counts, m[0])
 
 
 @pytest.mark.slow  # the CLI in a subprocess (a pseudo-terminal or a pipe)
@@ -252,7 +258,7 @@ def test_matrix_closing_line_one_run(tmp_path: Path) -> None:
     rc, out = piped_cli("matrix", "--scenario", "rp-stiffness", "--backend", "denoc",
                         "--out", str(tmp_path / "m"))  # fmt: skip
     assert rc == 0, out
-    assert _closing(out)[:4] == (1, 1, 0, 0)
+    assert _closing(out)[:7] == (1, 1, 0, 0, 0, 0, 0)
     assert "matrix: 1 scenario x 1 backend (denoc) = 1 run;" in out
 
 
@@ -268,7 +274,7 @@ def test_matrix_closing_line_counts_failures(tmp_path: Path) -> None:
     rc, out = piped_cli("matrix", "--scenario", "rp-stiffness", "--scenario", str(runaway),
                         "--backend", "denoc", "--out", str(tmp_path / "m"))  # fmt: skip
     assert rc == 0, out  # without --gate a failed run is reported, not an exit code
-    assert _closing(out)[:4] == (2, 1, 1, 0)
+    assert _closing(out)[:7] == (2, 1, 0, 1, 0, 0, 0)
     assert "matrix: 2 scenarios x 1 backend (denoc) = 2 runs;" in out
     assert "1 run failed (1 diverged); their reasons are in the report" in out
 
@@ -281,6 +287,7 @@ def test_matrix_counts_a_measured_divergence_ok(tmp_path: Path) -> None:
                         "pybullet-native", "--out", str(tmp_path / "m"), "--gate")  # fmt: skip
     assert rc == 0, out
     assert re.search(r"^  diverged kuka-admittance +pybullet-native ", out, re.M), out
-    assert _closing(out)[:4] == (2, 2, 0, 0)  # denoc, the reference, is added
+    assert _closing(out)[:7] == (2, 1, 0, 1, 0, 0, 0)  # denoc, the reference, is added
+    assert "(1 diverged as the tolerance profile records for the library)" in _closing(out)[7]
     assert "1 run diverged as the tolerance profile measured (counted ok)" in out
-    assert "gate: PASS: 1 run ok, " in out and "1 diverged as the profile measured" in out
+    assert "gate: PASS: 2 runs: 1 agrees, 0 disagrees, 1 diverged" in out

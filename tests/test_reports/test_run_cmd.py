@@ -65,12 +65,12 @@ def test_run_writes_the_matrix_layout_and_adds_up(tmp_path):
     assert rep.returncode == 0, rep.stdout + rep.stderr
     assert (out / "report.html").is_file()
     g = cli("gate", str(out))
-    assert g.returncode == 1 and "short-b / pinocchio / dev_" in g.stdout
+    assert g.returncode == 1 and "short-b / pinocchio / verdict: unchecked" in g.stdout
     res = cli("run", str(b), "--backend", "denoc", "--out", str(out))
     assert res.returncode == 0
     g = cli("gate", str(out))
     assert g.returncode == 0, g.stdout
-    assert "gate: PASS: 4 runs ok" in g.stdout
+    assert "gate: PASS: 4 runs: 4 agrees, 0 disagrees" in g.stdout
 
 
 @pytest.mark.slow  # the CLI in a subprocess
@@ -161,7 +161,7 @@ def test_a_skipped_run_is_neither_a_pass_nor_a_failure(stand_in_loops, tmp_path,
     assert not failures(checks) and [c.backend for c in skipped(checks)] == ["denoc-skip"]
     assert main(["gate", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "gate: PASS: 1 run ok" in text and "1 skipped" in text
+    assert "gate: PASS: 2 runs: 1 agrees, 0 disagrees, 0 diverged, 0 error, 1 skipped" in text
     assert "SKIP short-s / denoc-skip: skipped: no kernel" in text
     assert main(["report", str(out)]) == 0
     html = (out / "report.html").read_text(encoding="utf-8")

@@ -116,7 +116,7 @@ def run_line(task, rec, traceback: bool = False, verdict: dict | None = None) ->
         # the compiled loop's runs last milliseconds
         wall_txt = f"{wall:7.1f} s " if wall >= 1.0 else f"{wall * 1e3:7.1f} ms"
     word = str(verdict["verdict"]) if verdict else rec.status
-    line = f"  {word:<9} {task.scenario:<22} {task.backend:<14} {wall_txt}"
+    line = f"  {word:<8} {task.scenario:<22} {task.backend:<14} {wall_txt}"
     if not rec.ok:
         line += f" {rec.reason}"
     elif verdict and word != "agrees" and verdict.get("verdict_reason"):
