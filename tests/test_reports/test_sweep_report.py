@@ -8,6 +8,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from cli_helpers import cli
@@ -85,9 +86,28 @@ def test_two_keys_give_heatmaps_with_the_stable_region_outlined(sweeps, browser)
     page, errors, _ = open_page(browser, sweeps["two"] / "report.html")
     _drawn(page)
     assert page.evaluate("document.querySelectorAll('g.hm').length") >= 6  # heatmap layers
-    # the outline: a contour line of 'stable' at 1/2 (plotly draws its isolines as path.contour
-    # groups) in at least one subplot
-    assert page.evaluate("document.querySelectorAll('g.contourlevel path').length") > 0
+    # the outline: a line trace along the cells' edges (not a contour at 1/2, which cuts
+    # through cells): every segment is horizontal or vertical and lies on a cell edge
+    outline = page.evaluate(
+        """() => [...document.querySelectorAll('.js-plotly-plot')].flatMap(gd => gd.data)
+              .filter(t => t.name === 'stable region').map(t => [t.x, t.y])"""
+    )
+    assert outline, "no stable-region outline drawn"
+    from reports.pages.sweep import cell_edges
+
+    keys = [c for c in df.columns if c.startswith("controller.")][:2]
+    xs, ys = (np.sort(df[k].unique()) for k in keys)
+    for x, y in outline:
+        for i in range(0, len(x), 3):
+            (x0, x1), (y0, y1) = x[i : i + 2], y[i : i + 2]
+            assert x0 == x1 or y0 == y1  # along an edge
+            # the edges on a linear or a log axis (the page picks the axis from the values)
+            ex = np.concatenate([cell_edges(xs, False), cell_edges(xs, True)])
+            ey = np.concatenate([cell_edges(ys, False), cell_edges(ys, True)])
+            if x0 == x1:
+                assert np.isclose(ex, x0, rtol=1e-9).any(), (x0, ex)
+            else:
+                assert np.isclose(ey, y0, rtol=1e-9).any(), (y0, ey)
     assert errors == []
 
 
