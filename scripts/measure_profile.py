@@ -59,6 +59,12 @@ def main(argv: list[str]) -> int:
             stale.append(f"{sc} {be}: status {row['status']}, the profile records {want}")
         if str(row["status"]) != "ok":
             continue
+        # the known disagreements (verdict = "disagrees"): recorded exactly where they happen
+        verdict, recorded = str(row.get("verdict", "")), profile.expected_verdict(sc, be)
+        if verdict in ("agrees", "disagrees") and (verdict == "disagrees") != (
+            recorded == "disagrees"
+        ):
+            stale.append(f"{sc} {be}: verdict {verdict}, the profile records {recorded}")
         bounds = profile.bounds(sc, be)
         own = profile.pair.get((sc, be), {})
         for q in gated_quantities():
