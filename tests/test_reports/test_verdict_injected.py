@@ -83,7 +83,7 @@ def plugins(tmp_path, monkeypatch):
 
 def _no_agreement_past_the_caps(summary: pd.DataFrame) -> None:
     """No run whose deviation passes 1 cm or a quarter of the reference's peak agrees."""
-    for sc, rows in summary.groupby("scenario"):
+    for _, rows in summary.groupby("scenario"):
         ref = rows[rows["backend"] == "denoc"]
         peak = float(ref["peak_force"].iloc[0])
         agree = rows[rows["verdict"] == "agrees"]
@@ -196,13 +196,12 @@ def test_native_faults_disagree(robot, engine, scenario_files, monkeypatch):
 
 def test_the_issues_example_disagrees_and_says_which_setting():
     # kuka-stiffness on mujoco-native at dt 1e-3: 0.25 m off and no final force (issue 21)
-    sc = load_scenario("rp-stiffness")  # noqa: F841 - the library loads
-    sc = load_scenario("kuka-stiffness", {"native": {"mujoco": {"dt": 1e-3}}})
-    ref = run_scenario(load_scenario("kuka-stiffness"), "denoc")
-    path = Path(sc.source)
     from scenarios.format.overrides import load_with_overrides
 
-    res = run_scenario(load_with_overrides(path, ["native.mujoco.dt=1e-3"]), "mujoco-native")
+    ref = run_scenario(load_scenario("kuka-stiffness"), "denoc")
+    sc = load_with_overrides("kuka-stiffness", ["native.mujoco.dt=1e-3"])
+    path = Path(sc.source)
+    res = run_scenario(sc, "mujoco-native")
     rec = RunRecord(scenario=sc.name, backend="mujoco-native", engine="mujoco", loop="native",
                     source=str(path), status=res.status, reason=res.reason,
                     overrides={"native.mujoco.dt": 1e-3})  # fmt: skip
@@ -211,3 +210,6 @@ def test_the_issues_example_disagrees_and_says_which_setting():
     assert v["verdict"] in ("disagrees", "diverged"), v
     if v["verdict"] == "disagrees":
         assert "native.mujoco.dt" in v["verdict_reason"], v
+    # and it is 1 cm or more off, or its force a quarter of the peak: never agrees
+    d = deviations(res.trajectory, ref.trajectory)
+    print(f"kuka-stiffness mujoco-native dt 1e-3: {v['verdict']}: {v['verdict_reason']}; {d}")
