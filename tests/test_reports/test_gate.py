@@ -72,6 +72,7 @@ def test_a_user_file_overrides_only_what_it_names(tmp_path):
         ("[defaults]\ndev_f_max = 1.0\n", "defaults", "unknown section"),
         ("[backend]\nmujoco = 1.0\n", "backend.mujoco", "must be a table"),
         ("[default\ndev_f_max = 1.0\n", "(syntax)", "not valid TOML"),
+        ('[backend.mujoco]\nverdict = "agrees"\n', "backend.mujoco.verdict", "'disagrees'"),
     ],
 )
 def test_bad_tolerance_files_name_file_field_problem(tmp_path, text, field, problem):
@@ -109,6 +110,52 @@ def test_verdicts_on_a_hand_made_summary():
     msg = next(c.message for c in bad if c.backend == "pybullet")
     assert "0.03" in msg and "0.01" in msg and "3x" in msg
     assert "runaway" in next(c.message for c in bad if c.quantity == "status")
+
+
+def test_the_gate_is_the_verdicts_and_the_counts_are_shared():
+    from reports.verdict.verdict import VERDICTS, counts_text, verdict_counts
+
+    p = parse_profile({"scenario": {"lib": {"backend": {"pybullet-native": {
+        "verdict": "disagrees", "dev_f_max": 10.0}}}}})  # fmt: skip
+    rows = [
+        {"scenario": "lib", "backend": "denoc", "status": "ok", "verdict": "agrees"},
+        {"scenario": "lib", "backend": "mujoco", "status": "ok", "verdict": "agrees"},
+        # a disagreement the profile records passes while within the record ...
+        {"scenario": "lib", "backend": "pybullet-native", "status": "ok",
+         "verdict": "disagrees", "dev_f_max": 9.0},
+        # ... and a user's robot's disagreement fails, with its reason
+        {"scenario": "arm", "backend": "mujoco-native", "status": "ok", "verdict": "disagrees",
+         "verdict_reason": "dev_f = 3 N at t = 0.1 s passes its bound 1 N"},
+        {"scenario": "arm", "backend": "drake", "status": "ok", "verdict": "unchecked"},
+        {"scenario": "arm", "backend": "pinocchio", "status": "skipped", "verdict": "skipped"},
+    ]  # fmt: skip
+    s = _summary(rows)
+    bad = failures(evaluate(s, p))
+    assert {(c.scenario, c.backend, c.quantity) for c in bad} == {
+        ("arm", "mujoco-native", "verdict"),
+        ("arm", "drake", "verdict"),
+    }
+    assert "passes its bound 1 N" in next(c.message for c in bad if c.backend == "mujoco-native")
+    # past its record, the recorded disagreement fails too
+    s2 = _summary([{**rows[2], "dev_f_max": 11.0}])
+    assert [c.quantity for c in failures(evaluate(s2, p))] == ["dev_f_max"]
+    counts = verdict_counts(s)
+    assert list(counts) == list(VERDICTS)
+    assert counts_text(counts) == (
+        "6 runs: 2 agrees, 2 disagrees, 0 diverged, 0 error, 1 skipped, 1 unchecked"
+    )
+
+
+def test_the_shipped_profile_is_the_librarys_record_only():
+    # its backend level (measured on the library) does not bound a user's robot's run
+    prof = load_profile()
+    assert prof.library_only
+    row = {"backend": "pybullet-native", "status": "ok", "verdict": "agrees", "dev_q_rms": 1e-3}
+    lib = failures(evaluate(_summary([{**row, "scenario": "rp-stiffness"}]), prof))
+    user = failures(evaluate(_summary([{**row, "scenario": "ur10-stiffness"}]), prof))
+    # (the columns this summary leaves out are missing deviations: they fail too)
+    assert [c.quantity for c in lib if not math.isnan(c.value)] == ["dev_q_rms"]
+    assert user == []
 
 
 # ---------------------------------------------------------------------------------------------
