@@ -12,55 +12,42 @@ import dataclasses
 
 import numpy as np
 
-from backends.base import Plant
-from denoc.robot import Robot
+from backends.denoc_backend import DenocPlant
 
 #: the link (0-based) made heavier, and by how much
 HEAVY_LINK = 1
 HEAVY_FACTOR = 1.03
 
 
-class _Dense(Plant):
+class _Dense(DenocPlant):
+    """denoc's plant on the (scaled) model, with a dense forward dynamics."""
+
     factor = 1.0
     engine_version = "0.1.0"
 
     def __init__(self, model) -> None:
-        super().__init__(model)
         links = list(model.links)
         lk = links[HEAVY_LINK]
         links[HEAVY_LINK] = dataclasses.replace(
             lk, mass=lk.mass * self.factor, inertia=np.asarray(lk.inertia) * self.factor
         )
-        self._robot = Robot(dataclasses.replace(model, links=tuple(links)))
+        super().__init__(dataclasses.replace(model, links=tuple(links)))
         self._damping = np.array([j.damping for j in model.joints], dtype=float)
 
     def forward_dynamics(self, q, qd, tau):
-        r = self._robot
+        r = self.robot
         qd = np.asarray(qd, float)
         rhs = np.asarray(tau, float) - r.bias_forces(q, qd) - r.gravity_torques(q)
         rhs -= self._damping * qd  # M qdd + h + g + damping qd = tau, as denoc
         return np.linalg.solve(r.mass_matrix(q), rhs)
 
-    def mass_matrix(self, q):
-        return self._robot.mass_matrix(q)
-
-    def bias_forces(self, q, qd):
-        return self._robot.bias_forces(q, qd)
-
-    def gravity_torques(self, q):
-        return self._robot.gravity_torques(q)
-
-    def ee_pose(self, q):
-        return self._robot.ee_pose(q)
-
-    def jacobian(self, q):
-        return self._robot.jacobian(q)
-
 
 class RoundedPlant(_Dense):
+    name = engine = "rounded"
     engine_name = "denoc-dense"
 
 
 class HeavyPlant(_Dense):
+    name = engine = "heavy"
     engine_name = "denoc-dense-heavy"
     factor = HEAVY_FACTOR
