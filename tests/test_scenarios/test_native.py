@@ -336,15 +336,24 @@ def test_native_labels_run_through_the_cli_into_summary_and_report(tmp_path):
     for lab in NATIVE:
         require_label(lab)
     res = cli(*args, *[x for lab in NATIVE for x in ("--backend", lab)])
-    assert res.returncode == 0, res.stdout + res.stderr
+    # not a library scenario: judged by its derived bounds alone (issue 21), and PyBullet's
+    # implicit contact at dt 1e-4 s passes a quarter of the peak force: it disagrees, and the
+    # gate names it and the setting to change; the other engines agree
+    assert res.returncode == 1, res.stdout + res.stderr
+    fails = [ln for ln in res.stdout.splitlines() if ln.strip().startswith("FAIL ")]
+    assert len(fails) == 1 and "rp-short / pybullet-native / verdict: disagrees" in fails[0]
+    assert "native.pybullet.dt" in fails[0]
     df = pd.read_csv(out / "summary.csv")
-    # the new columns come after the existing ones, in the issue's order
-    assert list(df.columns[-4:]) == [
+    # the new columns come after the existing ones, in the issues' order
+    from reports.verdict.verdict import VERDICT_COLUMNS
+
+    assert list(df.columns[-9:-5]) == [
         "contact_t_err",
         "max_penetration",
         "force_err_final",
         "cpu_per_sim_s",
     ]
+    assert tuple(df.columns[-5:]) == VERDICT_COLUMNS
     assert list(df.columns) == SUMMARY_COLUMNS
     nat = df[df["backend"].str.endswith("-native")].set_index("backend")
     assert set(nat.index) == set(NATIVE)
