@@ -6,33 +6,36 @@ one sample either side, so that a rate between two samples is not missed) for th
 deviations of :func:`reports.verdict.summary.deviations`: joint values q (rad or m, max over
 joints), end-effector position (m) and contact force (N).  The terms, by loop:
 
-* shared and compiled (an adaptive integrator at ``rtol``, ``atol``): each of the two runs
-  (this one and the reference) keeps the local error of each state component below
-  ``atol + rtol |x|`` per step; on a closed loop that does not amplify errors (a stable force
-  loop) the global error is at most the sum over the steps, so joint i is within
-  ``e_i = (N_run + N_ref) (atol + rtol max|q_i|)`` (``qd`` likewise), the end-effector within
-  ``sum_i r_i e_i`` (``r_i`` = max over the samples of the Jacobian's column norm, m/rad, 1
-  for a prismatic joint) and the force within ``K_E de + (c_E + c_t) dv`` while in contact.
-* native (the engine steps itself at ``dt``): the law is held over each step (zero-order hold;
-  no term when the scenario's controller is sampled: the reference holds it too) and a
-  fixed-step engine integrates at first order: each lags the response by at most one step, so
-  ``|x(t) - x_ref(t)| <= max |dx/dt| * lag`` over the window, lag = dt (hold) + dt (step), with
-  the reference's own rates: |v_ee| = |J_p(q) qd| and |df/dt| (the larger of the finite
-  difference of the samples and K_E |dpen/dt| + c_E |d2pen/dt2| in contact).  An
-  error-controlled integrator (Drake's continuous ones) adds its ``accuracy`` as the shared
-  loop's tolerance for one step instead of the step's lag.  Then each engine's contact-model
-  term (engine contact only):
+* shared and compiled (an adaptive integrator at ``rtol``, ``atol``): two runs of the same
+  method and tolerances on plants that differ by rounding take the same steps, and part only
+  where the step controller's accept/reject test parts them, by at most one step's local
+  error, which the controller keeps below ``atol + rtol |x_i|``; a stable force loop does not
+  amplify it.  So joint i is within ``e_i = atol + rtol max|q_i|`` (``qd`` likewise), the
+  end-effector within ``sum_i r_i e_i`` (``r_i`` = max over the samples of the Jacobian's
+  column norm, m/rad, 1 for a prismatic joint) and the force, in contact, within
+  ``K_E de + (c_E + c_t) dv + rtol * peak``.
+* native (the engine steps itself at ``dt``): a zero-order hold delays the law by dt / 2 (no
+  term when the scenario's controller is sampled: the reference holds it too) and a
+  first-order fixed step adds a local error (dt^2 / 2) x'', a further dt / 2 of the rate; so
+  each quantity lags by ``lag`` and ``|x(t) - x_ref(t)| <= max |dx/dt| * lag``, the maximum
+  over the samples so far (an error made at the impact persists), with the reference's own
+  rates: |v_ee| = |J_p(q) qd| and |df/dt| (the larger of the samples' finite difference and
+  K_E |dpen/dt| + c_E |d2pen/dt2| in contact).  An error-controlled integrator (Drake's
+  continuous ones) has no step lag and adds its ``accuracy`` as the shared loop's tolerance.
+  Then each engine's contact-model term (engine contact only):
 
   - MuJoCo: the regulariser's virtual mass ``d / (1 - d) m_n`` (d the impedance 1e-3, m_n the
     end-effector's apparent mass along the normal, 1 / (n^T J_p M^-1 J_p^T n)) times the
     reference's normal acceleration: the force MuJoCo's soft contact leaves out;
   - PyBullet: the implicit spring-damper solved over a step damps the contact mode
     omega = sqrt(K_E / m_n) by omega^2 dt^2 / 2 a step, over the half period of an impact
-    (pi / (omega dt) steps) at most (pi / 2) omega dt of the peak force; and Bullet's contact
-    threshold (``contactSlop``) of penetration before it acts: K_E * slop;
+    (pi / (omega dt) steps) at most (pi / 2) omega dt of the peak force;
   - Drake: point contact with K_E in series with the box's 1e18 N/m (K_E^2 / 1e18) and no
     dissipation (exact), and for the discrete plant (SAP, implicit in the velocity) the
     implicit damping term of PyBullet's.
+
+  A force error at the contact is a penetration error: ``b_f / K_E`` joins the end-effector's
+  bound while in contact.  Every bound has a rounding floor of ``ROUNDING (1 + scale)``.
 
 A bound is never looser than :data:`CAP_EE` on the end-effector or a quarter of the
 reference's peak force (:data:`CAP_F_SHARE`): where the derived bound is larger, the verdict
