@@ -139,4 +139,14 @@ def run(args: argparse.Namespace) -> int:
             markup=False,
         )
         return 2
+    if "verdict" not in summary.columns:
+        # a summary written before verdicts (issue 21): judged again from its records
+        records, _ = scan_records(out)
+        if records:
+            con.print(
+                f"note: {out / 'summary.csv'} has no verdicts (an earlier version wrote it); "
+                "rebuilt from the records",
+                markup=False,
+            )
+            summary = write_summary(out, records)
     return report_gate(summary, profile, con)
