@@ -114,23 +114,25 @@ class Reference:
         robot = Robot(sc.robot_model)
         nrm = sc.plane.normal
         k = len(t)
+        s = traj["plane_pos"].to_numpy(dtype=float)
+        pen = ee @ nrm - s
+        self.contact = pen > 0.0
+        near_contact = _widen(self.contact)
         cols = np.zeros((k, n))
         v = np.zeros((k, 3))
-        m_n = np.zeros(k)
+        m_n = np.full(k, math.inf)  # needed in contact only (the engines' contact terms)
         for j in range(k):
             Jp = robot.jacobian(self.q[j])[3:]
             cols[j] = np.linalg.norm(Jp, axis=0)
             v[j] = Jp @ self.qd[j]
-            w = Jp.T @ nrm
-            inv = float(w @ np.linalg.solve(robot.mass_matrix(self.q[j]), w))
-            m_n[j] = 1.0 / inv if inv > 0 else math.inf
+            if near_contact[j]:
+                w = Jp.T @ nrm
+                inv = float(w @ np.linalg.solve(robot.mass_matrix(self.q[j]), w))
+                m_n[j] = 1.0 / inv if inv > 0 else math.inf
         self.r = cols.max(axis=0) if k else np.zeros(n)
         self.v_ee = np.linalg.norm(v, axis=1)
-        s = traj["plane_pos"].to_numpy(dtype=float)
         sdot = np.array([sc.plane.motion.velocity(x) for x in t])
-        pen = ee @ nrm - s
         pen_dot = v @ nrm - sdot
-        self.contact = pen > 0.0
         self.m_n = m_n
         fn = np.linalg.norm(f, axis=1)
         self.peak_f = float(np.max(fn)) if k else 0.0
@@ -261,13 +263,14 @@ def _contact_terms(ref: Reference, engine: str, eng, dt: float) -> dict[str, flo
     sc = ref.scenario
     K = sc.plane.stiffness
     onset = np.flatnonzero(ref.contact)
-    m_on = float(ref.m_n[onset[0]]) if len(onset) else float(np.max(ref.m_n))
+    m_on = float(ref.m_n[onset[0]]) if len(onset) else math.inf
     omega = math.sqrt(K / m_on) if m_on > 0 and math.isfinite(m_on) else 0.0
     implicit = 0.5 * math.pi * omega * dt * ref.peak_f
     out = {}
     if engine == "mujoco":
         d = MUJOCO_IMPEDANCE
-        f = d / (1.0 - d) * float(np.max(np.where(ref.near, ref.m_n * ref.a_n, 0.0)))
+        m_a = np.where(ref.near, ref.m_n, 0.0) * ref.a_n
+        f = d / (1.0 - d) * float(np.max(m_a, initial=0.0))
         out[f"contact: MuJoCo's regulariser mass (impedance {d:g})"] = f
     elif engine == "pybullet":
         out[
