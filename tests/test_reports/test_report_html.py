@@ -100,6 +100,18 @@ def test_report_is_self_contained(report_dir):
 
 
 @pytest.mark.slow  # a matrix through the CLI (report_dir: shared_matrix)
+def test_the_header_counts_the_runs_by_verdict_as_the_terminal(report_dir):
+    import pandas as pd
+
+    from reports.verdict.verdict import counts_text, verdict_counts
+
+    text = (report_dir / "report.html").read_text(encoding="utf-8")
+    summary = pd.read_csv(report_dir / "summary.csv")
+    line = counts_text(verdict_counts(summary))  # what matrix's closing line prints
+    assert line.startswith(f"{len(summary)} runs: ") and f"{line}. Backends:" in text
+    assert '<th class="l">verdict</th>' in text
+
+
 def test_cpu_table_has_the_papers_numbers(report_dir):
     text = (report_dir / "report.html").read_text(encoding="utf-8")
     i = text.index("CPU time (paper")
