@@ -183,4 +183,6 @@ def _run(args: argparse.Namespace) -> int:
         ]
     ]
     say(con, counts_text(verdict_counts(own)))
+    if len(own) < len(summary):  # earlier runs in DIR: the report's header counts them too
+        say(con, f"{out / 'summary.csv'}: {counts_text(verdict_counts(summary))}")
     return 0 if all(r.status in ("ok", "skipped") for r in records) else 1
