@@ -6,9 +6,29 @@
 See docs/dynamics.md for conventions, signs, units and the paper equation of each function.
 """
 
+import importlib
+
 from .errors import RobotFileError
-from .model import DHRow, Joint, Link, RobotModel, from_dh
-from .robot import Robot, builtin_robots, load_robot
+
+#: public name -> its module: imported on first use (PEP 562), so that a command refusing a bad
+#: file never pays for numba and the kernels (~1 CPU-s of start-up; docs/reliability.md)
+_LAZY = {
+    "DHRow": "model",
+    "Joint": "model",
+    "Link": "model",
+    "RobotModel": "model",
+    "from_dh": "model",
+    "Robot": "robot",
+    "builtin_robots": "robot",
+    "load_robot": "robot",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        return getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "DHRow",

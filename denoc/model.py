@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import RobotFileError
-from .geometry import rpy_matrix  # noqa: F401  (the one home of roll-pitch-yaw; importable here)
 
 REVOLUTE = "revolute"
 PRISMATIC = "prismatic"
@@ -335,3 +334,13 @@ def validate(model: RobotModel) -> None:
     if (k := _first_bad(bad)) is not None:
         check_inertia(src, f"link '{model.links[k].name}'.inertia", inertias[k])
     _check_magnitudes(model, masses, g, ee, origins)
+
+
+def __getattr__(name: str):
+    # rpy_matrix lives in denoc.geometry (the one home of roll-pitch-yaw, numba-compiled);
+    # importable from here, on first use, so that loading a model file never imports numba
+    if name == "rpy_matrix":
+        from .geometry import rpy_matrix
+
+        return rpy_matrix
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -12,8 +12,6 @@ from pathlib import Path
 import numpy as np
 
 from .errors import RobotFileError
-from .kernels import entry
-from .kernels.layout import W_O, W_R, pack
 from .model import RobotModel
 
 _BUILTIN_DIR = Path(__file__).parent / "robots"
@@ -31,10 +29,15 @@ class Robot:
     """
 
     def __init__(self, model: RobotModel) -> None:
+        # the numba kernels are imported with the first Robot, not with this module: a bad
+        # robot file is refused before they cost (~1 CPU-s; docs/reliability.md)
+        from .kernels import entry, layout
+
+        self._k = entry
         self.model = model
         self.name = model.name
         self.dof = model.dof
-        self._S = pack(model)
+        self._S = layout.pack(model)
         self._zero = np.zeros(self.dof)
 
     def __repr__(self) -> str:
@@ -54,7 +57,7 @@ class Robot:
         return x
 
     def _raise(self, st: int, **arrays) -> None:
-        if st == entry.BAD_LENGTH:
+        if st == self._k.BAD_LENGTH:
             bad = [
                 f"{k} has shape {np.shape(a)}"
                 for k, a in arrays.items()
@@ -91,10 +94,10 @@ class Robot:
         """qdd (n,) from M qdd + h + g + damping qd = tau, by the O(n) UDU^T recursion."""
         out = np.empty(self.dof)
         try:
-            st = entry.forward_dynamics(self._S, q, qd, tau, out)
+            st = self._k.forward_dynamics(self._S, q, qd, tau, out)
         except TypeError:
             names = ("q", "qd", "tau")
-            return self._call(entry.forward_dynamics, out, names, (q, qd, tau), failed=True)
+            return self._call(self._k.forward_dynamics, out, names, (q, qd, tau), failed=True)
         if st:
             self._raise(st, q=q, qd=qd, tau=tau)
         return out
@@ -102,18 +105,18 @@ class Robot:
     def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
         """tau (n,) = M qdd + h + g + damping qd (recursive Newton-Euler in DeNOC form)."""
         out = np.empty(self.dof)
-        return self._call(entry.inverse_dynamics, out, ("q", "qd", "qdd"), (q, qd, qdd))
+        return self._call(self._k.inverse_dynamics, out, ("q", "qd", "qdd"), (q, qd, qdd))
 
     def mass_matrix(self, q) -> np.ndarray:
         """Generalized inertia matrix (n, n), eq 9-10, armature included."""
         out = np.empty((self.dof, self.dof))
-        return self._call(entry.mass_matrix, out, ("q",), (q,))
+        return self._call(self._k.mass_matrix, out, ("q",), (q,))
 
     def bias_forces(self, q, qd) -> np.ndarray:
         """h (n,): Coriolis and centrifugal terms, no gravity, no damping (eq 8)."""
         out = np.empty(self.dof)
         return self._call(
-            lambda S, q, qd, out: entry.bias_forces(S, q, qd, self._zero, out),
+            lambda S, q, qd, out: self._k.bias_forces(S, q, qd, self._zero, out),
             out,
             ("q", "qd"),
             (q, qd),
@@ -122,24 +125,26 @@ class Robot:
     def gravity_torques(self, q) -> np.ndarray:
         """g (n,) by eq 45, so that M qdd + h + g = tau."""
         out = np.empty(self.dof)
-        return self._call(entry.gravity_torques, out, ("q",), (q,))
+        return self._call(self._k.gravity_torques, out, ("q",), (q,))
 
     def ee_pose(self, q) -> np.ndarray:
         """End-effector frame (4, 4) in the base frame (m)."""
         out = np.empty((4, 4))
-        return self._call(entry.ee_pose, out, ("q",), (q,))
+        return self._call(self._k.ee_pose, out, ("q",), (q,))
 
     def jacobian(self, q) -> np.ndarray:
         """(6, n): [angular; linear] velocity of the end-effector point, base axes (eq 41-44)."""
         T = np.empty((4, 4))
         out = np.empty((6, self.dof))
-        return self._call(lambda S, q, out: entry.jacobian_at_ee(S, q, T, out), out, ("q",), (q,))
+        return self._call(lambda S, q, out: self._k.jacobian_at_ee(S, q, T, out), out, ("q",), (q,))
 
     def link_frames(self, q) -> np.ndarray:
         """(n, 4, 4): every link frame in the base frame."""
         self.ee_pose(q)  # runs the forward kinematics into the scratch array
         n = self.dof
         out = np.zeros((n, 4, 4))
+        from .kernels.layout import W_O, W_R
+
         out[:, :3, :3] = self._S[:n, W_R : W_R + 9].reshape(n, 3, 3)
         out[:, :3, 3] = self._S[:n, W_O : W_O + 3]
         out[:, 3, 3] = 1.0

@@ -4,13 +4,29 @@ from scenarios import load_scenario, run_scenario
 res = run_scenario(load_scenario("rp-stiffness"), "denoc")
 """
 
-from scenarios.format.library import list_scenarios, scenario_path
-from scenarios.format.schema import Scenario, load_scenario
+import importlib
 
-from .controllers import list_controllers, load_controller
 from .errors import ScenarioError
-from .loops import run_scenario
-from .result import RunResult
+
+#: public name -> its module, imported on first use (PEP 562): importing the package (for
+#: ScenarioError, say) does not import the laws and numba (~1 CPU-s; docs/reliability.md)
+_LAZY = {
+    "RunResult": "scenarios.result",
+    "Scenario": "scenarios.format.schema",
+    "list_controllers": "scenarios.controllers",
+    "list_scenarios": "scenarios.format.library",
+    "load_controller": "scenarios.controllers",
+    "load_scenario": "scenarios.format.schema",
+    "run_scenario": "scenarios.loops",
+    "scenario_path": "scenarios.format.library",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "RunResult",

@@ -37,6 +37,28 @@ def _load(name: str):
         raise
 
 
+#: (module, class) of each user mistake besides UserError: a bad robot or scenario file, a
+#: missing engine, a model an engine cannot take
+_USER_ERRORS = (
+    ("denoc.errors", "RobotFileError"),
+    ("backends.registry", "BackendUnavailable"),
+    ("backends.base", "UnsupportedModel"),
+    ("scenarios.errors", "ScenarioError"),
+)
+
+
+def user_errors() -> tuple[type[BaseException], ...]:
+    """The exception classes that are a user's mistake (exit 2, one line).  Read from the
+    modules already imported: an exception of a module never imported cannot have been raised,
+    and importing them here would cost a refusal numba's start-up (docs/reliability.md)."""
+    found: list[type[BaseException]] = [UserError]
+    for module, name in _USER_ERRORS:
+        cls = getattr(sys.modules.get(module), name, None)
+        if isinstance(cls, type):
+            found.append(cls)
+    return tuple(found)
+
+
 def version() -> str:
     """``denoc-bench X.Y.Z``: the installed package's version (its metadata, from
     pyproject.toml), or ``unknown`` when the package is not installed."""
@@ -75,6 +97,9 @@ def build_parser(only: str | None = None) -> tuple[argparse.ArgumentParser, dict
 def main(argv: list[str] | None = None) -> int:
     words = sys.argv[1:] if argv is None else list(argv)
     first = words[0] if words else None
+    if words == ["--version"]:  # as argparse's action does, without importing every command
+        print(version())
+        raise SystemExit(EXIT_OK)
     parser, mods = build_parser(first if first in COMMANDS else None)
     args, extra = parser.parse_known_args(argv)
     if extra:  # as parse_args does, but from the command's parser: `denoc-bench CMD: error:`
@@ -87,29 +112,17 @@ def main(argv: list[str] | None = None) -> int:
             "denoc-bench: error: no command given (the commands are listed above)", markup=False
         )
         return EXIT_USAGE
-    from backends import BackendUnavailable, UnsupportedModel
-    from denoc.errors import RobotFileError
-
-    user_errors: tuple[type[BaseException], ...] = (
-        UserError,
-        RobotFileError,
-        BackendUnavailable,
-        UnsupportedModel,
-    )
-    try:
-        from scenarios.errors import ScenarioError
-
-        user_errors += (ScenarioError,)
-    except ImportError:
-        pass
     from reports.cli.signals import Terminated, terminate_like_interrupt
 
     terminate_like_interrupt()  # SIGTERM stops a command as Ctrl-C does (exit 143)
     try:
-        return int(mods[args.command].run(args))
-    except user_errors as exc:
-        err_console.print(f"denoc-bench {args.command}: error: {exc}", markup=False)
-        return EXIT_USAGE
+        try:
+            return int(mods[args.command].run(args))
+        except Exception as exc:
+            if not isinstance(exc, user_errors()):
+                raise
+            err_console.print(f"denoc-bench {args.command}: error: {exc}", markup=False)
+            return EXIT_USAGE
     except Terminated:
         err_console.print(
             f"denoc-bench {args.command}: terminated (SIGTERM); finished runs are kept",

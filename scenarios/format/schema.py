@@ -12,18 +12,24 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from denoc.limits import excerpt
-from scenarios.controllers import Controller, ControlSetup, load_controller
-from scenarios.environment import Plane, constant_acceleration, constant_velocity, piecewise
 from scenarios.errors import ScenarioError
 from scenarios.format._parse import Table, gain_matrix
 from scenarios.format.native_table import Control, Native, parse_control, parse_native
 from scenarios.format.robot_table import load_robot_spec
-from scenarios.task import TASK_NAMES, TaskSpace
+
+if TYPE_CHECKING:
+    from scenarios.controllers import Controller, ControlSetup
+    from scenarios.environment import Plane
+    from scenarios.task import TaskSpace
+
+# The physics (the laws, the plane, the task space: numba kernels) is imported where a table is
+# parsed, not with this module: a file that is not TOML, too big or too deep is refused before
+# numba's start-up (~1 CPU-s; docs/reliability.md).
 
 METHODS = ("RK45", "DOP853", "RK23", "Radau", "BDF", "LSODA")
 PAPER_KEYS = (
@@ -34,7 +40,8 @@ PAPER_KEYS = (
     "paper_cpu_simmechanics_s",
 )
 #: task rows used when a scenario does not name them, by robot dof
-DEFAULT_TASK = {6: list(TASK_NAMES)}
+#: the task-space rows of a robot of this many joints when the file names none
+DEFAULT_TASK_DOF = 6
 
 
 @dataclass
@@ -156,6 +163,8 @@ def _initial(t: Table, model) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _motion(t: Table, s0: float):
+    from scenarios.environment import constant_acceleration, constant_velocity, piecewise
+
     kind = t.string("type", choices=("constant_velocity", "constant_acceleration", "piecewise"))
     if kind == "constant_velocity":
         m = constant_velocity(s0, t.number("velocity"))
@@ -179,6 +188,8 @@ def _motion(t: Table, s0: float):
 
 
 def _plane(t: Table) -> Plane:
+    from scenarios.environment import Plane
+
     n = t.vector("normal", 3)
     nn = float(np.linalg.norm(n))
     if nn < 1e-12:
@@ -197,8 +208,10 @@ def _plane(t: Table) -> Plane:
 
 
 def _task_rows(top: Table, model) -> TaskSpace:
+    from scenarios.task import TASK_NAMES, TaskSpace
+
     t = top.table("task", required=False)
-    default = DEFAULT_TASK.get(model.dof)
+    default = list(TASK_NAMES) if model.dof == DEFAULT_TASK_DOF else None
     rows = t.raw("rows", default)
     if rows is None:
         raise t.error("rows", f"missing: name the task-space rows, a subset of {TASK_NAMES}")
@@ -217,6 +230,8 @@ def _task_rows(top: Table, model) -> TaskSpace:
 
 def parse_scenario(data: dict, src: str, base_dir: Path | None = None) -> Scenario:
     """Build a :class:`Scenario` from the TOML tables ``data`` read from ``src``."""
+    from scenarios.controllers import ControlSetup, load_controller
+
     base_dir = base_dir or Path.cwd()
     top = Table(src, "", data)
     name = top.string("name", Path(src).stem)

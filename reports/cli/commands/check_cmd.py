@@ -80,7 +80,6 @@ def _fmt(x: float) -> str:
 
 def run(args: argparse.Namespace) -> int:
     import denoc
-    from backends.tolerances import compare, sample_states
     from reports.errors import UserError
     from reports.io import write_json_atomic
 
@@ -92,6 +91,8 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--states: must be at least 1, got {args.states}")
     # the robot first: a bad file is refused before the engines are imported (seconds)
     robot = denoc.load_robot(args.robot, ee_link=args.ee_link)
+    from backends.tolerances import compare, sample_states
+
     names = _backends(args.backend)
     model = robot.model
     ref = _plant(REFERENCE, model)
