@@ -21,6 +21,7 @@ Every refusal is a :class:`~denoc.errors.RobotFileError`-like error built by the
 
 from __future__ import annotations
 
+import math
 import os
 import tomllib
 from collections.abc import Callable
@@ -65,6 +66,21 @@ def too_many(spec: tuple[str, int], n: int, what: str) -> str | None:
     return (
         f"{n} {what}, more than the limit of {cap} "
         f"(raise it with the environment variable {spec[0]}={n})"
+    )
+
+
+def too_much(spec: tuple[str, int], n: float, what: str) -> str | None:
+    """:func:`too_many` for a count computed from user numbers (``n`` may be a float, even inf
+    or 1e300): the refusal message when ``n`` exceeds the limit, else None.  The count is
+    written compactly, so a message stays one short line."""
+    cap = limit(spec)
+    if n <= cap:  # nan is refused by the caller's finiteness check, not here
+        return None
+    shown = f"{n:.3g}" if n >= 1e15 else f"{math.ceil(n)}"
+    raise_to = f"={math.ceil(n)}" if n < 1e15 else " to a larger value"
+    return (
+        f"{shown} {what}, more than the limit of {cap} "
+        f"(raise it with the environment variable {spec[0]}{raise_to})"
     )
 
 

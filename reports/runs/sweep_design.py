@@ -16,6 +16,20 @@ class SweepError(ValueError):
     """Bad sweep input (a malformed --grid, an empty design): exit code 2."""
 
 
+#: (environment variable, default) of the largest design: its variants (the product of the
+#: grid axes times --samples) are counted before one is generated (docs/reliability.md).  Ten
+#: times the 10,000-variant sweep of docs/sweeps.md; a variant and its row hold ~3 kB.
+VARIANTS = ("DENOC_MAX_VARIANTS", 100_000)
+
+
+def _check_size(n: float, what: str) -> None:
+    from denoc.limits import too_much
+
+    msg = too_much(VARIANTS, n, what)
+    if msg is not None:
+        raise SweepError(msg)
+
+
 # ------------------------------------------------------------------------------------ design
 def _split_values(text: str) -> list[str]:
     """Split ``V1,V2,...`` at the commas outside brackets, braces and quotes."""
@@ -83,6 +97,7 @@ def parse_range(text: str) -> tuple[str, list]:
         raise SweepError(f"--range {key}: N {p[2]!r} is not a whole number") from None
     if n < 1 or (n == 1 and lo != hi):
         raise SweepError(f"--range {key}: N must be at least 2 (1 when LO = HI), got {n}")
+    _check_size(n, f"values in --range {key}")
     if log and (lo <= 0 or hi <= 0):
         raise SweepError(f"--range {key}: a log range needs LO, HI > 0")
     vals = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
@@ -136,6 +151,8 @@ def design(
 ) -> tuple[list[str], list[dict]]:
     """(swept keys, variants): the Cartesian product of the grids and ranges (in the order
     given, the last varying fastest), times the random design's points when there is one."""
+    if samples:
+        _check_size(samples, "variants in --samples")
     axes = [parse_grid(g) for g in grids] + [parse_range(r) for r in ranges]
     rnd = [parse_random(r) for r in randoms]
     keys = [k for k, _ in axes] + [k for k, *_ in rnd]
@@ -148,6 +165,10 @@ def design(
         raise SweepError("--random needs --samples N")
     if samples and not rnd:
         raise SweepError("--samples is for --random")
+    _check_size(
+        math.prod(len(v) for _, v in axes) * (samples if rnd else 1),
+        "variants in the design (the grid axes' lengths times --samples)",
+    )
     rpts = random_points(rnd, samples, seed, method) if rnd else [{}]
     variants = []
     for combo in itertools.product(*[v for _, v in axes]):

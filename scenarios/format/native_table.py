@@ -90,9 +90,21 @@ class Native:
         return NativeEngine(DEFAULT_DT[engine], NATIVE_INTEGRATORS[engine][0])
 
 
-def parse_control(top: Table) -> Control:
+def parse_control(top: Table, duration: float | None = None) -> Control:
+    """``[control]``; with ``duration`` (s) the control samples it implies are bounded
+    (scenarios/format/work.py)."""
     t = top.table("control", required=False)
     rate = t.number("rate_hz", 0.0, nonnegative=True)
+    if duration is not None:
+        from scenarios.format.work import CONTROL_STEPS, check_work
+
+        check_work(
+            t,
+            "rate_hz",
+            duration * rate,
+            CONTROL_STEPS,
+            f"control samples (duration {duration:g} s x rate_hz {rate:g})",
+        )
     t.check_unknown()
     return Control(rate)
 
@@ -104,15 +116,28 @@ def _steps_per(t: Table, key: str, period: float, dt: float, what: str) -> None:
         raise t.error(key, f"must divide {what} ({period:g} s), got {dt:g} s")
 
 
-def parse_native(top: Table, control: Control, dt_out: float) -> Native:
+def parse_native(
+    top: Table, control: Control, dt_out: float, duration: float | None = None
+) -> Native:
     """``[native]``; an engine step the scenario gives must divide the control period and the
-    output step, so that samples and outputs fall on engine steps."""
+    output step, so that samples and outputs fall on engine steps; with ``duration`` (s) the
+    engine steps it implies are bounded (scenarios/format/work.py)."""
     t = top.table("native", required=False)
     contact = t.string("contact", "engine", choices=CONTACT_MODES)
     engines = {}
     for eng, integrators in NATIVE_INTEGRATORS.items():
         et = t.table(eng, required=False)
         dt = et.number("dt", DEFAULT_DT[eng], positive=True)
+        if duration is not None and et.has("dt"):
+            from scenarios.format.work import NATIVE_STEPS, check_work
+
+            check_work(
+                et,
+                "dt",
+                duration / dt,
+                NATIVE_STEPS,
+                f"engine steps (duration {duration:g} s / dt {dt:g} s)",
+            )
         if et.has("dt"):  # a default that does not divide them: the nearest steps serve
             _steps_per(et, "dt", dt_out, dt, "output.dt")
             if control.sampled:

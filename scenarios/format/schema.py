@@ -305,8 +305,17 @@ def parse_scenario(data: dict, src: str, base_dir: Path | None = None) -> Scenar
     if dt_out > duration:
         raise ot.error("dt", f"must not exceed the duration {duration} s, got {dt_out}")
     ot.check_unknown()
-    control = parse_control(top)
-    native = parse_native(top, control, dt_out)
+    from scenarios.format.work import OUTPUT_SAMPLES, check_work
+
+    check_work(
+        ot,
+        "dt",
+        duration / dt_out + 1,
+        OUTPUT_SAMPLES,
+        f"output samples (duration {duration:g} s / dt {dt_out:g} s)",
+    )
+    control = parse_control(top, duration)
+    native = parse_native(top, control, dt_out, duration)
 
     pt = top.table("paper", required=False)
     paper = {}

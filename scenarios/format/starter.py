@@ -208,6 +208,21 @@ def _checked(cls, sg, m: int, n: int):
     return sg
 
 
+def _check_bounds(gap: float, duration: float) -> None:
+    """Refuse a gap beyond the longest length a robot file may hold (denoc/limits.py), and a
+    duration whose output samples (at the starter's output step) the scenario file would
+    refuse (scenarios/format/work.py): the file written must be one that runs."""
+    from denoc.limits import MAX_LENGTH, too_much
+    from scenarios.format.work import OUTPUT_SAMPLES
+
+    if gap > MAX_LENGTH:
+        raise StarterError(f"--gap: must be at most {MAX_LENGTH:g} m, got {gap:g}")
+    dt = min(1e-3, _sig(duration / 100.0, 2))
+    msg = too_much(OUTPUT_SAMPLES, duration / dt + 1, f"output samples (duration {duration:g} s)")
+    if msg is not None:
+        raise StarterError(f"--duration: {msg}")
+
+
 def plan_scenario(
     robot,
     robot_ref: str,
@@ -247,6 +262,7 @@ def plan_scenario(
     for flag, v in (("--gap", gap), ("--duration", duration), ("--bandwidth", bandwidth_hz)):
         if not (math.isfinite(v) and v > 0):
             raise StarterError(f"{flag}: must be a positive number, got {v}")
+    _check_bounds(gap, duration)
     n = robot.dof
     q, pose_why = _start_pose(robot, q0)
     p0 = robot.ee_pose(q)[:3, 3].copy()
