@@ -208,6 +208,10 @@ def check_inertia(source: str, where: str, inertia: np.ndarray) -> None:
         raise RobotFileError(source, where, f"inertia must be 3x3, got shape {inertia.shape}")
     if not np.all(np.isfinite(inertia)):
         raise RobotFileError(source, where, "inertia has a non-finite entry")
+    from .limits import MAX_INERTIA
+
+    if np.max(np.abs(inertia)) > MAX_INERTIA:  # I + I^T would overflow; LAPACK then fails
+        raise RobotFileError(source, where, f"an entry beyond {MAX_INERTIA:g} kg m^2")
     scale = max(float(np.max(np.abs(inertia))), 1e-300)
     # 1e-9 relative: a TOML/URDF value printed with ~9 significant digits is still symmetric
     if np.max(np.abs(inertia - inertia.T)) > 1e-9 * scale:
@@ -325,6 +329,9 @@ def validate(model: RobotModel) -> None:
     inertias = np.array([link.inertia for link in model.links], dtype=float)
     if (k := _first_bad(~np.isfinite(inertias).all(axis=(1, 2)))) is not None:
         check_inertia(src, f"link '{model.links[k].name}'.inertia", inertias[k])
+    # magnitudes before the eigenvalues: an entry near 1e308 overflows I + I^T to inf, where
+    # LAPACK does not converge (a LinAlgError, not a refusal)
+    _check_magnitudes(model, masses, g, ee, origins)
     # the same criteria as check_inertia, batched; check_inertia then words the message
     scale = np.maximum(np.abs(inertias).max(axis=(1, 2)), 1e-300)
     asym = np.abs(inertias - inertias.transpose(0, 2, 1)).max(axis=(1, 2))
@@ -333,7 +340,6 @@ def validate(model: RobotModel) -> None:
     bad = (asym > tol) | (ev[:, 0] < -tol) | (ev[:, 0] + ev[:, 1] < ev[:, 2] - tol)
     if (k := _first_bad(bad)) is not None:
         check_inertia(src, f"link '{model.links[k].name}'.inertia", inertias[k])
-    _check_magnitudes(model, masses, g, ee, origins)
 
 
 def __getattr__(name: str):
