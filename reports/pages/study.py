@@ -109,11 +109,11 @@ def _study_figure(sub, measure: str, unit: str, floor: float | None):
 
 def study_section(out: Path) -> str:
     """The speed-accuracy study's section (DIR/accuracy.csv, DIR/accuracy.json)."""
-    import pandas as pd
 
-    from reports.runs.accuracy import ERRORS, LEVELS, UNITS, cheapest
+    from reports.runs.accuracy import COLUMNS, ERRORS, LEVELS, UNITS, cheapest
+    from reports.runs.tables import read_table
 
-    df = pd.read_csv(Path(out) / "accuracy.csv")
+    df = read_table(Path(out) / "accuracy.csv", COLUMNS)
     try:
         study = json.loads((Path(out) / "accuracy.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):

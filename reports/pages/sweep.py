@@ -65,6 +65,10 @@ def _log_axis(v: np.ndarray) -> bool:
 
 
 # --------------------------------------------------------------------------------------- sweep
+#: the columns of sweep.csv the page cannot do without (a table lacking one is refused)
+SWEEP_REQUIRED = ("variant", "backend", "status", "reason", "stable")
+
+
 def sweep_keys(out: Path, df) -> list[str]:
     """The swept keys: DIR/sweep.json's, else the columns between ``variant`` and ``backend``."""
     try:
@@ -224,9 +228,10 @@ def _scatter_matrix(df, keys: list[str], metric: str, backend: str):
 
 def sweep_section(out: Path) -> str:
     """The sweep's section of the page (DIR/sweep.csv)."""
-    import pandas as pd
 
-    df = pd.read_csv(Path(out) / "sweep.csv", keep_default_na=True)
+    from reports.runs.tables import read_table
+
+    df = read_table(Path(out) / "sweep.csv", SWEEP_REQUIRED)
     keys = sweep_keys(out, df)
     backends = list(dict.fromkeys(df["backend"].astype(str)))
     metrics = [m for m in SWEEP_METRICS if m in df.columns]  # every metric, even one all NaN

@@ -46,10 +46,24 @@ def columns(keys: list[str]) -> list[str]:
 
 def read_rows(path: Path, cols: list[str]) -> list[dict]:
     """The complete rows of an existing sweep.csv with these columns (a last line cut short by
-    an interrupted write is dropped); SweepError when its columns are others."""
+    an interrupted write is dropped); SweepError naming the file when it is damaged (not
+    UTF-8, NUL bytes, a row of the wrong length before the last) or its columns are others: a
+    resume refuses it rather than rewrite it without the rows it cannot read."""
     if not path.is_file():
         return []
-    text = path.read_text(encoding="utf-8")
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SweepError(
+            f"{path}: not UTF-8 (byte {data[exc.start]:#04x} at offset {exc.start}): a damaged "
+            "sweep table; repair or move it, or use another --out"
+        ) from None
+    if "\x00" in text:
+        raise SweepError(
+            f"{path}: holds NUL bytes: a damaged sweep table; repair or move it, or use "
+            "another --out"
+        )
     if not text.endswith("\n"):
         text = text[: text.rfind("\n") + 1]  # an interrupted append
     rd = csv.reader(io.StringIO(text))
@@ -61,7 +75,15 @@ def read_rows(path: Path, cols: list[str]) -> list[dict]:
             f"{path}: its columns are {header[:4]}...; this sweep writes {cols[:4]}...: "
             "use another --out"
         )
-    return [dict(zip(cols, r, strict=True)) for r in rd if len(r) == len(cols)]
+    rows = []
+    for r in rd:
+        if len(r) != len(cols):
+            raise SweepError(
+                f"{path}: line {rd.line_num} has {len(r)} fields, the header {len(cols)}: a "
+                "damaged sweep table; repair or move it, or use another --out"
+            )
+        rows.append(dict(zip(cols, r, strict=True)))
+    return rows
 
 
 def row_text(rows: list[dict], cols: list[str], header: bool = False) -> str:
@@ -141,9 +163,9 @@ def plan_sweep(
                 f"{out}: holds a sweep of another base (scenario file, --set or swept keys "
                 "differ from DIR/sweep.json): use another --out, or delete DIR/sweep.csv"
             )
-    existing = read_rows(Path(out) / "sweep.csv", cols)
-    wanted = set(ids)
-    plan.done = [r for r in existing if r["variant"] in wanted]
+    # every finished row is kept, those outside this design too (a rerun with a narrower grid
+    # never deletes a row it did not redo); run_sweep writes them after the design's
+    plan.done = read_rows(Path(out) / "sweep.csv", cols)
     finished = {(r["variant"], r["backend"]) for r in plan.done}
     own = getattr(sc.integrator, "wall_limit_s", 120.0)
     wall = min(own, wall_limit_s) if wall_limit_s else own

@@ -58,6 +58,14 @@ def _traj(outcome):
 
 
 def run(args: argparse.Namespace) -> int:
+    """:func:`_run` with --out checked writable before any run and locked throughout, as
+    ``matrix`` does (reports.cli.commands._guard): a second writer is refused, exit 2."""
+    from reports.cli.commands._guard import guarded_out
+
+    return guarded_out(args.out, "accuracy", lambda: _run(args))
+
+
+def _run(args: argparse.Namespace) -> int:
     import pandas as pd
     from rich.console import Console
 

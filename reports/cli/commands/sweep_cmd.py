@@ -81,6 +81,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """:func:`_run` with --out checked writable before any run and locked throughout, as
+    ``matrix`` does (reports.cli.commands._guard): a second writer is refused, exit 2."""
+    from reports.cli.commands._guard import guarded_out
+
+    return guarded_out(args.out, "sweep", lambda: _run(args))
+
+
+def _run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     from reports.cli.commands._args import progress_bar, sets_line
