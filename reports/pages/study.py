@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from reports.pages.palette import color as backend_color
-from reports.pages.text import esc, fmt
+from reports.pages.text import esc, fmt, plot_label, plot_labels
 from reports.words import plural
 
 
@@ -56,14 +56,14 @@ def _study_figure(sub, measure: str, unit: str, floor: float | None):
         c = sub[(sub["backend"] == b) & (sub["method"] == m)].sort_values("value", ascending=False)
         ok = c["status"] == "ok"
         color = backend_color(b)
-        hover = [f"{k} {v:g}" for k, v in zip(c["knob"], c["value"], strict=True)]
+        hover = plot_labels(f"{k} {v:g}" for k, v in zip(c["knob"], c["value"], strict=True))
         okc = c[ok]
         fig.add_trace(
             go.Scatter(x=okc["cpu_per_sim_s"], y=okc[measure], mode="lines+markers",
-                       name=f"{b} {m}", line={"color": color, "dash": dashes[ci % 6]},
+                       name=plot_label(f"{b} {m}"), line={"color": color, "dash": dashes[ci % 6]},
                        text=[h for h, o in zip(hover, ok, strict=True) if o],
                        hovertemplate="%{text}<br>cpu/sim %{x:.3g}<br>error %{y:.3g}"
-                       "<extra>" + esc(f"{b} {m}") + "</extra>"),
+                       "<extra>" + plot_label(f"{b} {m}") + "</extra>"),
         )  # fmt: skip
         bad = c[~ok]
         if len(bad):
@@ -75,11 +75,11 @@ def _study_figure(sub, measure: str, unit: str, floor: float | None):
             x = np.where(np.isfinite(x) & (x > 0), x, left)
             fig.add_trace(
                 go.Scatter(x=x, y=y,
-                           mode="markers", name=f"{b} {m}: not ok",
+                           mode="markers", name=plot_label(f"{b} {m}: not ok"),
                            marker={"symbol": "x", "size": 11, "color": color,
                                    "line": {"color": "#d62728", "width": 2}},
-                           text=[f"{s}: {r}" for s, r in zip(bad["status"], bad["reason"],
-                                                              strict=True)],
+                           text=plot_labels(f"{s}: {r}" for s, r in zip(
+                               bad["status"], bad["reason"], strict=True)),
                            hovertemplate="%{text}<extra></extra>"),
             )  # fmt: skip
     for b in backends:
@@ -89,7 +89,8 @@ def _study_figure(sub, measure: str, unit: str, floor: float | None):
         if len(front):
             fig.add_trace(
                 go.Scatter(x=front["cpu_per_sim_s"], y=front[measure], mode="lines",
-                           name=f"{b} Pareto front", line={"color": backend_color(b), "width": 6},
+                           name=plot_label(f"{b} Pareto front"),
+                           line={"color": backend_color(b), "width": 6},
                            opacity=0.25, hoverinfo="skip"),
             )  # fmt: skip
     if floor is not None and math.isfinite(floor) and floor > 0:
@@ -102,7 +103,7 @@ def _study_figure(sub, measure: str, unit: str, floor: float | None):
                            line={"dash": "dot", "color": "#555"}, hoverinfo="name"),
             )  # fmt: skip
     fig.update_xaxes(type="log", title_text="CPU s per simulated s")
-    fig.update_yaxes(type="log", title_text=f"{measure} ({unit})")
+    fig.update_yaxes(type="log", title_text=plot_label(f"{measure} ({unit})"))
     fig.update_layout(height=480, margin={"t": 30}, hovermode="closest")
     return fig
 

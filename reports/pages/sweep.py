@@ -22,7 +22,7 @@ import numpy as np
 from reports.pages.palette import color as backend_color
 from reports.pages.report import CSS
 from reports.pages.study import figure_div, numeric
-from reports.pages.text import esc
+from reports.pages.text import esc, plot_label, plot_labels
 from reports.words import plural
 
 #: what a sweep page plots, in order (sweep.csv columns)
@@ -95,7 +95,8 @@ def _line_figure(df, key: str, metrics: list[str], backends: list[str]):
     from plotly.subplots import make_subplots
 
     rows = math.ceil(len(metrics) / 2)
-    fig = make_subplots(rows=rows, cols=2, subplot_titles=metrics, vertical_spacing=0.3 / rows)
+    fig = make_subplots(rows=rows, cols=2, subplot_titles=plot_labels(metrics),
+                        vertical_spacing=0.3 / rows)  # fmt: skip
     xall = numeric(df[key]).to_numpy()
     for b in backends:
         sub = df[df["backend"] == b].copy()
@@ -111,13 +112,13 @@ def _line_figure(df, key: str, metrics: list[str], backends: list[str]):
                     x=x,
                     y=y,
                     mode="lines+markers",
-                    name=b,
+                    name=plot_label(b),
                     legendgroup=b,
                     showlegend=k == 0,
                     line={"color": backend_color(b)},
-                    text=sub["variant"],
-                    hovertemplate=f"{key}=%{{x}}<br>{m}=%{{y}}"
-                    "<br>%{text}<extra>" + b + "</extra>",
+                    text=plot_labels(sub["variant"]),
+                    hovertemplate=f"{plot_label(key)}=%{{x}}<br>{plot_label(m)}=%{{y}}"
+                    "<br>%{text}<extra>" + plot_label(b) + "</extra>",
                 ),  # fmt: skip
                 row=r,
                 col=c,
@@ -126,7 +127,7 @@ def _line_figure(df, key: str, metrics: list[str], backends: list[str]):
                 fig.add_trace(_bad_marks(x, y, bad), row=r, col=c)
     if _log_axis(xall):
         fig.update_xaxes(type="log")
-    fig.update_xaxes(title_text=key)
+    fig.update_xaxes(title_text=plot_label(key))
     fig.update_layout(height=260 * rows, margin={"t": 40, "b": 40}, hovermode="closest")
     return fig
 
@@ -159,15 +160,17 @@ def _heatmaps(df, keys: list[str], metrics: list[str], backend: str):
     stable = grid("stable")
     bad = (sub["status"] != "ok").to_numpy()
     rows = math.ceil(len(metrics) / 2)
-    fig = make_subplots(rows=rows, cols=2, subplot_titles=metrics, vertical_spacing=0.3 / rows,
-                        horizontal_spacing=0.15)  # fmt: skip
+    fig = make_subplots(rows=rows, cols=2, subplot_titles=plot_labels(metrics),
+                        vertical_spacing=0.3 / rows, horizontal_spacing=0.15)  # fmt: skip
+    lx, ly = plot_label(kx), plot_label(ky)
     for k, m in enumerate(metrics):
         r, c = k // 2 + 1, k % 2 + 1
         fig.add_trace(
             go.Heatmap(x=xs, y=ys, z=grid(m), colorscale="Viridis", showscale=True,
                        colorbar={"len": 0.8 / rows, "y": 1 - (r - 0.5) / rows,
                                  "x": 0.44 if c == 1 else 1.0, "thickness": 10},
-                       hovertemplate=f"{kx}=%{{x}}<br>{ky}=%{{y}}<br>{m}=%{{z}}<extra></extra>"),
+                       hovertemplate=f"{lx}=%{{x}}<br>{ly}=%{{y}}<br>{plot_label(m)}=%{{z}}"
+                                     "<extra></extra>"),
             row=r, col=c,
         )  # fmt: skip
         if bad.any():
@@ -183,8 +186,8 @@ def _heatmaps(df, keys: list[str], metrics: list[str], backend: str):
     for ax, vals in (("x", xs), ("y", ys)):
         if _log_axis(vals):
             (fig.update_xaxes if ax == "x" else fig.update_yaxes)(type="log")
-    fig.update_xaxes(title_text=kx)
-    fig.update_yaxes(title_text=ky)
+    fig.update_xaxes(title_text=lx)
+    fig.update_yaxes(title_text=ly)
     fig.update_layout(height=300 * rows, margin={"t": 40, "b": 40})
     return fig
 
@@ -207,21 +210,23 @@ def _scatter_matrix(df, keys: list[str], metric: str, backend: str):
                               row=i + 1, col=j + 1)  # fmt: skip
                 continue
             fig.add_trace(
-                go.Scatter(x=x, y=y, mode="markers", showlegend=False, text=sub["variant"],
+                go.Scatter(x=x, y=y, mode="markers", showlegend=False,
+                           text=plot_labels(sub["variant"]),
                            marker={"color": z, "colorscale": "Viridis", "size": 6,
                                    "showscale": i == 0 and j == n - 1 or (n == 1),
-                                   "colorbar": {"title": {"text": metric}}},
-                           hovertemplate=f"{kx}=%{{x}}<br>{ky}=%{{y}}<br>%{{text}}"
+                                   "colorbar": {"title": {"text": plot_label(metric)}}},
+                           hovertemplate=f"{plot_label(kx)}=%{{x}}<br>{plot_label(ky)}=%{{y}}"
+                           "<br>%{text}"
                            "<extra></extra>"),
                 row=i + 1, col=j + 1,
             )  # fmt: skip
             if bad.any():
                 fig.add_trace(_bad_marks(x, y, bad), row=i + 1, col=j + 1)
             if i == n - 1:
-                fig.update_xaxes(title_text=kx, row=i + 1, col=j + 1)
+                fig.update_xaxes(title_text=plot_label(kx), row=i + 1, col=j + 1)
             if j == 0:
-                fig.update_yaxes(title_text=ky, row=i + 1, col=j + 1)
-    fig.update_layout(height=max(400, 220 * n), title=f"coloured by {metric}",
+                fig.update_yaxes(title_text=plot_label(ky), row=i + 1, col=j + 1)
+    fig.update_layout(height=max(400, 220 * n), title=f"coloured by {plot_label(metric)}",
                       margin={"t": 50})  # fmt: skip
     return fig
 

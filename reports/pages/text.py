@@ -32,3 +32,16 @@ def is_number(v) -> bool:
         return not math.isnan(float(v))
     except (TypeError, ValueError):
         return False
+
+
+def plot_label(v) -> str:
+    """A user string (a backend, a swept key, a method, a reason) for a plotly label: a trace
+    name, an axis or subplot title, hover text or a hover template.  Plotly renders a subset of
+    HTML in all of them (an ``<a href>`` would be a live link), so it is escaped; and its
+    percent signs become an entity, so that ``%{x}`` in a name is not a template field."""
+    return esc(v).replace("%", "&#37;")
+
+
+def plot_labels(values) -> list[str]:
+    """:func:`plot_label` of each of ``values`` (a column of hover texts)."""
+    return [plot_label(v) for v in values]
