@@ -19,7 +19,14 @@ from collections import deque
 from collections.abc import Iterable, Iterator
 from concurrent.futures.process import BrokenProcessPool
 
-from reports.runs.task import Outcome, RunTask, Worker, crash_reason, failure_outcome
+from reports.runs.task import (
+    Outcome,
+    RunTask,
+    Worker,
+    crash_reason,
+    failure_outcome,
+    system_exit_reason,
+)
 from reports.runs.worker import execute_task
 
 
@@ -148,9 +155,12 @@ class LocalExecutor(Executor):
                             solo.append(task)
                             continue
                         codes = _exit_codes(self._pool)
+                        law = str(getattr(task, "controller", ""))
                         outcome = failure_outcome(
-                            task, crash_reason(codes, f"BrokenProcessPool: {exc}")
+                            task, crash_reason(codes, f"BrokenProcessPool: {exc}", law)
                         )
+                    except SystemExit as exc:  # sys.exit in the run, outside a law's call
+                        outcome = failure_outcome(task, system_exit_reason(exc, task))
                     except Exception as exc:  # e.g. an outcome that cannot be unpickled
                         outcome = failure_outcome(task, f"{type(exc).__name__}: {exc}")
                     yield task, outcome

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from reports.runs.deadline import wall_alarm
 from reports.verdict.summary import STAT_COLUMNS
 
 #: the run stats of summary.csv a sweep row carries (its stat columns), and the method
@@ -84,8 +85,10 @@ def _fast_path(chunk: SweepChunk, keys: list[str]):
 
             packed = PackedGains(base, [e for es in entries.values() for e in es])
             here = {e: float(base.gains[e[0]][e[1], e[2]]) for es in entries.values() for e in es}
-            a = packed.run(here, chunk.wall_limit_s)
-            b = run_scenario(base, chunk.backend, wall_limit_s=chunk.wall_limit_s)
+            with wall_alarm(chunk.wall_limit_s, "the fast path's check run"):
+                a = packed.run(here, chunk.wall_limit_s)
+            with wall_alarm(chunk.wall_limit_s, f"law '{chunk.controller}'"):
+                b = run_scenario(base, chunk.backend, wall_limit_s=chunk.wall_limit_s)
             if (
                 a.status == b.status == "ok"
                 and a.trajectory.shape == b.trajectory.shape
@@ -142,14 +145,15 @@ def execute_chunk(chunk: SweepChunk) -> dict:
 
         try:
             warm_up_run(chunk, load_with_overrides(chunk.source, from_pairs(chunk.overrides)))
-        except Exception:  # noqa: BLE001 - the variants report whatever is wrong
+        except (Exception, SystemExit):  # noqa: BLE001 - the variants report whatever is wrong
             pass
     for vid, items in chunk.variants:
         params = dict(items)
         row = {"variant": vid, **params, "backend": chunk.backend}
         try:
-            res, sc, err = run_variant(chunk, params)
-        except Exception as exc:  # noqa: BLE001 - a variant's failure is its row
+            with wall_alarm(chunk.wall_limit_s, f"law '{chunk.controller}'"):
+                res, sc, err = run_variant(chunk, params)
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - a variant's failure is its row
             res, sc, err = None, None, f"{type(exc).__name__}: {exc}"
         if res is None:
             row.update(status="error", reason=err)

@@ -78,10 +78,11 @@ def base_record(task: RunTask) -> RunRecord:
 
 #: the reason of a run whose worker process died begins so
 CRASH_REASON = "worker process crashed"
-#: ... and holds this when the worker was killed from outside (SIGKILL, the OOM killer, an exit
-#: code, an unknown cause): a failure of the bench, not the run's result; a resume reruns it.
-#: A worker dead of SIGSEGV, SIGBUS, SIGILL, SIGFPE or SIGABRT crashed *in the run* (an engine's
-#: fault): that is the run's result, kept like an engine error.
+#: ... and holds this when the worker was killed from outside (SIGKILL, the OOM killer, an
+#: unknown cause): a failure of the bench, not the run's result; a resume reruns it.  A worker
+#: dead of SIGSEGV, SIGBUS, SIGILL, SIGFPE or SIGABRT crashed *in the run* (an engine's fault),
+#: and one that exited by itself mid-run (any exit code, 0 included: os._exit in a plug-in law)
+#: ended the run itself: those are the run's result, kept like an engine error.
 KILLED_MARK = "killed from outside"
 _ENGINE_SIGNALS = {"SIGSEGV", "SIGBUS", "SIGILL", "SIGFPE", "SIGABRT"}
 
@@ -97,22 +98,32 @@ def is_bench_failure(status: str, reason: str) -> bool:
     )
 
 
-def crash_reason(exitcodes: list[int | None], detail: str) -> str:
+def crash_reason(exitcodes: list[int | None], detail: str, law: str = "") -> str:
     """The reason of a run whose worker died, from the exit codes of the pool's dead processes
-    (a negative code is a signal; -SIGTERM is the pool's own clean-up of the survivors)."""
+    (a negative code is a signal; -SIGTERM is the pool's own clean-up of the survivors);
+    ``law``, the run's control law, is named when the run ended its own process."""
     import signal as _signal
 
-    names = []
+    names, exits = [], []
     for code in exitcodes:
-        if code is None or code == -_signal.SIGTERM or code == 0:
+        if code is None or code == -_signal.SIGTERM:
+            continue
+        if code >= 0:  # the process ended itself mid-run: os._exit or exit() in the run's code
+            exits.append(code)
             continue
         try:
-            names.append(_signal.Signals(-code).name if code < 0 else f"exit code {code}")
+            names.append(_signal.Signals(-code).name)
         except ValueError:
             names.append(f"signal {-code}")
     engine = [n for n in names if n in _ENGINE_SIGNALS]
     if engine:
         return f"{CRASH_REASON} ({engine[0]} in the run: the engine may have segfaulted; {detail})"
+    if exits and not names:
+        return (
+            f"{CRASH_REASON} (it ended itself by exit code {exits[0]} in the run: the law"
+            f"{f' {law!r}' if law else ''} or the engine ended the process, e.g. os._exit or "
+            f"exit(); {detail})"
+        )
     how = names[0] if names else "an unknown cause"
     return (
         f"{CRASH_REASON} ({KILLED_MARK} by {how}: a failure of the bench, not of the run; "
@@ -125,3 +136,15 @@ def failure_outcome(task: RunTask, reason: str) -> Outcome:
     rec = base_record(task)
     rec.status, rec.reason, rec.finished = "error", reason, utc_now()
     return {"record": rec, "csv": None}
+
+
+def system_exit_reason(exc: BaseException, task) -> str:
+    """The reason of a run that raised SystemExit (``sys.exit`` in a plug-in's code outside the
+    law's call, which names itself): its code and the run's law."""
+    law = str(getattr(task, "controller", "") or "")
+    code = getattr(exc, "code", None)
+    return (
+        f"SystemExit: the run called sys.exit({code!r})"
+        + (f" (law {law!r})" if law else "")
+        + "; a run may not end the process"
+    )

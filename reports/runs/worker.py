@@ -8,7 +8,15 @@ from __future__ import annotations
 import time
 import traceback
 
+from reports.runs.deadline import wall_alarm
 from reports.runs.task import Outcome, RunTask, base_record, utc_now
+
+
+def _limit_of(sc, wall_limit_s: float | None) -> float | None:
+    """The wall limit a run of ``sc`` has (s): the one given, else the scenario's own."""
+    if wall_limit_s is not None:
+        return wall_limit_s
+    return getattr(getattr(sc, "integrator", None), "wall_limit_s", None)
 
 
 def execute_task(task: RunTask) -> Outcome:
@@ -32,8 +40,10 @@ def execute_task(task: RunTask) -> Outcome:
         rec.paper = dict(getattr(sc, "paper", {}) or {})
         rec.duration = getattr(sc, "duration", None)
         warm_up_run(task, sc)
-        res = run_scenario(sc, task.backend, wall_limit_s=task.wall_limit_s)
-    except Exception as exc:  # any failure of the engine or the scenario is this run's result
+        with wall_alarm(_limit_of(sc, task.wall_limit_s), f"law '{rec.controller}'"):
+            res = run_scenario(sc, task.backend, wall_limit_s=task.wall_limit_s)
+    except (Exception, SystemExit) as exc:  # any failure of the engine, the scenario or a
+        # plug-in (sys.exit outside its law call, a call past the wall limit) is the run's result
         rec.status, rec.reason = "error", f"{type(exc).__name__}: {exc}"
         rec.traceback = traceback.format_exc(limit=20)
         rec.finished = utc_now()
@@ -82,10 +92,11 @@ def warm_up_run(task, sc) -> None:
         dt = float(getattr(sc, "dt_out", 1e-3) or 1e-3)
         short = min(float(sc.duration), 2.0 * dt)
         pairs = (*task.overrides, ("duration", repr(short)))
-        run_scenario(
-            load_with_overrides(task.source, from_pairs(pairs)), task.backend, wall_limit_s=30
-        )
-    except Exception:  # the real run reports whatever is wrong
+        with wall_alarm(30, "the warm-up run"):
+            run_scenario(
+                load_with_overrides(task.source, from_pairs(pairs)), task.backend, wall_limit_s=30
+            )
+    except (Exception, SystemExit):  # the real run reports whatever is wrong
         pass
 
 

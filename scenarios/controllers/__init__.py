@@ -144,7 +144,7 @@ def _import(path: str, source: str, field: str, base_dir: Path | None = None) ->
             field,
             f"unknown controller '{path}': cannot import {mod_name}{where}: {exc}; known: {known}",
         ) from None
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:  # sys.exit at import: the law file's error
         from .base import describe_user_error
 
         msg = describe_user_error(exc, type(exc), path).replace(f"law '{path}' raised", "raised")

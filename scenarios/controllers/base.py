@@ -349,7 +349,7 @@ class Controller:
             tau_law, zdot = self.law(u)
         except LawError:
             raise
-        except Exception as exc:
+        except (Exception, SystemExit) as exc:  # sys.exit in a law ends the run, not the process
             raise LawError(describe_user_error(exc, type(self), self.label), u.t) from exc
         n, nz = len(u.qd), len(u.z)
         tau_law = np.asarray(tau_law, dtype=float)

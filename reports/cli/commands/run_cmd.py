@@ -57,6 +57,27 @@ def run(args: argparse.Namespace) -> int:
     return guarded_out(args.out, "run", lambda: _run(args))
 
 
+def plugin_laws(scenarios) -> list[str]:
+    """The laws of ``scenarios`` that are plug-ins (a user's module:Class, not a law of
+    scenarios/controllers/)."""
+    return [
+        str(sc.controller)
+        for sc in scenarios
+        if not str(getattr(sc.controller_cls, "__module__", "")).startswith(
+            "scenarios.controllers."
+        )
+    ]
+
+
+def _executor(scenarios):
+    """This process for the library's laws; one worker process when a scenario's law is a
+    plug-in, so that a law that ends its process (os._exit) ends only its run (an error record
+    naming the law, exit 1) and the other runs go on (docs/reliability.md)."""
+    from reports.runs.executors import InProcessExecutor, LocalExecutor
+
+    return LocalExecutor(1) if plugin_laws(scenarios) else InProcessExecutor()
+
+
 def _run(args: argparse.Namespace) -> int:
     """Plan the runs like ``matrix`` (every scenario on every backend, no reference added, each
     run again), execute them in this process, store each record and CSV, rebuild summary.csv
@@ -69,7 +90,6 @@ def _run(args: argparse.Namespace) -> int:
     from reports.cli.commands.matrix_cmd import run_line
     from reports.cli.term import Col, print_table, say
     from reports.errors import UserError
-    from reports.runs.executors import InProcessExecutor
     from reports.runs.folder import write_summary
     from reports.runs.matrix import (
         MatrixError,
@@ -121,7 +141,7 @@ def _run(args: argparse.Namespace) -> int:
             say(con, f"    warning: {w}")
 
     try:
-        records = run_matrix(out, plan, InProcessExecutor(), on_result)
+        records = run_matrix(out, plan, _executor(scenarios), on_result)
     except PathError as exc:
         raise UserError(str(exc)) from None
     summary = write_summary(out)
