@@ -48,14 +48,61 @@ def validate_dask_address(address: str) -> tuple[str, str, int | None]:
     return scheme, m["host"].strip("[]"), port
 
 
+#: (environment variable, default) of the seconds the connection to the scheduler and its
+#: handshake may take (docs/reliability.md)
+TIMEOUT = ("DENOC_DASK_TIMEOUT_S", 10)
+#: the largest handshake a Dask scheduler sends (it sends ~100 bytes: compression, python,
+#: pickle-protocol); a length announced above it is not a scheduler's
+MAX_HANDSHAKE_BYTES = 64 << 10
+
+
+def _read_exactly(sock: socket.socket, n: int) -> bytes:
+    buf = b""
+    while len(buf) < n:
+        chunk = sock.recv(n - len(buf))
+        if not chunk:
+            raise ConnectionError(f"the connection closed after {len(buf)} of {n} bytes")
+        buf += chunk
+    return buf
+
+
 def _probe_tcp(host: str, port: int, timeout_s: float) -> None:
-    """A plain TCP connection to the scheduler: a refused or unroutable address fails here at
-    once and cleanly, instead of inside distributed's retry loop."""
+    """A plain TCP connection to the scheduler, and its handshake read and checked, before
+    distributed's client is let near it: a refused or unroutable address fails here at once; a
+    server that accepts and never answers fails after ``timeout_s``; one whose reply is not a
+    Dask scheduler's handshake (random bytes, HTTP) is refused before anything is allocated
+    from what it announced (distributed's comm reads a length and allocates it: 3 EiB)."""
+    import struct
+
     try:
-        with socket.create_connection((host, port), timeout=timeout_s):
-            pass
+        sock = socket.create_connection((host, port), timeout=timeout_s)
     except OSError as exc:
         raise ConnectionError(f"nothing answers at {host}:{port} ({exc.strerror or exc})") from None
+    with sock:
+        sock.settimeout(timeout_s)
+        try:
+            (nbytes,) = struct.unpack("<Q", _read_exactly(sock, 8))
+            if not 16 <= nbytes <= MAX_HANDSHAKE_BYTES:
+                raise ValueError(f"its first message announces {nbytes} bytes")
+            payload = _read_exactly(sock, nbytes)
+            (nframes,) = struct.unpack("<Q", payload[:8])
+            if not 1 <= nframes <= 16 or b"pickle-protocol" not in payload:
+                raise ValueError("its first message is not a Dask handshake")
+        except TimeoutError:
+            raise ConnectionError(
+                f"{host}:{port} accepted the connection but sent no Dask handshake within "
+                f"{timeout_s:g} s (raise the wait with the environment variable {TIMEOUT[0]})"
+            ) from None
+        except (ValueError, struct.error) as exc:
+            raise ConnectionError(
+                f"{host}:{port} is not a Dask scheduler: {exc} (a scheduler sends a ~100-byte "
+                "handshake)"
+            ) from None
+        except OSError as exc:
+            raise ConnectionError(
+                f"{host}:{port} closed the connection before a Dask handshake "
+                f"({exc.strerror or exc})"
+            ) from None
 
 
 class DaskExecutor(Executor):
@@ -74,9 +121,13 @@ class DaskExecutor(Executor):
         address: str,
         *,
         worker: Worker = execute_task,
-        connect_timeout_s: float = 10.0,
+        connect_timeout_s: float | None = None,
         poll_s: float = 0.5,
     ) -> None:
+        if connect_timeout_s is None:
+            from denoc.limits import limit
+
+            connect_timeout_s = float(limit(TIMEOUT))
         scheme, host, port = validate_dask_address(address)
         if scheme in ("tcp", "tls") and port is not None:
             try:
