@@ -111,11 +111,16 @@ def _user_module(path: Path) -> types.ModuleType:
     mod = importlib.util.module_from_spec(spec)
     mod.__denoc_stamp__ = stamp
     sys.modules[name] = mod
+    # no __pycache__ written beside the user's file: nothing outside --out is written
+    # (docs/reliability.md, G3), and a read-only law directory loads the same
+    dont_write, sys.dont_write_bytecode = sys.dont_write_bytecode, True
     try:
         spec.loader.exec_module(mod)
     except BaseException:
         del sys.modules[name]
         raise
+    finally:
+        sys.dont_write_bytecode = dont_write
     return mod
 
 

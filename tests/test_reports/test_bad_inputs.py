@@ -67,7 +67,27 @@ def _record(**over) -> str:
     return json.dumps(rec)
 
 
-BASES = {"rp": RP, "rp-stiffness": RP_STIFFNESS, "arm2": ARM2, "record": _record()}
+LAWS = (HERE / "misbehaving_laws.py").read_text(encoding="utf-8")
+BASES = {
+    "rp": RP,
+    "rp-stiffness": RP_STIFFNESS,
+    "arm2": ARM2,
+    "record": _record(),
+    "laws": LAWS,
+}
+
+
+def _sweep_header() -> str:
+    """The header sweep.csv has for one swept key (plane.stiffness), from the sweep's own
+    column list, so that a damaged table differs from a good one only in its damage."""
+    from reports.runs.sweep import columns
+
+    return ",".join(columns(["plane.stiffness"])) + "\n"
+
+
+def _sweep_row(*first: str) -> str:
+    n = len(_sweep_header().split(","))
+    return ",".join([*first, *["0"] * (n - len(first))]) + "\n"
 
 
 # -- generated files (big ones are never committed) -------------------------------------------
@@ -123,6 +143,12 @@ GENERATORS = {
     "latin1_urdf": lambda: ARM2.replace('name="arm2"', 'name="b\u00e4r"').encode("latin-1"),
     "deep_json": lambda: "[" * 100_000 + "]" * 100_000,
     "big_record": lambda: _record(reason="x" * 9_000_000),
+    # a resumed sweep's table that gained Latin-1 bytes (an editor saved it so)
+    "latin1_sweep_csv": lambda: (
+        _sweep_header() + _sweep_row("v1", "10000.0", "denoc", "ok", "caf\u00e9")
+    ).encode("latin-1"),
+    # a row of 3 fields before the last line: damage, not an interrupted append
+    "ragged_sweep_csv": lambda: _sweep_header() + "v1,10000.0,denoc\n" + _sweep_row("v2"),
     "long_vector_scenario": lambda: RP_STIFFNESS.replace(
         "qd = [0.0, 0.0]", "qd = [" + "0.0, " * 5000 + "0.0]"
     ),
