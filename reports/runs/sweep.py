@@ -205,7 +205,11 @@ def split(chunk: SweepChunk) -> list[SweepChunk]:
 
     return [
         dataclasses.replace(
-            chunk, variants=(v,), hard_limit_s=(chunk.wall_limit_s or 120) + HARD_LIMIT_GRACE_S
+            chunk,
+            variants=(v,),
+            hard_limit_s=(chunk.wall_limit_s or 120) + HARD_LIMIT_GRACE_S,
+            # a swept law is this variant's: a crash's reason names it
+            controller=str(dict(v[1]).get("controller.law", chunk.controller)),
         )
         for v in chunk.variants
     ]

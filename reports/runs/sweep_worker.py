@@ -151,7 +151,8 @@ def execute_chunk(chunk: SweepChunk) -> dict:
         params = dict(items)
         row = {"variant": vid, **params, "backend": chunk.backend}
         try:
-            with wall_alarm(chunk.wall_limit_s, f"law '{chunk.controller}'"):
+            law = params.get("controller.law", chunk.controller)
+            with wall_alarm(chunk.wall_limit_s, f"law '{law}'"):
                 res, sc, err = run_variant(chunk, params)
         except (Exception, SystemExit) as exc:  # noqa: BLE001 - a variant's failure is its row
             res, sc, err = None, None, f"{type(exc).__name__}: {exc}"
