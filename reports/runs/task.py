@@ -78,12 +78,12 @@ def base_record(task: RunTask) -> RunRecord:
 
 #: the reason of a run whose worker process died begins so
 CRASH_REASON = "worker process crashed"
-#: ... and holds this when the worker was killed from outside (SIGKILL, the OOM killer, an exit
-#: code other than 0, an unknown cause): a failure of the bench, not the run's result; a resume reruns it.  A worker
-#: dead of SIGSEGV, SIGBUS, SIGILL, SIGFPE or SIGABRT crashed *in the run* (an engine's fault),
-#: and one that exited 0 mid-run (a pool worker never does by itself: os._exit(0) in a plug-in
-#: law) ended the run itself: those are the run's result, kept like an engine error.  Another
-#: exit code stays a failure of the bench (a resume runs it again).
+#: ... and holds this when the worker was killed from outside (SIGKILL, the OOM killer, an
+#: exit code other than 0, an unknown cause): a failure of the bench, not the run's result; a
+#: resume reruns it.  A worker dead of SIGSEGV, SIGBUS, SIGILL, SIGFPE or SIGABRT crashed *in
+#: the run* (an engine's fault), and one that exited 0 mid-run (a pool worker never does by
+#: itself: os._exit(0) in a plug-in law) ended the run itself: those are the run's result,
+#: kept like an engine error.
 KILLED_MARK = "killed from outside"
 _ENGINE_SIGNALS = {"SIGSEGV", "SIGBUS", "SIGILL", "SIGFPE", "SIGABRT"}
 
@@ -123,7 +123,7 @@ def crash_reason(exitcodes: list[int | None], detail: str, law: str = "") -> str
         return (
             f"{CRASH_REASON} (it ended itself by exit code {exits[0]} in the run: the law"
             f"{f' {law!r}' if law else ''} or the engine ended the process, e.g. os._exit(0); "
-            f"exit(); {detail})"
+            f"{detail})"
         )
     how = names[0] if names else "an unknown cause"
     return (
