@@ -6,29 +6,24 @@
 See docs/dynamics.md for conventions, signs, units and the paper equation of each function.
 """
 
-import importlib
-
 from .errors import RobotFileError
+from .lazy import lazy_getattr
 
-#: public name -> its module: imported on first use (PEP 562), so that a command refusing a bad
-#: file never pays for numba and the kernels (~1 CPU-s of start-up; docs/reliability.md)
-_LAZY = {
-    "DHRow": "model",
-    "Joint": "model",
-    "Link": "model",
-    "RobotModel": "model",
-    "from_dh": "model",
-    "Robot": "robot",
-    "builtin_robots": "robot",
-    "load_robot": "robot",
-}
-
-
-def __getattr__(name: str):
-    if name in _LAZY:
-        return getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
+#: public name -> its module, imported on first use (denoc/lazy.py): a command refusing a bad
+#: file never pays for numba and the kernels
+__getattr__ = lazy_getattr(
+    __name__,
+    {
+        "DHRow": ".model",
+        "Joint": ".model",
+        "Link": ".model",
+        "RobotModel": ".model",
+        "from_dh": ".model",
+        "Robot": ".robot",
+        "builtin_robots": ".robot",
+        "load_robot": ".robot",
+    },
+)
 
 __all__ = [
     "DHRow",

@@ -3,6 +3,7 @@ entry point), and one small matrix."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -14,14 +15,16 @@ SHARED = ["--scenario", "rp-stiffness", "--scenario", "rp-admittance", "--backen
           "--backend", "pinocchio"]  # fmt: skip
 
 
-def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    """`denoc-bench ARGS` in a fresh interpreter (as a user runs it)."""
+def cli(*args: str, timeout: float = 300, env: dict | None = None) -> subprocess.CompletedProcess:
+    """`denoc-bench ARGS` in a fresh interpreter (as a user runs it); ``env``: variables added
+    to this process's environment."""
     return subprocess.run(
         [sys.executable, "-m", "reports.cli", *args],
         cwd=ROOT,
         capture_output=True,
         text=True,
         timeout=timeout,
+        env={**os.environ, **env} if env else None,
     )
 
 

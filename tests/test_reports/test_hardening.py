@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import pytest
+from cli_helpers import cli as _cli
 from test_report_html import browser, open_page, plots_drawn  # noqa: F401  (the fixture)
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -26,17 +27,6 @@ LAWS = ROOT / "tests" / "bad_inputs" / "misbehaving_laws.py"
 RP_STIFFNESS = (ROOT / "scenarios" / "library" / "rp-stiffness.toml").read_text(encoding="utf-8")
 TARGET = "https://evil.example/"
 LINK = f'<a href="{TARGET}">click me</a>'
-
-
-def _cli(*args: str, cwd: Path = ROOT, env: dict | None = None, timeout: float = 300):
-    return subprocess.run(
-        [sys.executable, "-m", "reports.cli", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})},
-    )
 
 
 def _scenario(d: Path, law: str, name: str, duration: float = 0.2) -> Path:
