@@ -76,6 +76,33 @@ def test_a_sweep_of_misbehaving_laws_records_each_and_goes_on(tmp_path):
     assert took < 120, took
 
 
+@pytest.mark.slow  # `run` of a plug-in law: one worker process
+@pytest.mark.parametrize(
+    ("law", "words"),
+    [
+        ("Exits", "law 'misbehaving_laws:Exits' raised SystemExit: 0 at misbehaving_laws.py"),
+        ("Dies", "it ended itself by exit code 0 in the run: the law 'misbehaving_laws:Dies'"),
+        ("Sleepy", "law 'misbehaving_laws:Sleepy' raised WallLimitExceeded: wall-clock limit 2 s"),
+    ],
+)
+def test_run_of_a_misbehaving_law_is_its_error_record_and_the_next_run_goes_on(
+    tmp_path, law, words
+):
+    bad, calm = _scenario(tmp_path, law, "bad"), _scenario(tmp_path, "Calm", "calm")
+    out = tmp_path / "out"
+    t0 = time.monotonic()
+    res = _cli("run", str(bad), str(calm), "--backend", "denoc", "--wall-limit", "2", "--out",
+               str(out), timeout=240)  # fmt: skip
+    took = time.monotonic() - t0
+    assert res.returncode == 1, res.stdout + res.stderr  # a run that did not end ok
+    assert "Traceback" not in res.stdout + res.stderr
+    rec = json.loads((out / "bad" / "denoc.json").read_text())
+    assert rec["status"] == "error" and words in rec["reason"], rec["reason"]
+    assert json.loads((out / "calm" / "denoc.json").read_text())["status"] == "ok"
+    assert (out / "calm" / "denoc.csv").is_file() and (out / "summary.csv").is_file()
+    assert took < 120, took  # the sleeper: 2 s + the alarm's 1 s grace, plus start-up
+
+
 @pytest.mark.slow  # a matrix in worker processes
 def test_a_matrix_run_whose_law_kills_its_worker_is_that_runs_error(tmp_path):
     dies, calm = _scenario(tmp_path, "Dies", "dies"), _scenario(tmp_path, "Calm", "calm")
