@@ -92,7 +92,7 @@ def _robot_error(src: str, spec: RobotSpec, given_ee: bool, exc) -> ScenarioErro
     if exc.field.startswith("locked_joints"):
         return ScenarioError(src, "robot.locked_joints", f"{exc.problem} (robot file {where})")
     key = "robot.file" if spec.file else "robot"
-    return ScenarioError(src, key, f"cannot load robot '{spec.name}': {exc}")
+    return ScenarioError(src, key, f"cannot load robot '{spec.name or where}': {exc}")
 
 
 def load_robot_spec(top: Table, base_dir: Path) -> tuple[RobotSpec, Any]:
