@@ -92,7 +92,8 @@ def _robot_error(src: str, spec: RobotSpec, given_ee: bool, exc) -> ScenarioErro
     if exc.field.startswith("locked_joints"):
         return ScenarioError(src, "robot.locked_joints", f"{exc.problem} (robot file {where})")
     key = "robot.file" if spec.file else "robot"
-    return ScenarioError(src, key, f"cannot load robot '{spec.name or where}': {exc}")
+    what = f"robot '{spec.name}'" if spec.name else "the robot file"  # exc names the file
+    return ScenarioError(src, key, f"cannot load {what}: {exc}")
 
 
 def load_robot_spec(top: Table, base_dir: Path) -> tuple[RobotSpec, Any]:
