@@ -7,8 +7,23 @@ See docs/dynamics.md for conventions, signs, units and the paper equation of eac
 """
 
 from .errors import RobotFileError
-from .model import DHRow, Joint, Link, RobotModel, from_dh
-from .robot import Robot, builtin_robots, load_robot
+from .lazy import lazy_getattr
+
+#: public name -> its module, imported on first use (denoc/lazy.py): a command refusing a bad
+#: file never pays for numba and the kernels
+__getattr__ = lazy_getattr(
+    __name__,
+    {
+        "DHRow": ".model",
+        "Joint": ".model",
+        "Link": ".model",
+        "RobotModel": ".model",
+        "from_dh": ".model",
+        "Robot": ".robot",
+        "builtin_robots": ".robot",
+        "load_robot": ".robot",
+    },
+)
 
 __all__ = [
     "DHRow",

@@ -4,13 +4,25 @@ from scenarios import load_scenario, run_scenario
 res = run_scenario(load_scenario("rp-stiffness"), "denoc")
 """
 
-from scenarios.format.library import list_scenarios, scenario_path
-from scenarios.format.schema import Scenario, load_scenario
+from denoc.lazy import lazy_getattr
 
-from .controllers import list_controllers, load_controller
 from .errors import ScenarioError
-from .loops import run_scenario
-from .result import RunResult
+
+#: public name -> its module, imported on first use (denoc/lazy.py): importing the package (for
+#: ScenarioError, say) does not import the laws and numba
+__getattr__ = lazy_getattr(
+    __name__,
+    {
+        "RunResult": "scenarios.result",
+        "Scenario": "scenarios.format.schema",
+        "list_controllers": "scenarios.controllers",
+        "list_scenarios": "scenarios.format.library",
+        "load_controller": "scenarios.controllers",
+        "load_scenario": "scenarios.format.schema",
+        "run_scenario": "scenarios.loops",
+        "scenario_path": "scenarios.format.library",
+    },
+)
 
 __all__ = [
     "RunResult",
