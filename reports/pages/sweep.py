@@ -176,9 +176,9 @@ def _heatmaps(df, keys: list[str], metrics: list[str], backend: str):
         if bad.any():
             fig.add_trace(_bad_marks(X, Y, bad), row=r, col=c)
         if np.nanmax(stable, initial=0) > 0 and np.nanmin(stable, initial=1) < 1:
-            lx, ly = stable_outline(xs, ys, stable, _log_axis(xs), _log_axis(ys))
+            ox, oy = stable_outline(xs, ys, stable, _log_axis(xs), _log_axis(ys))
             fig.add_trace(
-                go.Scatter(x=lx, y=ly, mode="lines", line={"color": "white", "width": 3},
+                go.Scatter(x=ox, y=oy, mode="lines", line={"color": "white", "width": 3},
                            name="stable region", showlegend=k == 0, hoverinfo="skip"),
                 row=r, col=c,
             )  # fmt: skip
