@@ -7,12 +7,13 @@ See docs/dynamics.md for conventions, signs, units and the paper equation of eac
 """
 
 from .errors import RobotFileError
-from .model import DHRow, Joint, Link, RobotModel, from_dh
+from .model import DHRow, Joint, JointLimits, Link, RobotModel, from_dh
 from .robot import Robot, builtin_robots, load_robot
 
 __all__ = [
     "DHRow",
     "Joint",
+    "JointLimits",
     "Link",
     "Robot",
     "RobotFileError",

@@ -29,6 +29,29 @@ JOINT_TYPES = (REVOLUTE, PRISMATIC)
 
 
 @dataclass(frozen=True)
+class JointLimits:
+    """A joint's declared limits; None where the robot file declares none.
+
+    lower, upper: position range (rad or m), lower <= upper; velocity: the largest |qd|
+    (rad/s or m/s, > 0); effort: the largest |tau| (N m or N, > 0).  The dynamics never use
+    them: init-scenario picks its start pose inside them and a run warns when it leaves them
+    (docs/urdf.md, docs/robot-files.md).
+    """
+
+    lower: float | None = None
+    upper: float | None = None
+    velocity: float | None = None
+    effort: float | None = None
+
+    @property
+    def has_position(self) -> bool:
+        return self.lower is not None and self.upper is not None
+
+
+NO_LIMITS = JointLimits()
+
+
+@dataclass(frozen=True)
 class Joint:
     """One actuated joint.
 
@@ -36,6 +59,7 @@ class Joint:
     axis: (3,) unit joint axis in the joint frame.
     armature: rotor inertia reflected to the joint (kg m^2 or kg), added to the GIM diagonal.
     damping: viscous joint damping (N m s/rad or N s/m); torque -damping * qd.
+    limits: the declared position, velocity and effort limits (:class:`JointLimits`).
     """
 
     name: str
@@ -44,6 +68,7 @@ class Joint:
     axis: np.ndarray
     armature: float = 0.0
     damping: float = 0.0
+    limits: JointLimits = NO_LIMITS
 
 
 @dataclass(frozen=True)
@@ -155,6 +180,7 @@ def from_dh(
     link_names: list[str] | None = None,
     armature: list[float] | None = None,
     damping: list[float] | None = None,
+    limits: list[JointLimits] | None = None,
     source: str = "<memory>",
     notes: tuple[str, ...] = (),
 ) -> RobotModel:
@@ -180,6 +206,7 @@ def from_dh(
                 axis=np.array([0.0, 0.0, 1.0]),
                 armature=float(armature[i]) if armature else 0.0,
                 damping=float(damping[i]) if damping else 0.0,
+                limits=limits[i] if limits else NO_LIMITS,
             )
         )
         R = post[:3, :3]
@@ -316,6 +343,9 @@ def validate(model: RobotModel) -> None:
         if (k := _first_bad(~np.isfinite(v) | (v < 0))) is not None:
             joint_error(k, f".{key}", f"must be finite and >= 0, got {v[k]}")
 
+    for k, j in enumerate(model.joints):
+        _check_limits(j.limits, lambda field, problem, k=k: joint_error(k, field, problem))
+
     masses = np.array([link.mass for link in model.links], dtype=float)
     if (k := _first_bad(~np.isfinite(masses) | (masses <= 0))) is not None:
         name = model.links[k].name
@@ -335,3 +365,19 @@ def validate(model: RobotModel) -> None:
     if (k := _first_bad(bad)) is not None:
         check_inertia(src, f"link '{model.links[k].name}'.inertia", inertias[k])
     _check_magnitudes(model, masses, g, ee, origins)
+
+
+def _check_limits(lim: JointLimits, error) -> None:
+    """Refuse non-finite limits, lower > upper, a velocity or effort limit <= 0."""
+    for key in ("lower", "upper", "velocity", "effort"):
+        v = getattr(lim, key)
+        if v is not None and not np.isfinite(v):
+            error(f".limits.{key}", f"must be finite, got {v}")
+    if (lim.lower is None) != (lim.upper is None):
+        error(".limits", "give both lower and upper, or neither")
+    if lim.has_position and lim.lower > lim.upper:
+        error(".limits", f"lower {lim.lower:g} is above upper {lim.upper:g}")
+    for key in ("velocity", "effort"):
+        v = getattr(lim, key)
+        if v is not None and v <= 0:
+            error(f".limits.{key}", f"must be > 0, got {v:g}")

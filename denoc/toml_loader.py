@@ -14,7 +14,16 @@ import numpy as np
 
 from .errors import RobotFileError
 from .limits import JOINTS, excerpt, load_toml_file, too_many
-from .model import JOINT_TYPES, REVOLUTE, DHRow, RobotModel, dh_transform, from_dh
+from .model import (
+    JOINT_TYPES,
+    NO_LIMITS,
+    REVOLUTE,
+    DHRow,
+    JointLimits,
+    RobotModel,
+    dh_transform,
+    from_dh,
+)
 
 _JOINT_KEYS = {
     "name",
@@ -28,7 +37,9 @@ _JOINT_KEYS = {
     "armature",
     "damping",
     "link",
+    "limits",
 }
+_LIMIT_KEYS = {"lower", "upper", "velocity", "effort"}
 _LINK_KEYS = {"name", "mass", "com", "inertia"}
 _TOP_KEYS = {"name", "description", "gravity", "inertia_frame", "end_effector", "joints", "notes"}
 
@@ -74,6 +85,21 @@ def _angle(src: str, where: str, table: dict, key: str) -> float:
     return _number(src, f"{where}.{key}", table.get(key, 0.0))
 
 
+def _limits(src: str, where: str, value: Any) -> JointLimits:
+    """A joint's optional ``limits = {lower, upper, velocity, effort}`` (rad or m, rad/s or
+    m/s, N m or N; each optional, lower and upper together); the model checks the values."""
+    if value is None:
+        return NO_LIMITS
+    if not isinstance(value, dict):
+        raise RobotFileError(
+            src, where, f"must be a table {{lower, upper, velocity, effort}}, got {excerpt(value)}"
+        )
+    _unknown(src, where, value, _LIMIT_KEYS)
+    return JointLimits(
+        **{k: _number(src, f"{where}.{k}", v) for k, v in value.items() if k in _LIMIT_KEYS}
+    )
+
+
 def parse_robot_toml(data: dict, source: str) -> RobotModel:
     """Build a :class:`RobotModel` from parsed TOML ``data``; ``source`` names the file."""
     src = source
@@ -94,6 +120,7 @@ def parse_robot_toml(data: dict, source: str) -> RobotModel:
         raise RobotFileError(src, "joints", problem)
 
     dh, masses, coms, inertias, jnames, lnames, arm, damp = [], [], [], [], [], [], [], []
+    lims: list[JointLimits] = []
     for i, jt in enumerate(joints):
         where = f"joints[{i}]"
         if not isinstance(jt, dict):
@@ -148,6 +175,7 @@ def parse_robot_toml(data: dict, source: str) -> RobotModel:
         lnames.append(str(lname))
         arm.append(_number(src, f"{where}.armature", jt.get("armature", 0.0)))
         damp.append(_number(src, f"{where}.damping", jt.get("damping", 0.0)))
+        lims.append(_limits(src, f"{where}.limits", jt.get("limits")))
 
     if frame == "base":
         # Mass properties given in base axes at q = 0: move them into DH link frames.
@@ -180,6 +208,7 @@ def parse_robot_toml(data: dict, source: str) -> RobotModel:
         link_names=lnames,
         armature=arm,
         damping=damp,
+        limits=lims,
         source=src,
         notes=tuple(str(n) for n in notes),
     )

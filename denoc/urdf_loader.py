@@ -27,7 +27,17 @@ from typing import Any
 import numpy as np
 
 from .errors import RobotFileError
-from .model import PRISMATIC, REVOLUTE, Joint, Link, RobotModel, check_inertia, rot_axis
+from .model import (
+    NO_LIMITS,
+    PRISMATIC,
+    REVOLUTE,
+    Joint,
+    JointLimits,
+    Link,
+    RobotModel,
+    check_inertia,
+    rot_axis,
+)
 from .urdf_tree import MOVABLE, finite_float, finite_matrix, read_tree, unit_axis
 
 #: gravity of a URDF robot (m/s^2, base frame): URDF has no field for it
@@ -93,6 +103,33 @@ def _unit(value: str) -> str:
     return "m" if value == "prismatic" else "rad"
 
 
+def _limits(src: str, j: Any) -> JointLimits:
+    """A chain joint's ``<limit>``: lower and upper for a revolute or prismatic joint (a
+    continuous one has none), velocity and effort where positive (URDF requires both
+    attributes, and exporters write 0 for "not known", so 0 counts as not declared)."""
+    lim = j.limit
+    if lim is None:
+        return NO_LIMITS
+    where = f"joint '{j.name}'.limit"
+
+    def value(key: str) -> float | None:
+        v = getattr(lim, key, None)
+        return None if v is None else finite_float(src, f"{where}.{key}", v, 0.0)
+
+    lower, upper = (None, None) if j.type == "continuous" else (value("lower"), value("upper"))
+    if lower is None or upper is None:
+        lower = upper = None
+    elif lower > upper:
+        raise RobotFileError(src, where, f"lower {lower:g} is above upper {upper:g}")
+    velocity, effort = value("velocity"), value("effort")
+    return JointLimits(
+        lower=lower,
+        upper=upper,
+        velocity=velocity if velocity and velocity > 0 else None,
+        effort=effort if effort and effort > 0 else None,
+    )
+
+
 def load_urdf(
     path: str | Path,
     ee_link: str | None = None,
@@ -104,7 +141,8 @@ def load_urdf(
     the only leaf link of the tree.  ``locked_joints``: ``{joint name: value}`` (rad or m) for
     movable joints off the chain; unnamed ones are locked at 0 (a mimic joint follows its leader:
     multiplier * leader + offset).  Gravity is (0, 0, -9.81) m/s^2; armature is 0 (not in URDF);
-    ``<dynamics damping>`` becomes ``Joint.damping``.  Joint limits are not used.
+    ``<dynamics damping>`` becomes ``Joint.damping``; ``<limit>`` becomes ``Joint.limits``
+    (:func:`_limits`).
     """
     src = str(path)
     tree = read_tree(src)
@@ -288,6 +326,7 @@ def load_urdf(
                 origin=origin,
                 axis=unit_axis(src, j),
                 damping=damping,
+                limits=_limits(src, j),
             )
         )
         body_parts = parts_of[k + 1]

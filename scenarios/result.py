@@ -79,6 +79,10 @@ def build_result(
         k["plane_pos"] = names.index("plane_pos")
         fn = np.linalg.norm(A[:, [k["f_x"], k["f_y"], k["f_z"]]], axis=1)
         pen = A[:, [k["ee_x"], k["ee_y"], k["ee_z"]]] @ sc.plane.normal - A[:, k["plane_pos"]]
+    if len(traj) and getattr(sc, "robot_model", None) is not None:
+        from .joint_limits import limit_warnings
+
+        warnings = [*warnings, *limit_warnings(sc.robot_model, A, names)]
     onsets = [te for te, what in events if what == "contact onset"]
     stats = {
         "sim_s": float(A[-1, k["t"]]) if len(traj) else 0.0,

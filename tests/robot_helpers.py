@@ -26,6 +26,23 @@ mass = 2.5
 com = [0.0, 0.0, 0.0]
 inertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]
 """
+#: a 1-dof revolute arm about z (0.5 m, 1 kg, no gravity); ``{limits}`` is a line of its
+#: joint's table, e.g. its ``limits = {...}`` (tests/test_denoc/test_joint_limits.py,
+#: tests/test_scenarios/test_limit_warnings.py)
+ONE_JOINT_TOML = """
+name = "one"
+gravity = [0.0, 0.0, 0.0]
+[[joints]]
+name = "hinge"
+type = "revolute"
+a = 0.5
+alpha = 0.0
+{limits}
+[joints.link]
+mass = 1.0
+com = [0.25, 0.0, 0.0]
+inertia = [0.01, 0.01, 0.01, 0.0, 0.0, 0.0]
+"""
 SLIDER_MASS = 2.5  # kg, the slider's joint-space (and task-space, along z) inertia
 
 

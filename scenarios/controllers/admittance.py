@@ -14,7 +14,15 @@ import numpy as np
 
 from ..kernels.linalg import damped_solve
 from ..kernels.task import wrap_row
-from .base import ControlInput, Controller, Gain, StartingGains, StartingPoint, sig
+from .base import (
+    SETTLE_TAUS,
+    ControlInput,
+    Controller,
+    Gain,
+    StartingGains,
+    StartingPoint,
+    sig,
+)
 from .kernel import FLAG_DAMPED, X_POSE, X_POSE_D, X_WRENCH_D, X_WS, gain_index, law_kernel
 
 GAINS = {
@@ -69,27 +77,54 @@ class AdmittanceController(Controller):
     @classmethod
     def starting_gains(cls, start: StartingPoint) -> StartingGains:
         """A = 1 / (SLOWDOWN omega m_n) on the normal's row, so that the force loop settles at
-        about omega / SLOWDOWN; K_pa_j = mu_j omega^2; K_vq at zeta, the law's only damping;
-        desired wrench: the suggested force along the normal.  In contact the loop adds K_pa
-        to the stiffness."""
+        about omega / SLOWDOWN, or faster where the time after contact needs it (a time
+        constant of settle_time / SETTLE_TAUS, at most omega / 2); K_pa_j = mu_j omega^2;
+        K_vq, the law's only damping, at zeta, raised until the contact mode (m_n on K_pa and
+        the plane's k) has a damping ratio of at least 1, so that the end-effector does not
+        bounce off the plane; desired wrench: the suggested force along the normal.  In
+        contact the loop adds K_pa to the stiffness."""
         unit = start.unit()
         K_pa = start.joint_stiffness()
         zq = start.zeta
+        A = 1.0 / (SLOWDOWN * start.omega * start.m_normal)
+        notes = []
+        if start.Minv is not None:  # the contact mode: m_n on K_pa and the plane's k together
+            k_r = start.along_normal(np.diag(K_pa))
+            need = start.contact_damping(k_r + start.stiffness) / start.along_normal(
+                np.diag(start.joint_damping(zq))
+            )
+            zq = start.zeta * max(1.0, need)
+            if start.settle_time is not None:
+                # the force loop's time constant is 1 / (A k_s), k_s the robot in series with
+                # the plane: fast enough to settle in the time after contact, never faster
+                # than half the pose loop's bandwidth
+                k_s = 1.0 / (1.0 / k_r + 1.0 / start.stiffness)
+                A = max(A, SETTLE_TAUS / (k_s * start.settle_time))
+                if A * k_s > 0.5 * start.omega:
+                    A = 0.5 * start.omega / k_s
+                    notes.append(
+                        f"the force target needs about {4.0 / (A * k_s):.3g} s to settle, more "
+                        f"than the {start.settle_time:.3g} s after contact: lengthen --duration "
+                        "or raise --bandwidth"
+                    )
         return StartingGains(
             gains={
-                "A": unit * sig(1.0 / (SLOWDOWN * start.omega * start.m_normal)),
+                "A": unit * sig(A),
                 "K_pa": K_pa,
                 "K_vq": start.joint_damping(zq),
             },
             equation="q_a' = A (w_D - w_s), tau = K_pa J^-1 (x_D + q_a - x) - K_vq qd + g "
             "(eq 23-26)",
             rules={
-                "A": "1 / (5 omega m_n) on the normal's row: the force loop settles at about "
-                "omega / 5",
+                "A": "1 / (5 omega m_n) on the normal's row (the force loop at about omega / 5), "
+                "raised until its time constant 1 / (A k_s) is a sixth of the time after "
+                "contact (k_s: the robot in series with the plane), at most omega / 2",
                 "K_pa": "K_pa_j = mu_j omega^2 (joint space)",
-                "K_vq": "K_vq_j = 2 zeta_q omega mu_j",
+                "K_vq": "K_vq_j = 2 zeta_q omega mu_j, zeta_q raised until the contact mode "
+                "(m_n on K_pa plus the plane's k) has a damping ratio >= 1",
             },
             zeta_q=zq,
             w_D=start.wrench(start.force),
             loop_stiffness=np.diag(K_pa),
+            notes=notes,
         )

@@ -20,6 +20,7 @@ starter scenario for it.
 
 from __future__ import annotations
 
+import math
 import traceback as _tb
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -105,7 +106,10 @@ class StartingPoint:
     1 / (M^-1)_jj (kg m^2, kg); m_normal (kg): the inertia along the plane normal; stiffness
     (N/m): the plane's k; force (N, > 0): the suggested magnitude of a desired contact force
     (half of the robot's stiffness in series with k times the planned push); J (m, n): the
-    analytic task Jacobian; Jn (n,): n^T J_v, the normal's row of the translational Jacobian.
+    analytic task Jacobian; Jn (n,): n^T J_v, the normal's row of the translational Jacobian;
+    Minv (n, n): the inverse mass matrix M^-1 (None: not given, and then
+    :meth:`along_normal` cannot be used); settle_time (s): the time from the planned contact
+    to the end of the run, within which a force target should settle (None: not said).
     The methods are the rules every library law shares (so a new law can reuse them).
     """
 
@@ -121,6 +125,24 @@ class StartingPoint:
     force: float
     J: np.ndarray
     Jn: np.ndarray
+    Minv: np.ndarray | None = None
+    settle_time: float | None = None
+
+    def along_normal(self, A: np.ndarray) -> float:
+        """A joint-space stiffness or damping A (n, n) as the end-effector feels it along the
+        plane normal: m_n^2 Jn M^-1 A M^-1 Jn^T (N/m or N s/m), the dynamically consistent
+        projection (for A = beta M it is beta m_n)."""
+        if self.Minv is None:
+            raise ValueError("along_normal needs the StartingPoint's Minv")
+        w = self.Minv @ self.Jn * self.m_normal
+        return float(w @ A @ w)
+
+    def contact_damping(self, k_contact: float) -> float:
+        """The damping along the normal (N s/m) that gives the contact mode, the apparent mass
+        m_n on the stiffness k_contact (N/m: the law's own along the normal plus the plane's,
+        which act on the end-effector together), the damping ratio zeta:
+        2 zeta sqrt(m_n k_contact); with zeta >= 1 the end-effector does not bounce."""
+        return 2.0 * max(self.zeta, 1.0) * math.sqrt(self.m_normal * k_contact)
 
     def unit(self) -> np.ndarray:
         """(m,): 1 on the normal's row, 0 elsewhere."""
@@ -164,7 +186,8 @@ class StartingGains:
     (None: not said); w_D (m,): the desired wrench (N m, N; None: zero); loop_stiffness,
     loop_damping (n, n): what the law adds to the loop linearised at q0 in contact, on top of
     the plane's k Jn Jn^T and of K_vq plus the robot's joint damping (N m/rad, N m s/rad; None:
-    nothing), from which init-scenario picks an explicit or an implicit integrator.
+    nothing), from which init-scenario picks an explicit or an implicit integrator; notes:
+    sentences for the user.
     """
 
     gains: dict[str, np.ndarray]
@@ -174,7 +197,14 @@ class StartingGains:
     w_D: np.ndarray | None = None
     loop_stiffness: np.ndarray | None = None
     loop_damping: np.ndarray | None = None
+    #: what the user should know of these gains (init-scenario prints them and writes them
+    #: into the file's comments): a force target the duration leaves too little time for
+    notes: list[str] = field(default_factory=list)
 
+
+#: a force target settles (2 %) in about 4 time constants of its loop; the starting gains give
+#: the loop a time constant of at most settle_time / SETTLE_TAUS
+SETTLE_TAUS = 6.0
 
 #: damping ratio of K_vq relative to zeta where the law damps the task itself (impedance,
 #: hybrid): the joint damping is then only a light floor under the law's own

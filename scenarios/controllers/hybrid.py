@@ -18,6 +18,7 @@ import numpy as np
 
 from ..kernels.task import jt, wrap_row
 from .base import (
+    SETTLE_TAUS,
     ZETA_JOINT_LIGHT,
     ControlInput,
     Controller,
@@ -48,7 +49,7 @@ GAINS = {
     "K_Df": Gain("task", "s", "wrench derivative", 0.0),
 }
 #: init-scenario's damping ratio of the force loop against the plane (through K_Df)
-ZETA_FORCE = 0.5
+ZETA_FORCE = 1.0
 _S = gain_index(GAINS, "S")
 _KP = gain_index(GAINS, "K_P")
 _KI = gain_index(GAINS, "K_I")
@@ -113,21 +114,35 @@ class HybridController(Controller):
     @classmethod
     def starting_gains(cls, start: StartingPoint) -> StartingGains:
         """S on the normal's row; K_P_i = m_i omega^2, K_D_i = 2 zeta omega m_i on the pose
-        rows; on the normal's row K_Pf = 1, K_If = omega and K_Df = 2 zeta_f sqrt((1 + K_Pf)
-        m_n / k) (zeta_f = ZETA_FORCE: damps the contact ring); K_vq light (0.1 zeta); desired
+        rows; on the normal's row K_Pf = 1, K_If = omega (or more, to settle after contact)
+        and K_Df = 2 zeta_f sqrt((1 + K_Pf) m_n / k) (zeta_f = ZETA_FORCE = 1: the contact
+        neither rings nor bounces); K_vq light (0.1 zeta); desired
         wrench: the suggested force.  In contact the loop adds the pose PD on the free rows
         and the wrench PD through the plane (K_Pf k Jn Jn^T, K_Df k Jn Jn^T)."""
         unit = start.unit()
         Kp, Kv = start.pose_stiffness(), start.pose_damping()
         zq = start.zeta * ZETA_JOINT_LIGHT
         K_Pf = 1.0
+        # the force error decays at about K_If / (1 + K_Pf): fast enough for the time after
+        # contact, never faster than twice the bandwidth
+        K_If = start.omega
+        notes = []
+        if start.settle_time is not None:
+            K_If = max(K_If, SETTLE_TAUS * (1.0 + K_Pf) / start.settle_time)
+            if K_If > 2.0 * start.omega:
+                K_If = 2.0 * start.omega
+                notes.append(
+                    f"the force target needs about {4.0 * (1.0 + K_Pf) / K_If:.3g} s to settle, "
+                    f"more than the {start.settle_time:.3g} s after contact: lengthen "
+                    "--duration or raise --bandwidth"
+                )
         K_Df = sig(2.0 * ZETA_FORCE * math.sqrt((1.0 + K_Pf) * start.m_normal / start.stiffness))
         gains = {
             "S": unit.copy(),
             "K_P": Kp,
             "K_D": Kv,
             "K_Pf": unit * K_Pf,
-            "K_If": unit * sig(start.omega),
+            "K_If": unit * sig(K_If),
             "K_Df": unit * K_Df,
             "K_vq": start.joint_damping(zq),
         }
@@ -141,8 +156,10 @@ class HybridController(Controller):
                 "K_P": "K_P_i = m_i omega^2 (pose rows)",
                 "K_D": "K_D_i = 2 zeta omega m_i",
                 "K_Pf": "1 on the normal's row",
-                "K_If": "omega on the normal's row (1/s)",
-                "K_Df": "2 zeta_f sqrt((1 + K_Pf) m_n / k), zeta_f = 0.5: damps the contact ring",
+                "K_If": "omega on the normal's row (1/s), raised until (1 + K_Pf) / K_If is a "
+                "sixth of the time after contact, at most 2 omega",
+                "K_Df": "2 zeta_f sqrt((1 + K_Pf) m_n / k), zeta_f = 1: the contact neither rings "
+                "nor bounces",
                 "K_vq": "K_vq_j = 2 zeta_q omega mu_j",
             },
             zeta_q=zq,
@@ -150,4 +167,5 @@ class HybridController(Controller):
             loop_stiffness=J.T @ np.diag(sel * Kp) @ J
             + gains["K_Pf"].max() * start.plane_stiffness(),
             loop_damping=J.T @ np.diag(sel * Kv) @ J + gains["K_Df"].max() * k * np.outer(Jn, Jn),
+            notes=notes,
         )

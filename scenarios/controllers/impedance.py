@@ -13,7 +13,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels.task import jt, wrap_row
-from .base import ZETA_JOINT_LIGHT, ControlInput, Controller, Gain, StartingGains, StartingPoint
+from .base import (
+    ZETA_JOINT_LIGHT,
+    ControlInput,
+    Controller,
+    Gain,
+    StartingGains,
+    StartingPoint,
+    sig,
+)
 from .kernel import X_POSE, X_POSE_D, X_RATE, X_RATE_D, X_WS, gain_index, law_kernel
 
 GAINS = {
@@ -70,17 +78,29 @@ class ImpedanceController(Controller):
     @classmethod
     def starting_gains(cls, start: StartingPoint) -> StartingGains:
         """K_p_i = m_i omega^2, K_v_i = 2 zeta omega m_i (each task row a critically damped
-        spring-damper); K_vq light (0.1 zeta), the law damping the task itself.  In contact the
-        loop adds J^T K_p J to the stiffness and J^T K_v J to the damping."""
+        spring-damper); on the normal's row K_v raised until the contact mode, m_n on J^T K_p J
+        and the plane's k together, has a damping ratio of at least 1 (the end-effector does
+        not bounce off the plane); K_vq light (0.1 zeta), the law damping the task itself.  In
+        contact the loop adds J^T K_p J to the stiffness and J^T K_v J to the damping."""
         Kp, Kv = start.pose_stiffness(), start.pose_damping()
         zq = start.zeta * ZETA_JOINT_LIGHT
         J = start.J
+        if start.Minv is not None:
+            i = start.normal_row
+            k_contact = start.along_normal(J.T @ np.diag(Kp) @ J) + start.stiffness
+            rest = Kv.copy()
+            rest[i] = 0.0
+            c_rest = start.along_normal(J.T @ np.diag(rest) @ J + np.diag(start.joint_damping(zq)))
+            per_unit = start.along_normal(np.outer(J[i], J[i]))
+            Kv[i] = max(Kv[i], sig((start.contact_damping(k_contact) - c_rest) / per_unit))
         return StartingGains(
             gains={"K_p": Kp, "K_v": Kv, "K_vq": start.joint_damping(zq)},
             equation="tau = J^T [K_p (x_D - x) + K_v (xd_D - xd)] - K_vq qd + g (eq 21-22)",
             rules={
                 "K_p": "K_p_i = m_i omega^2",
-                "K_v": "K_v_i = 2 zeta sqrt(m_i K_p_i) = 2 zeta omega m_i",
+                "K_v": "K_v_i = 2 zeta sqrt(m_i K_p_i) = 2 zeta omega m_i; on the normal's row "
+                "raised until the contact mode (m_n on K_p plus the plane's k) has a damping "
+                "ratio >= 1",
                 "K_vq": "K_vq_j = 2 zeta_q omega mu_j",
             },
             zeta_q=zq,

@@ -58,23 +58,31 @@ class StiffnessController(Controller):
     @classmethod
     def starting_gains(cls, start: StartingPoint) -> StartingGains:
         """K_p_i = m_i omega^2; K_F = 1 / K_p on the normal's row, so that the robot yields at
-        half its stiffness; K_vq at zeta, the law's only damping.  In contact the loop adds
-        J^T K_p J to the plane's stiffness."""
+        half its stiffness; K_vq, the law's only damping, at zeta, raised by the factor that
+        gives the contact mode a damping ratio of at least 1: m_n on J^T K_p J plus the plane's
+        k (1 + K_p K_F) (the force feedback doubles what the plane's spring does), so the
+        end-effector does not bounce off the plane.  In contact the loop adds J^T K_p J to the
+        plane's stiffness."""
         Kp = start.pose_stiffness()
-        zq = start.zeta
         J = start.J
+        i = start.normal_row
+        K_F = start.unit() / Kp[i]
+        base = start.joint_damping(start.zeta)
+        zq = start.zeta
+        if start.Minv is not None:
+            k_law = start.along_normal(J.T @ np.diag(Kp) @ J)
+            k_contact = k_law + start.stiffness * (1.0 + Kp[i] * K_F[i])
+            need = start.contact_damping(k_contact) / start.along_normal(np.diag(base))
+            zq = start.zeta * max(1.0, need)
         return StartingGains(
-            gains={
-                "K_p": Kp,
-                "K_F": start.unit() / Kp[start.normal_row],
-                "K_vq": start.joint_damping(zq),
-            },
+            gains={"K_p": Kp, "K_F": K_F, "K_vq": start.joint_damping(zq)},
             equation="tau = J^T K_p (x_D - K_F w_s - x) - K_vq qd + g (eq 13-16, 20)",
             rules={
                 "K_p": "K_p_i = m_i omega^2",
                 "K_F": "1 / K_p on the normal's row (the robot yields at half its stiffness), "
                 "0 elsewhere",
-                "K_vq": "K_vq_j = 2 zeta_q omega mu_j",
+                "K_vq": "K_vq_j = 2 zeta_q omega mu_j, zeta_q raised until the contact mode "
+                "(m_n on K_p plus the plane's 2 k) has a damping ratio >= 1",
             },
             zeta_q=zq,
             loop_stiffness=J.T @ np.diag(Kp) @ J,

@@ -32,7 +32,13 @@ ALL_ROWS = ("roll", "pitch", "yaw", "x", "y", "z")
 #: damping ratio of the pose loop (1: critically damped, no overshoot that could lift off)
 ZETA = 1.0
 #: plane stiffness: the contact along the normal rings at this multiple of the bandwidth
-CONTACT_RATIO = 10.0
+CONTACT_RATIO = 4.0
+#: the plane meets a still end-effector at this fraction of the duration, pushes on for PUSH x
+#: gap, then stands still for the rest: the force settles where the run can measure it
+CONTACT_AT = 0.3
+PUSH = 0.25
+#: where the law has a desired force, the plane pushes only this x gap past the start point
+FORCE_PUSH = 0.05
 #: desired force = this fraction of (robot stiffness in series with the plane) x planned push
 FORCE_FRACTION = 0.5
 #: the zero pose is kept when 1/cond of the task Jacobian is at least this
@@ -40,6 +46,15 @@ WELL_CONDITIONED = 0.05
 #: candidate start poses when zero is near-singular: a * (+1, -1, +1, ...) and its negative
 #: (rad, or m for a prismatic joint), tried in this order; the best-conditioned one wins
 CANDIDATE_ANGLES = (0.5, 1.0, 0.25)
+#: the start pose keeps this fraction of each joint's declared range from either limit
+LIMIT_MARGIN = 0.05
+#: joints without declared limits are searched over +-this (rad for revolute, m for prismatic)
+UNLIMITED_RANGE = {"revolute": math.pi, "prismatic": 0.5}
+#: the end-effector stays this fraction of the arm's reach above the base's horizontal plane
+HEIGHT_MARGIN = 0.1
+#: seeded random candidates when none of the ordered ones qualifies
+SAMPLES = 400
+SEED = 0
 #: explicit steps (RK45's stability bound, |lambda| dt <= 3.3) above which Radau is chosen
 MAX_EXPLICIT_STEPS = 20000
 
@@ -72,6 +87,9 @@ class Plan:
     stiffness: float
     position: float
     velocity: float
+    #: the plane stops at stop_t (s), having pushed ``push`` (m) past the start point
+    stop_t: float
+    push: float
     gains: dict[str, np.ndarray]
     w_D: np.ndarray
     f_plan: float
@@ -84,6 +102,8 @@ class Plan:
     atol: float
     dt: float
     notes: list[str] = field(default_factory=list)
+    #: the law's own notes on its starting gains (StartingGains.notes)
+    law_notes: list[str] = field(default_factory=list)
 
 
 def _analytic(robot, q: np.ndarray, rows: list[str]) -> tuple[np.ndarray, bool]:
@@ -122,40 +142,171 @@ def _rows_for(robot, q: np.ndarray, axis: str | None) -> tuple[list[str], str]:
     return best, f"the best-conditioned {n} position rows of the {n}-joint robot"
 
 
-def _start_pose(robot, q0_arg) -> tuple[np.ndarray, str]:
-    """The start pose and why it was chosen (see the module's rules)."""
+def _reach(robot) -> float:
+    """An upper bound of the arm's reach (m): the lengths of the joint origins and the
+    end-effector offset, end to end."""
+    model = robot.model
+    return float(
+        sum(np.linalg.norm(j.origin[:3, 3]) for j in model.joints) + np.linalg.norm(model.ee[:3, 3])
+    )
+
+
+def _bounds(robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(lower, upper, declared) (n,) each: the position limits shrunk by LIMIT_MARGIN of their
+    range at each end; a joint without declared limits gets UNLIMITED_RANGE (rad or m)."""
+    lo, hi, declared = [], [], []
+    for j in robot.model.joints:
+        lim = j.limits
+        if lim.has_position:
+            pad = LIMIT_MARGIN * (lim.upper - lim.lower)
+            lo.append(lim.lower + pad)
+            hi.append(lim.upper - pad)
+            declared.append(True)
+        else:
+            r = UNLIMITED_RANGE["prismatic" if j.type == "prismatic" else "revolute"]
+            lo.append(-r)
+            hi.append(r)
+            declared.append(False)
+    return np.array(lo), np.array(hi), np.array(declared)
+
+
+@dataclass
+class _Pose:
+    """One candidate start pose and what the rules say of it."""
+
+    q: np.ndarray
+    what: str
+    score: float
+    height: float | None
+    inside: bool
+    moves: bool
+
+    def ok(self, margin: float) -> bool:
+        return (
+            self.inside
+            and self.moves
+            and self.score >= WELL_CONDITIONED
+            and (self.height is None or self.height >= margin)
+        )
+
+
+def _judge(robot, q: np.ndarray, what: str, up, lo, hi, declared, axis) -> _Pose:
+    """A candidate judged: conditioning, height above the base, inside the limits, and whether
+    the end-effector can move along ``axis``."""
+    rows = _rows_for(robot, q, None)[0]
+    p = robot.ee_pose(q)[:3, 3]
+    Jv = robot.jacobian(q)[3:]
+    k = POSITION_ROWS.index(axis)
+    moves = bool(np.linalg.norm(Jv[k]) >= 1e-3 * max(1e-12, float(np.linalg.norm(Jv))))
+    inside = bool(np.all(~declared | ((q >= lo) & (q <= hi))))
+    return _Pose(
+        q, what, _score(robot, q, rows), None if up is None else float(up @ p), inside, moves
+    )
+
+
+def _check_given(robot, q: np.ndarray) -> None:
+    """--q0 inside the declared position limits, or StarterError naming the joint."""
+    for j, v in zip(robot.model.joints, q, strict=True):
+        lim = j.limits
+        if lim.has_position and not lim.lower <= v <= lim.upper:
+            raise StarterError(
+                f"--q0: joint '{j.name}' at {v:g} lies outside its limits "
+                f"[{lim.lower:g}, {lim.upper:g}] (the robot file declares them)"
+            )
+
+
+def _start_pose(robot, q0_arg, axis: str = "x") -> tuple[np.ndarray, str]:
+    """The start pose and why it was chosen (docs/scenarios.md, "init-scenario": the start
+    pose): the first candidate that lies inside the joint limits (LIMIT_MARGIN from each end),
+    keeps the end-effector HEIGHT_MARGIN x reach above the base's horizontal plane (the plane
+    through the base origin normal to gravity) and has 1/cond of the task Jacobian at least
+    WELL_CONDITIONED, and along which the end-effector can move along ``axis``.  Candidates:
+    the middle of the limits (zero where none are declared), then that pose bent by
+    a x (+1, -1, +1, ...) for a in CANDIDATE_ANGLES, then SAMPLES seeded random poses inside
+    the limits (the best-conditioned of those that qualify).  StarterError when none
+    qualifies, saying which rule each candidate broke."""
     n = robot.dof
+    g = np.asarray(robot.model.gravity, dtype=float)
+    up = -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else None
+    margin = HEIGHT_MARGIN * _reach(robot)
+    lo, hi, declared = _bounds(robot)
     if q0_arg is not None:
         if len(q0_arg) != n:
             raise StarterError(f"--q0: the robot has {n} joints, got {len(q0_arg)} values")
         q = np.array(q0_arg, dtype=float)
         if not np.all(np.isfinite(q)):
             raise StarterError(f"--q0: values must be finite, got {q0_arg}")
-        return q, "given with --q0"
-    zero = np.zeros(n)
-    rows, _ = _rows_for(robot, zero, None)
-    s0 = _score(robot, zero, rows)
-    if s0 >= WELL_CONDITIONED:
-        return zero, (
-            "the zero pose (the loader exposes no joint limits, so no limit midpoint); "
-            f"1/cond of the task Jacobian {s0:.3f}"
-        )
+        _check_given(robot, q)
+        why = "given with --q0"
+        h = None if up is None else float(up @ robot.ee_pose(q)[:3, 3])
+        if h is not None and h < margin:
+            why += (
+                f"; note: the end-effector is {h:.3g} m above the base's horizontal plane "
+                f"(the rule asks for {margin:.3g} m): a real arm may meet its table"
+            )
+        return q, why
+    mid = np.round(np.where(declared, 0.5 * (lo + hi), 0.0), 4)
+    mid_what = "the middle of the joint limits" if declared.any() else "the zero pose"
     alt = np.array([1.0 if i % 2 == 0 else -1.0 for i in range(n)])
-    best, best_s, best_txt = zero, s0, ""
-    for a in CANDIDATE_ANGLES:
-        for sgn in (1.0, -1.0):
-            q = sgn * a * alt
-            s = _score(robot, q, _rows_for(robot, q, None)[0])
-            if s > best_s + 1e-12:
-                best, best_s = q, s
-                best_txt = f"{sgn * a:+g} x (+1, -1, +1, ...) rad or m"
-    if best is zero:
-        return zero, f"the zero pose, near-singular (1/cond {s0:.2g}) and no candidate is better"
-    return best, (
-        f"the zero pose is near-singular (1/cond of the task Jacobian {s0:.2g} < "
-        f"{WELL_CONDITIONED}); the best-conditioned candidate is {best_txt} (1/cond {best_s:.3f}); "
-        "the loader exposes no joint limits: check that this pose lies within them"
+    ordered = [(mid, mid_what)] + [
+        (
+            np.round(np.clip(mid + sgn * a * alt, lo, hi), 4),
+            f"{mid_what} bent by {sgn * a:+g} x (+1, -1, ...)",
+        )
+        for a in CANDIDATE_ANGLES
+        for sgn in (1.0, -1.0)
+    ]
+    judged = [_judge(robot, q, w, up, lo, hi, declared, axis) for q, w in ordered]
+    for c in judged:
+        if c.ok(margin):
+            return c.q, _why(c, judged[0], margin, declared)
+    rng = np.random.default_rng(SEED)
+    sampled = [
+        _judge(robot, rng.uniform(lo, hi), "a seeded random pose", up, lo, hi, declared, axis)
+        for _ in range(SAMPLES)
+    ]
+    fit = [c for c in sampled if c.ok(margin)]
+    if fit:
+        best = max(fit, key=lambda c: c.score)
+        best.q = np.round(best.q, 3)
+        best = _judge(robot, best.q, best.what, up, lo, hi, declared, axis)
+        if best.ok(margin):
+            return best.q, _why(best, judged[0], margin, declared)
+    every = judged + sampled
+    raise StarterError(
+        f"no start pose found among {len(every)} candidates: "
+        f"{sum(not c.inside for c in every)} outside the joint limits, "
+        f"{sum(c.height is not None and c.height < margin for c in every)} with the "
+        f"end-effector less than {margin:.3g} m above the base, "
+        f"{sum(c.score < WELL_CONDITIONED for c in every)} near-singular (1/cond < "
+        f"{WELL_CONDITIONED}), {sum(not c.moves for c in every)} that cannot move along "
+        f"--axis {axis}; give one with --q0"
     )
+
+
+def _why(c: _Pose, first: _Pose, margin: float, declared: np.ndarray) -> str:
+    """The start pose's reason, in one sentence."""
+    held = []
+    if c is not first:
+        broke = [
+            w
+            for w, bad in (
+                ("near-singular", first.score < WELL_CONDITIONED),
+                ("below the height margin", first.height is not None and first.height < margin),
+                ("outside the limits", not first.inside),
+                ("unable to move along the axis", not first.moves),
+            )
+            if bad
+        ]
+        held.append(f"{first.what} is {' and '.join(broke) or 'not kept'}")
+    lim = (
+        f"inside the joint limits ({int(declared.sum())} of {len(declared)} joints declare them)"
+        if declared.any()
+        else "the robot declares no joint limits"
+    )
+    height = "" if c.height is None else f", end-effector {c.height:.3g} m above the base"
+    held.append(f"{c.what}: 1/cond of the task Jacobian {c.score:.3f}{height}, {lim}")
+    return "; ".join(held)
 
 
 def _sig(x: float, digits: int = 4) -> float:
@@ -232,11 +383,14 @@ def plan_scenario(
       joint inertia mu_j = 1 / (M^-1)_jj likewise;
     * plane: normal +-axis (away from the base), gap ahead of the end-effector, stiffness
       k = m_n (CONTACT_RATIO omega)^2 with m_n the inertia along the normal, velocity
-      -3 gap / duration (contact at duration / 3; planned push 2 gap);
-    * suggested desired force: FORCE_FRACTION x (k_r in series with k) x 2 gap, k_r = m_n
+      -gap / (CONTACT_AT duration) (a still end-effector meets it at CONTACT_AT duration)
+      until it has pushed PUSH x gap past the end-effector's start point, then at rest;
+    * suggested desired force: FORCE_FRACTION x (k_r in series with k) x push, k_r = m_n
       omega^2 the robot's own stiffness along the normal;
     * the gains and desired wrench: the law's ``starting_gains`` from these (the library
-      laws: K_p_i = m_i omega^2, K_v_i = 2 zeta omega m_i, K_vq_j = 2 zeta_q omega mu_j, ...);
+      laws: K_p_i = m_i omega^2, K_v_i = 2 zeta omega m_i, K_vq_j = 2 zeta_q omega mu_j, and
+      for stiffness and impedance the damping along the normal raised until the contact
+      mode, m_n on the law's stiffness and the plane's together, has a damping ratio >= 1);
     * integrator: RK45, or Radau when the fastest mode of the linearized loop in contact,
       rho (1/s), needs more than MAX_EXPLICIT_STEPS explicit steps (rho T / 3.3).
     """
@@ -248,7 +402,7 @@ def plan_scenario(
         if not (math.isfinite(v) and v > 0):
             raise StarterError(f"{flag}: must be a positive number, got {v}")
     n = robot.dof
-    q, pose_why = _start_pose(robot, q0)
+    q, pose_why = _start_pose(robot, q0, axis)
     p0 = robot.ee_pose(q)[:3, 3].copy()
     rows, rows_why = _rows_for(robot, q, axis)
     k_ax = POSITION_ROWS.index(axis)
@@ -273,9 +427,10 @@ def plan_scenario(
     m_n = float(1.0 / (Jn @ Minv @ Jn))
     k_env = _sig(m_n * (CONTACT_RATIO * omega) ** 2, 3)
     k_r = m_n * omega**2
-    push = 2.0 * gap
+    push = PUSH * gap
     f_plan = push / (1.0 / k_env + 1.0 / k_r)
-    velocity = -_sig(3.0 * gap / duration, 6)
+    velocity = -_sig(gap / (CONTACT_AT * duration), 6)
+    stop_t = _sig((gap + push) / abs(velocity), 6)
 
     start = StartingPoint(
         rows=tuple(rows),
@@ -290,10 +445,17 @@ def plan_scenario(
         force=_sig(FORCE_FRACTION * f_plan, 3),
         J=J,
         Jn=Jn,
+        Minv=Minv,
+        settle_time=duration * (1.0 - CONTACT_AT),
     )
     sg = _checked(cls, cls.starting_gains(start), len(rows), n)
     gains = {g: np.asarray(v, dtype=float) for g, v in sg.gains.items()}
     w_D = np.zeros(len(rows)) if sg.w_D is None else np.asarray(sg.w_D, dtype=float)
+    if np.any(w_D):
+        # the law regulates the force itself: the plane stops FORCE_PUSH x gap past where it
+        # meets a still end-effector (a contact that holds), the law sets the force
+        push = FORCE_PUSH * gap
+        stop_t = _sig((gap + push) / abs(velocity), 6)
 
     rho = _fastest_mode(robot, q, gains, sg, Jn, k_env)
     steps = rho * duration / 3.3
@@ -319,6 +481,8 @@ def plan_scenario(
         stiffness=k_env,
         position=round(float(normal @ p0) + gap, 6),
         velocity=velocity,
+        stop_t=stop_t,
+        push=push,
         gains=gains,
         w_D=w_D,
         f_plan=f_plan,
@@ -330,6 +494,7 @@ def plan_scenario(
         atol=1e-8 if method == "Radau" else 1e-10,
         dt=min(1e-3, _sig(duration / 100.0, 2)),
         notes=list(robot.model.notes),
+        law_notes=list(sg.notes),
     )
 
 

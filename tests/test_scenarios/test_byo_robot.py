@@ -344,14 +344,18 @@ def test_gain_rule_gives_the_intended_natural_frequency(tmp_path):
     data = tomllib.loads(path.read_text())
     omega = 2 * math.pi * 4.0  # rad/s, --bandwidth 4
     g = data["controller"]["gains"]
-    # the file's gains: K_p = Lambda omega^2, K_v = 2 zeta sqrt(Lambda K_p), zeta = 1
-    # (written to 4 significant digits: 5e-4 relative)
+    k = data["plane"]["stiffness"]
+    # the file's gains: K_p = Lambda omega^2; the damping along the normal (the slider's only
+    # row), K_v + K_vq, makes the contact mode, m on K_p and the plane's k together, critically
+    # damped: 2 sqrt(m (K_p + k)) (written to 4 significant digits: 5e-4 relative each)
     assert g["K_p"][0] == pytest.approx(MASS * omega**2, rel=5e-4)
-    assert g["K_v"][0] == pytest.approx(2.0 * math.sqrt(MASS * g["K_p"][0]), rel=5e-4)
+    c = g["K_v"][0] + g["K_vq"][0]
+    assert c == pytest.approx(2.0 * math.sqrt(MASS * (g["K_p"][0] + k)), rel=1e-3)
     assert data["initial"]["q"] == [0.0]  # the zero pose is well-conditioned: kept
     # the closed loop: a 1 cm step of the set-point, no joint damping, the plane far away:
-    # m x'' = K_p (x_D - x) - K_v x' is critically damped at omega:
-    # x(t) = x_D (1 - (1 + omega t) e^(-omega t))
+    # m x'' = K_p (x_D - x) - K_v x', overdamped (zeta = K_v / (2 sqrt(m K_p)) > 1), roots
+    # r1, r2 = omega (-zeta +- sqrt(zeta^2 - 1)):  x(t) = x_D (1 + (r2 e^(r1 t) - r1 e^(r2 t))
+    # / (r1 - r2))
     step = 0.01
     sc = load_scenario(
         path,
@@ -365,13 +369,18 @@ def test_gain_rule_gives_the_intended_natural_frequency(tmp_path):
     assert r.status == "ok", r.reason
     t = r.trajectory["t"].to_numpy()
     z = r.trajectory["ee_z"].to_numpy()
-    expected = step * (1.0 - (1.0 + omega * t) * np.exp(-omega * t))
+
+    def response(w: float) -> np.ndarray:
+        zeta = g["K_v"][0] / (2.0 * MASS * w)
+        r1, r2 = w * (-zeta + math.sqrt(zeta**2 - 1)), w * (-zeta - math.sqrt(zeta**2 - 1))
+        return step * (1.0 + (r2 * np.exp(r1 * t) - r1 * np.exp(r2 * t)) / (r1 - r2))
+
+    assert g["K_v"][0] / (2.0 * MASS * omega) > 1.0
     # gains rounded to 5e-4 relative move the response by about that much of the step;
     # the integrator (rtol 1e-8) adds nothing visible
-    assert np.max(np.abs(z - expected)) <= 2e-3 * step
+    assert np.max(np.abs(z - response(omega))) <= 2e-3 * step
     # and it is not blind: 10 % off in omega is seen
-    wrong = step * (1.0 - (1.0 + 1.1 * omega * t) * np.exp(-1.1 * omega * t))
-    assert np.max(np.abs(z - wrong)) > 2e-2 * step
+    assert np.max(np.abs(z - response(1.1 * omega))) > 1e-2 * step
 
 
 def test_stiff_robot_gets_radau(tmp_path):

@@ -37,6 +37,26 @@ def add_ee_link(p: argparse.ArgumentParser) -> None:
     )
 
 
+def load_cli_robot(ref: str, ee_link: str | None, **kw):
+    """``denoc.load_robot(ref, ee_link, **kw)`` for a command with ``--ee-link``: a URDF with
+    several leaves and no ``--ee-link`` is refused naming the CLI's option (the loader's own
+    message names the Python API's ``ee_link=`` keyword)."""
+    import denoc
+    from denoc.errors import RobotFileError
+    from reports.errors import UserError
+
+    try:
+        return denoc.load_robot(ref, ee_link, **kw)
+    except RobotFileError as exc:
+        leaves = getattr(exc, "leaves", None)
+        if exc.field == "ee_link" and leaves is not None and ee_link is None:
+            raise UserError(
+                f"{exc.source}: the tree has several leaf links {leaves}; choose the "
+                "end-effector with --ee-link LINK"
+            ) from None
+        raise
+
+
 def add_set(p: argparse.ArgumentParser) -> None:
     """``--set KEY=VALUE`` (repeatable): a dotted-path override of the scenario file
     (scenarios/format/overrides.py; run, matrix, sweep)."""

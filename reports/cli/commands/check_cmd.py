@@ -7,7 +7,7 @@ import math
 
 from rich.console import Console
 
-from reports.cli.commands._args import add_ee_link
+from reports.cli.commands._args import add_ee_link, load_cli_robot
 from reports.verdict.summary import REFERENCE
 
 HELP = (
@@ -79,7 +79,6 @@ def _fmt(x: float) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    import denoc
     from backends.tolerances import compare, sample_states
     from reports.errors import UserError
     from reports.io import write_json_atomic
@@ -91,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     if args.states < 1:
         raise UserError(f"--states: must be at least 1, got {args.states}")
     # the robot first: a bad file is refused before the engines are imported (seconds)
-    robot = denoc.load_robot(args.robot, ee_link=args.ee_link)
+    robot = load_cli_robot(args.robot, args.ee_link)
     names = _backends(args.backend)
     model = robot.model
     ref = _plant(REFERENCE, model)

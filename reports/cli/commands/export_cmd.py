@@ -11,7 +11,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from reports.cli.commands._args import add_ee_link
+from reports.cli.commands._args import add_ee_link, load_cli_robot
 from reports.cli.term import plural
 
 HELP = "export a robot (built-in name, .toml or .urdf) as a URDF or MJCF file"
@@ -103,12 +103,11 @@ def export_text(
 
 
 def run(args: argparse.Namespace) -> int:
-    import denoc
     from reports.errors import UserError
     from reports.io import write_text_atomic
 
     fmt = _format(args)
-    model = denoc.load_robot(args.robot, ee_link=args.ee_link).model
+    model = load_cli_robot(args.robot, args.ee_link).model
     text = export_text(
         model,
         fmt,

@@ -16,20 +16,27 @@ import argparse
 import math
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from reports.cli.commands._args import add_ee_link
+from reports.cli.commands._args import add_ee_link, load_cli_robot
 from reports.cli.term import plural
 from scenarios.format.starter import (
     AXES,
+    CONTACT_AT,
+    CONTACT_RATIO,
     MAX_EXPLICIT_STEPS,
+    PUSH,
     ZETA,
     Plan,
     StarterError,
     law_class,
     plan_scenario,
 )
+
+if TYPE_CHECKING:  # the loops load at run time only: the CLI's start-up stays light
+    from scenarios.preview import Preview
 
 HELP = "write a runnable, commented scenario file for a robot (built-in name, .toml or .urdf)"
 
@@ -105,8 +112,37 @@ def _q(s: str) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def render(plan: Plan, robot_lines: list[str], name: str) -> str:
-    """The scenario file text of ``plan``; ``robot_lines`` is the ``[robot]`` table's body."""
+def predicted(pred: Preview, target: float | None) -> list[str]:
+    """The sentences that say what the run of the file will do (:mod:`scenarios.preview`)."""
+    if pred.status != "ok":
+        return [f"the run ends {pred.status} at {pred.reason}"]
+    if not math.isfinite(pred.contact_t):
+        return ["the end-effector never meets the plane"]
+    out = [
+        f"contact at t = {pred.contact_t:.4g} s"
+        + (f", {pred.onsets} contact onsets (it bounces)" if pred.onsets > 1 else ", no bounce")
+    ]
+    aim = f"{target:.4g} N, the desired force" if target is not None else "its final value"
+    if pred.stable:
+        out.append(
+            f"the force settles within 2 % of {aim} by t = {pred.settled_at:.4g} s "
+            f"({pred.settling_time:.4g} s after contact; final {pred.final_force:.4g} N, peak "
+            f"{pred.peak_force:.4g} N)"
+        )
+    else:
+        out.append(
+            f"the force does not settle within 2 % of {aim} by the end (final "
+            f"{pred.final_force:.4g} N, peak {pred.peak_force:.4g} N)"
+        )
+    return out
+
+
+def render(
+    plan: Plan, robot_lines: list[str], name: str, pred: Preview | None = None, target=None
+) -> str:
+    """The scenario file text of ``plan``; ``robot_lines`` is the ``[robot]`` table's body;
+    ``pred`` the run's prediction (:mod:`scenarios.preview`) for the comments, with the
+    desired force ``target`` (N, None: none)."""
     w = plan.omega
     ax = f"{'+' if plan.sign > 0 else '-'}{plan.axis}"
     t_c = plan.gap / abs(plan.velocity)
@@ -133,16 +169,19 @@ def render(plan: Plan, robot_lines: list[str], name: str) -> str:
             " (1 where K_vq is the law's only damping, 0.1 where the law damps the task itself)"
         )
     lines += [
-        "#   plane: stiffness k = m_n (10 omega)^2; it starts "
-        f"{plan.gap:g} m ahead of the end-effector and moves at 3 gap / duration,",
-        f"#          so contact comes at about t = {t_c:.4g} s and the planned push is "
-        f"{2 * plan.gap:g} m",
+        f"#   plane: stiffness k = m_n ({CONTACT_RATIO:g} omega)^2; it starts "
+        f"{plan.gap:g} m ahead of the end-effector and moves at gap / "
+        f"({CONTACT_AT:g} duration) until t = {plan.stop_t:.4g} s,",
+        f"#          so a still end-effector meets it at t = {t_c:.4g} s; it then pushes "
+        f"{plan.push:g} m past the start point and stands still",
     ]
     if np.any(plan.w_D):
         lines.append(
-            "#   desired force: half of (k_r in series with k) x push = "
+            f"#   desired force: half of (k_r in series with k) x {PUSH:g} gap = "
             f"0.5 x {plan.f_plan:.4g} N, k_r = m_n omega^2 = {plan.m_normal * w**2:.4g} N/m"
         )
+    for note in plan.law_notes:
+        lines.append(f"#   note: {note}")
     lines += [
         f"#   integrator: {plan.method}: the linearized loop in contact has its fastest mode at "
         f"{plan.rho:.3g} 1/s, {plan.rho * plan.duration / 3.3:.0f} explicit steps",
@@ -153,6 +192,13 @@ def render(plan: Plan, robot_lines: list[str], name: str) -> str:
     ]
     for note in plan.notes:
         lines.append(f"# Robot note: {note}")
+    if pred is not None:
+        lines.append(
+            f"# Predicted by running this file on {pred.backend} (the run's own model, "
+            f"{pred.cpu_s:.2g} CPU-s):"
+        )
+        lines += [f"#   {s}" for s in predicted(pred, target)]
+        lines += [f"#   the run warns: {w_}" for w_ in pred.warnings]
     lines += [
         "",
         f"name = {_q(name)}",
@@ -182,8 +228,12 @@ def render(plan: Plan, robot_lines: list[str], name: str) -> str:
         f"position = {_num(plan.position)}   # m along the normal: {plan.gap:g} m ahead",
         f"stiffness = {_num(plan.stiffness)}   # N/m",
         "[plane.motion]",
-        'type = "constant_velocity"',
-        f"velocity = {_num(plan.velocity)}   # m/s, towards the end-effector",
+        'type = "piecewise"   # towards the end-effector, then at rest',
+        "segments = [",
+        f"    {{ duration = {_num(plan.stop_t)}, velocity = {_num(plan.velocity)} }},   # s, m/s",
+        f"    {{ duration = {_num(max(plan.duration - plan.stop_t, plan.stop_t))}, "
+        "velocity = 0.0 },",
+        "]",
         "",
         "[controller]",
         f"law = {_q(plan.law)}" + (f"   # {plan.equation}" if plan.equation else ""),
@@ -224,7 +274,6 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     import denoc
-    from denoc.errors import RobotFileError
     from reports.errors import UserError
     from reports.io import write_text_atomic
     from scenarios import load_scenario
@@ -241,15 +290,7 @@ def run(args: argparse.Namespace) -> int:
     locked = _locks(args.lock)
     ref = args.robot
     is_builtin = Path(ref).suffix == "" and ref in denoc.builtin_robots()
-    try:
-        robot = denoc.load_robot(ref, args.ee_link, locked_joints=locked or None)
-    except RobotFileError as exc:
-        if exc.field == "ee_link" and exc.leaves is not None and args.ee_link is None:
-            raise UserError(
-                f"{exc.source}: the tree has several leaf links {exc.leaves}; choose the "
-                "end-effector with --ee-link LINK"
-            ) from None
-        raise
+    robot = load_cli_robot(ref, args.ee_link, locked_joints=locked or None)
     if locked and Path(ref).suffix.lower() != ".urdf":
         raise UserError("--lock: only URDF robots have joints to lock")
     try:
@@ -285,7 +326,15 @@ def run(args: argparse.Namespace) -> int:
         write_text_atomic(out, text)
     except OSError as exc:
         raise UserError(f"-o: cannot write '{out}': {exc.strerror or exc}") from None
-    load_scenario(out)  # the file is the ordinary schema: it must load
+    sc = load_scenario(out)  # the file is the ordinary schema: it must load
+    # what the run will do, from the run itself (scenarios/preview.py); the file's comments
+    # then say it too
+    from scenarios.metrics import desired_force
+    from scenarios.preview import preview
+
+    pred = preview(sc)
+    target = desired_force(sc.setup.w_D, sc.task.names)
+    write_text_atomic(out, render(plan, robot_lines, out.stem, pred, target))
     con = Console(highlight=False, soft_wrap=True)
     con.print(
         f"wrote {out} (robot '{plan.robot_name}', {plural(plan.dof, 'joint')}, {plan.law}, "
@@ -296,9 +345,18 @@ def run(args: argparse.Namespace) -> int:
     con.print(f"end-effector at start: {np.round(plan.ee0, 4).tolist()} m", markup=False)
     ax = f"{'+' if plan.sign > 0 else '-'}{plan.axis}"
     con.print(
-        f"plane: normal {ax} at {plan.position:g} m, {plan.velocity:g} m/s, "
-        f"{plan.stiffness:g} N/m; contact expected near t = {plan.gap / abs(plan.velocity):.3g} s",
+        f"plane: normal {ax} at {plan.position:g} m, {plan.velocity:g} m/s until "
+        f"t = {plan.stop_t:g} s, then at rest, {plan.stiffness:g} N/m",
         markup=False,
     )
+    for note in plan.law_notes:
+        con.print(f"note: {note}", markup=False)
+    con.print(
+        f"predicted (this file run on {pred.backend}, {pred.cpu_s:.2g} CPU-s): "
+        + "; ".join(predicted(pred, target)),
+        markup=False,
+    )
+    for w_ in pred.warnings:
+        con.print(f"the run will warn: {w_}", markup=False)
     con.print(f"next: denoc-bench run {out}", markup=False)
     return 0
