@@ -94,5 +94,3 @@ def test_toml_limits_bad_values_name_the_field(tmp_path, body, field, words):
     with pytest.raises(RobotFileError) as exc:
         denoc.load_robot(str(p))
     assert exc.value.field == field and words in exc.value.problem, str(exc.value)
-
-
