@@ -30,10 +30,11 @@ from reports.verdict.summary import deviations
 from scenarios import ScenarioError, load_scenario, run_scenario
 from scenarios.controllers import registry
 from scenarios.controllers.base import has_starting_gains
+from scenarios.format.starter import CONTACT_AT
 
 #: every law that can start a scenario (each declares its starting gains): any number of laws
 LAWS = tuple(n for n, c in registry().items() if has_starting_gains(c))
-DURATION = 0.3  # s: contact at ~0.1 s (a third of it), keeps the 40 runs to seconds
+DURATION = 0.3  # s: contact at ~0.09 s (CONTACT_AT of it), keeps the 40 runs to seconds
 ROBOTS = {
     # name: (example-robot-data file, ee_link)
     "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
@@ -306,10 +307,12 @@ def test_generated_scenario_runs_and_agrees_on_every_engine(workdir, robot, law)
     ref = run_scenario(sc, "denoc")
     assert ref.status == "ok", ref.reason
     t_c = ref.stats["contact_t"]
-    # contact made, near the third of the duration the file plans (the admittance law moves
-    # its set-point toward the plane before contact, so it meets the plane earlier)
+    # contact made, where the file plans it for a still end-effector (CONTACT_AT of the
+    # duration; the admittance law moves its set-point toward the plane before contact, so it
+    # meets the plane earlier)
     assert ref.stats["contact_events"] >= 1 and 0.0 < t_c < DURATION
-    assert abs(t_c - DURATION / 3) <= (0.04 if law == "admittance" else 1e-3)
+    planned = CONTACT_AT * DURATION
+    assert abs(t_c - planned) <= (0.15 * planned if law == "admittance" else 1e-3)
     assert ref.stats["peak_force"] > 1.0  # N: the plane really pushed
     worst = {}
     for b in BACKENDS:
