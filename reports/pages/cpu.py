@@ -40,11 +40,12 @@ def cpu_table(summary, backends: list[str]) -> str:
             )
         fast = next((b for b in backends if b in refs), None)
         peers = [b for b in backends if fast and b not in refs]
-        for peer in peers:
-            head += f"<th>{esc(peer)} / {esc(fast)}</th>"
+        # the ratios go to a table of their own under the times: one table with both was
+        # 1938 px wide for the default matrix, cut off in a 1400 px window
+        ratio_head = "".join(f"<th>{esc(peer)}</th>" for peer in peers)
         if fast and has_paper and paper_sim:
-            head += f"<th>paper DeNOC / {esc(fast)}, per simulated s</th>"
-        rows = []
+            ratio_head += "<th>paper DeNOC (MATLAB), per simulated s</th>"
+        rows, ratio_rows = [], []
         for s in scen:
             label = ctrl_of[s] if ctrls.count(ctrl_of[s]) == 1 else f"{ctrl_of[s]} ({s})"
             cells = [f'<td class="l">{esc(label)}</td>']
@@ -72,18 +73,25 @@ def cpu_table(summary, backends: list[str]) -> str:
                     cells.append('<td class="na">-</td><td class="na">-</td><td></td>')
             if fast:
                 t_fast, sim_fast = _ok_cpu(sub, s, fast)
+                ratios = [f'<td class="l">{esc(label)}</td>']
                 for peer in peers:
-                    cells.append(_ratio_cell(_ok_cpu(sub, s, peer)[0], t_fast))
+                    ratios.append(_ratio_cell(_ok_cpu(sub, s, peer)[0], t_fast))
                 if has_paper and paper_sim:
                     # CPU s per simulated s on both sides: a shortened run must not inflate it
                     p = paper_mod.TABLE2.get((fam, ctrl_of[s]))
                     per_s = t_fast / sim_fast if t_fast and sim_fast else None
-                    cells.append(_ratio_cell(p[0] / paper_sim if p else None, per_s))
+                    ratios.append(_ratio_cell(p[0] / paper_sim if p else None, per_s))
+                ratio_rows.append("<tr>" + "".join(ratios) + "</tr>")
             rows.append("<tr>" + "".join(cells) + "</tr>")
         out.append(
             f'<h3>{esc(title)}</h3><table class="cpu"><tr><th class="l">controller</th>'
             f"<th>our sim time (s)</th>{head}</tr>" + "".join(rows) + "</table>"
         )
+        if ratio_rows and (peers or (has_paper and paper_sim)):
+            out.append(
+                f'<table class="cpu ratios"><tr><th class="l">CPU time over {esc(fast)}\'s'
+                f"</th>{ratio_head}</tr>" + "".join(ratio_rows) + "</table>"
+            )
     any_paper = any(f in paper_mod.ROBOT_TITLES for f in fams)
     out.append(
         '<p class="note">Ours: CPU seconds of the whole run (process time of its worker, '

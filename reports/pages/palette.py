@@ -66,3 +66,25 @@ LAW_COLORS = {
 def law_color(law: str) -> str:
     """The colour (hex) of control law ``law`` in the PNG figures."""
     return LAW_COLORS.get(law) or EXTRA[zlib.crc32(law.encode("utf-8")) % len(EXTRA)]
+
+
+#: integrator (the study's ``method``) -> (colour, marker symbol) on the accuracy page: each
+#: method told apart by both, whatever backend ran it (the backend then sets the dash)
+METHOD_STYLES = {
+    "RK45": ("#1f77b4", "circle"),
+    "DOP853": ("#ff7f0e", "square"),
+    "Radau": ("#2ca02c", "diamond"),
+    "BDF": ("#d62728", "triangle-up"),
+    "LSODA": ("#9467bd", "triangle-down"),
+    "RK23": ("#8c564b", "pentagon"),
+}
+#: markers for a method not listed, picked by a stable hash of its name (as EXTRA's colours)
+EXTRA_SYMBOLS = ["hexagon", "star", "cross", "hourglass", "bowtie", "star-triangle-up"]
+
+
+def method_style(method: str) -> tuple[str, str]:
+    """(colour hex, plotly marker symbol) of integrator ``method`` on the accuracy page."""
+    if method in METHOD_STYLES:
+        return METHOD_STYLES[method]
+    h = zlib.crc32(method.encode("utf-8"))
+    return EXTRA[h % len(EXTRA)], EXTRA_SYMBOLS[h % len(EXTRA_SYMBOLS)]

@@ -15,6 +15,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from reports.pages.cpu import cpu_table
+from reports.pages.glance import CSS as GLANCE_CSS
+from reports.pages.glance import glance_section
 from reports.pages.palette import colors as palette_colors
 from reports.pages.plots_run import N_DISPLAY
 from reports.pages.text import esc, fmt, is_number
@@ -241,6 +243,7 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
             if df is not None and len(df):
                 trajectories[(rec.scenario, rec.backend)] = df
     figs = PageFigures()  # in page order: the head embeds them all
+    glance_html = glance_section(summary, profile, trajectories, backends, colors, figs.div)
     speed_html = speed_section(out, summary, backends, colors, figs.div)
     native_html = native_section(summary, trajectories, colors, fmt, figs.div)
     toc, scen_html = scenario_sections(out, records, trajectories, colors, figs)
@@ -273,7 +276,7 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
 <html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <title>denoc-bench report</title>
-<style>{CSS}</style>
+<style>{CSS}{GLANCE_CSS}</style>
 {figs.head()}
 </head><body>
 <h1>denoc-bench: force control of serial robots, DeNOC cross-validated</h1>
@@ -282,6 +285,7 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
 <span class="pins">{esc(pins)}</span>
 Plotly {esc(plotly.__version__)}.
 {about}</p>
+{glance_html}
 {png_list}
 {overrides_list(records)}
 <h2>Agreement with the reference (gate)</h2>

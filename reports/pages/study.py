@@ -1,6 +1,7 @@
 """The speed-accuracy study's section of the sweep/study page (DIR/accuracy.csv): per scenario
 and error measure a log-log chart of error against CPU seconds per simulated second, one curve
-per backend and method (along the knob), each backend's Pareto front shaded, failed or diverged
+per backend and method (along the knob; each method its own colour and marker, each backend
+its own dash), each backend's Pareto front shaded, failed or diverged
 points as crosses (at their error, or on the top edge when they left no sample to judge), the
 reference's self-convergence as a dotted floor; and the table of the cheapest run reaching each
 error level.  SVG plots only; every name escaped."""
@@ -14,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from reports.pages.palette import color as backend_color
+from reports.pages.palette import method_style
 from reports.pages.text import esc, fmt
 from reports.words import plural
 
@@ -51,16 +53,20 @@ def _study_figure(sub, measure: str, unit: str, floor: float | None):
     left = float(costs.min()) / 2 if len(costs) else 1.0
     curves = list(dict.fromkeys(zip(sub["backend"], sub["method"], strict=True)))
     backends = list(dict.fromkeys(sub["backend"]))
+    # each integrator its own colour and marker (one backend's methods were one grey, told
+    # apart by dashes only); the backend sets the dash where several share the page
     dashes = ["solid", "dot", "dash", "dashdot", "longdash", "longdashdot"]
-    for ci, (b, m) in enumerate(curves):
+    for b, m in curves:
         c = sub[(sub["backend"] == b) & (sub["method"] == m)].sort_values("value", ascending=False)
         ok = c["status"] == "ok"
-        color = backend_color(b)
+        color, symbol = method_style(str(m))
+        dash = dashes[backends.index(b) % len(dashes)]
         hover = [f"{k} {v:g}" for k, v in zip(c["knob"], c["value"], strict=True)]
         okc = c[ok]
         fig.add_trace(
             go.Scatter(x=okc["cpu_per_sim_s"], y=okc[measure], mode="lines+markers",
-                       name=f"{b} {m}", line={"color": color, "dash": dashes[ci % 6]},
+                       name=f"{b} {m}", line={"color": color, "dash": dash},
+                       marker={"symbol": symbol, "size": 8, "color": color},
                        text=[h for h, o in zip(hover, ok, strict=True) if o],
                        hovertemplate="%{text}<br>cpu/sim %{x:.3g}<br>error %{y:.3g}"
                        "<extra>" + esc(f"{b} {m}") + "</extra>"),

@@ -158,4 +158,31 @@ def _run(args: argparse.Namespace) -> int:
     ]
     # in a narrow terminal: one table per scenario, then the columns split (reports/cli/term.py)
     print_table(con, cols, rows, title=f"runs ({out / 'summary.csv'})", keys=2, group=0)
+    for line in _reference_hint(summary, mine, args.scenarios, out):
+        say(con, line)
     return 0 if all(r.status in ("ok", "skipped") for r in records) else 1
+
+
+def _reference_hint(summary, mine: list[tuple[str, str]], given: list[str], out: Path) -> list:
+    """The closing lines that say why the deviation columns show '-': they compare each run
+    with the reference's (denoc's) run of the same scenario in the same ``--out``, and that
+    folder holds none (ok) for these scenarios; and the command that adds it."""
+    import shlex
+
+    from reports.verdict.summary import REFERENCE
+
+    have = {
+        str(r["scenario"])
+        for r in summary.to_dict("records")
+        if str(r["backend"]) == REFERENCE and str(r["status"]) == "ok"
+    }
+    missing = sorted({s for s, b in mine if b != REFERENCE and s not in have})
+    if not missing:
+        return []
+    names = ", ".join(missing)
+    again = " ".join(shlex.quote(g) for g in given)
+    return [
+        f"deviations (dev ee m, dev f N) are '-' for {names}: they compare each run with a "
+        f"{REFERENCE} run of the same scenario in the same --out, and {out} holds none; add "
+        f"one with: denoc-bench run {again} --backend {REFERENCE} --out {shlex.quote(str(out))}"
+    ]
