@@ -181,24 +181,26 @@ def check_page(browser, path: Path, loads: int = 3) -> dict:
 @pytest.mark.slow  # the real browser
 def test_report_renders_in_a_browser(report_dir, browser):
     got = check_page(browser, report_dir / "report.html", loads=1)
+    # the first screen's CPU chart and force panels (tests/test_reports/test_report_glance.py),
     # the speed section's CPU-time figure, then per scenario: motion and contact, torques,
     # deviations, replay
-    assert got["plots"] == 1 + 2 * 4
+    assert got["plots"] == 2 + 1 + 2 * 4
     page, errors, _ = open_page(browser, report_dir / "report.html")
     page.wait_for_function("window.__report && window.__report.done", timeout=60000)
-    first = page.locator("div.plot[data-fig]").nth(1)  # rp-stiffness: motion and contact
+    k = 3  # rp-stiffness: motion and contact, after the first screen's two and the speed one
+    first = page.locator("div.plot[data-fig]").nth(k)
     first.scroll_into_view_if_needed()
     page.wait_for_function(
-        "document.querySelectorAll('div.plot[data-fig]')[1].dataset.drawn === '1'"
+        f"document.querySelectorAll('div.plot[data-fig]')[{k}].dataset.drawn === '1'"
     )
     legend = page.evaluate(
-        "Array.from(document.querySelectorAll('div.plot[data-fig]')[1]"
+        f"Array.from(document.querySelectorAll('div.plot[data-fig]')[{k}]"
         ".querySelectorAll('.legendtext')).map(e => e.textContent)"
     )
     # every backend overlaid, one legend entry each (colours, not line styles, encode them)
     assert sorted(legend) == ["denoc", "pinocchio"]
     colors = page.evaluate(
-        "Object.fromEntries(document.querySelectorAll('div.plot[data-fig]')[1]._fullData"
+        f"Object.fromEntries(document.querySelectorAll('div.plot[data-fig]')[{k}]._fullData"
         ".map(t => [t.name, t.line.color]))"
     )
     # the palette's colours, stated here (not read from reports.pages.palette): the reference
