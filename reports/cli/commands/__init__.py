@@ -6,5 +6,5 @@ Each module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(arg
 
 COMMANDS = [
     "list", "init-scenario", "run", "matrix", "sweep", "accuracy", "report", "gate", "check",
-    "export", "bench"
+    "export", "render", "bench"
 ]  # fmt: skip
