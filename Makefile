@@ -27,8 +27,10 @@ $(VENV)/.installed: pyproject.toml constraints.txt
 
 setup: $(VENV)/.installed
 
+# --gate: the exit code is the agreement gate's (docs/reports.md), so `make report` fails when a
+# backend disagrees with denoc beyond the tolerance profile (README.md, "Quick start")
 report: setup
-	$(BIN)/denoc-bench matrix --out $(OUT) --jobs 2
+	$(BIN)/denoc-bench matrix --out $(OUT) --jobs 2 --gate
 
 # pytest exits 5 when it collects no test: that is a failure here, as any non-zero exit.
 # One xdist worker per core, --dist loadfile keeping a module's tests (and so its module-scoped
@@ -51,6 +53,7 @@ lint: setup
 	$(BIN)/ruff format --check .
 	$(BIN)/lint-imports
 
+# the per-call timings and the scaling study; add --compile-time for numba's cold compile
 bench: setup
 	$(BIN)/denoc-bench bench --json $(OUT)/bench.json
 

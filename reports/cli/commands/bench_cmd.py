@@ -29,8 +29,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="chain sizes (default 6,25,100,400,1000,10000,100000)",
     )
     p.add_argument("--json", metavar="FILE", help="write the records as JSON")
-    p.add_argument(
-        "--no-compile-time", action="store_true", help="skip the cold-cache JIT compile measurement"
+    compile_time = p.add_mutually_exclusive_group()
+    compile_time.add_argument(
+        "--compile-time",
+        action="store_true",
+        help="also measure numba's one-off JIT compile on a cold cache (two fresh interpreters, "
+        "about 1 to 5 minutes on 2 cores; off by default so that bench stays within 2 minutes)",
+    )
+    compile_time.add_argument(
+        "--no-compile-time",
+        action="store_true",
+        help="skip the cold-cache JIT compile measurement (the default; kept for scripts)",
     )
 
 
@@ -156,12 +165,14 @@ def run(args: argparse.Namespace) -> int:
                 con,
                 f"kuka_kr5_arc forward dynamics: denoc / {peer} = {rr:.2f} (own APIs, this run)",
             )
-    if not args.no_compile_time:
+    if args.compile_time:
         say(
             con,
             f"numba JIT compile on a cold cache: {cold_compile_seconds():.1f} s "
             "(one-off; kept out of the timings above)",
         )
+    else:
+        say(con, "numba's one-off JIT compile on a cold cache: not measured (--compile-time)")
     if args.json:
         write_json_atomic(args.json, records)
         say(con, f"wrote {args.json}")
