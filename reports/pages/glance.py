@@ -91,15 +91,24 @@ def verdicts(summary, profile: Profile) -> dict[tuple[str, str], str]:
     return out
 
 
-def verdict_grid(summary, profile: Profile, backends: list[str]) -> str:
+def verdict_grid(
+    summary, profile: Profile, backends: list[str], anchors: dict[str, str] | None = None
+) -> str:
     """The verdict grid's HTML: a row per scenario, a column per backend, and the count of each
-    verdict under it."""
+    verdict under it; ``anchors`` maps a scenario to the id of its section (a link), where
+    known (the id is the run folder's name, never the user's text)."""
+    anchors = anchors or {}
     v = verdicts(summary, profile)
     scenarios = list(dict.fromkeys(summary["scenario"].astype(str)))
     head = "".join(f'<th class="b">{esc(b)}</th>' for b in backends)
     rows = []
     for s in scenarios:
-        cells = [f'<td class="l"><a href="#scen-{esc(s)}">{esc(s)}</a></td>']
+        name = esc(s)
+        cells = [
+            f'<td class="l"><a href="#{esc(anchors[s])}">{name}</a></td>'
+            if s in anchors
+            else f'<td class="l">{name}</td>'
+        ]
         for b in backends:
             word = v.get((s, b))
             if word is None:
@@ -243,11 +252,12 @@ def glance_section(
     backends: list[str],
     colors: dict[str, str],
     place: Callable,
+    anchors: dict[str, str] | None = None,
 ) -> str:
     """The first screen's HTML; ``place(fig)`` the HTML of a figure (the page's compressed
-    embedding, reports/pages/assets.py)."""
+    embedding, reports/pages/assets.py); ``anchors``: scenario -> its section's id."""
     scenarios = list(dict.fromkeys(summary["scenario"].astype(str)))
-    grid = verdict_grid(summary, profile, backends)
+    grid = verdict_grid(summary, profile, backends, anchors)
     cpu = place(cpu_figure(summary, backends, colors)) if cpu_per_sim_s(summary, backends) else ""
     force = place(force_figure(trajectories, scenarios, backends, colors)) if trajectories else ""
     return (

@@ -210,7 +210,7 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
 
     from reports.pages.assets import PageFigures
     from reports.pages.native import native_section
-    from reports.pages.scenarios import scenario_sections
+    from reports.pages.scenarios import anchor, scenario_sections
     from reports.pages.speed import speed_section
     from reports.runs.folder import load_trajectory
 
@@ -243,7 +243,10 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
             if df is not None and len(df):
                 trajectories[(rec.scenario, rec.backend)] = df
     figs = PageFigures()  # in page order: the head embeds them all
-    glance_html = glance_section(summary, profile, trajectories, backends, colors, figs.div)
+    anchors = {r.scenario: anchor([r], r.scenario) for r in records}  # the sections' ids
+    glance_html = glance_section(
+        summary, profile, trajectories, backends, colors, figs.div, anchors
+    )
     speed_html = speed_section(out, summary, backends, colors, figs.div)
     native_html = native_section(summary, trajectories, colors, fmt, figs.div)
     toc, scen_html = scenario_sections(out, records, trajectories, colors, figs)

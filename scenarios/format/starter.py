@@ -31,7 +31,9 @@ ALL_ROWS = ("roll", "pitch", "yaw", "x", "y", "z")
 
 #: damping ratio of the pose loop (1: critically damped, no overshoot that could lift off)
 ZETA = 1.0
-#: plane stiffness: the contact along the normal rings at this multiple of the bandwidth
+#: plane stiffness k = m_n (CONTACT_RATIO omega)^2: the contact's natural frequency is about this
+#: multiple of the bandwidth (a stiffer plane needs more damping not to bounce, and then hits
+#: harder: the damper's force at impact grows as sqrt(k))
 CONTACT_RATIO = 4.0
 #: the plane meets a still end-effector at this fraction of the duration, pushes on for PUSH x
 #: gap, then stands still for the rest: the force settles where the run can measure it
@@ -43,8 +45,9 @@ FORCE_PUSH = 0.05
 FORCE_FRACTION = 0.5
 #: the zero pose is kept when 1/cond of the task Jacobian is at least this
 WELL_CONDITIONED = 0.05
-#: candidate start poses when zero is near-singular: a * (+1, -1, +1, ...) and its negative
-#: (rad, or m for a prismatic joint), tried in this order; the best-conditioned one wins
+#: candidate start poses after the middle of the limits: it bent by a * (+1, -1, +1, ...) and
+#: its negative (rad, or m for a prismatic joint), tried in this order; the first that passes
+#: the rules wins (_start_pose)
 CANDIDATE_ANGLES = (0.5, 1.0, 0.25)
 #: the start pose keeps this fraction of each joint's declared range from either limit
 LIMIT_MARGIN = 0.05

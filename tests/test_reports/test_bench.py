@@ -139,3 +139,25 @@ def test_one_failing_engine_does_not_cost_the_others_their_records(monkeypatch):
     assert "ZeroDivisionError" in by[("pybullet", "jacobian")]["error"]
     assert by[("pybullet", "forward_dynamics")]["median_us"] > 0
     assert all(by[("denoc", q)]["median_us"] > 0 for q in QUANTITIES)
+
+
+@pytest.mark.slow  # three benches (each case in a worker process)
+def test_bench_leaves_the_cold_compile_out_unless_asked(capsys, monkeypatch):
+    # the cold compile (two fresh interpreters, minutes on 2 cores) only with --compile-time;
+    # --no-compile-time, the old way to skip it, still parses; both at once is a usage error.
+    # The measurement itself is replaced by a counter: what is tested is when it is called
+    from reports.cli.commands import bench_cmd
+    from reports.cli.main import main
+
+    calls = []
+    monkeypatch.setattr(bench_cmd, "cold_compile_seconds", lambda: calls.append(1) or 12.5)
+    for extra in ([], ["--no-compile-time"]):
+        assert main(["bench", "--sizes", "6", "--backend", "denoc", *extra]) == 0
+        assert "not measured (--compile-time)" in capsys.readouterr().out
+    assert calls == []
+    assert main(["bench", "--sizes", "6", "--backend", "denoc", "--compile-time"]) == 0
+    assert "numba JIT compile on a cold cache: 12.5 s" in capsys.readouterr().out
+    assert calls == [1]
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", "--compile-time", "--no-compile-time"])
+    assert exc.value.code == 2

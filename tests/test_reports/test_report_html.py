@@ -360,7 +360,9 @@ def ur5_report(tmp_path_factory) -> Path:
 @pytest.mark.timing  # its render-time bound holds only with no other test beside it
 def test_report_of_a_users_robot(ur5_report, browser):
     got = check_page(browser, ur5_report / "report.html")
-    assert got["plots"] == 1 + 4  # CPU dots; motion, torques (6 panels), deviations, replay
+    # the first screen's CPU bars and force panels; CPU dots; motion, torques (6 panels),
+    # deviations, replay
+    assert got["plots"] == 2 + 1 + 4
     print(f"UR5 report: {got['size'] / 1e6:.2f} MB, {got['render_ms']:.0f} ms")
     assert got["size"] <= MAX_PAGE_BYTES and got["render_ms"] < MAX_RENDER_MS, got
     text = (ur5_report / "report.html").read_text(encoding="utf-8")

@@ -54,6 +54,11 @@ def test_run_writes_the_matrix_layout_and_adds_up(tmp_path):
     b = _short(tmp_path, "short-b", base="rp-impedance")
     res = cli("run", str(b), "--backend", "pinocchio", "--out", str(out))
     assert res.returncode == 0, res.stdout + res.stderr
+    # no denoc run of short-b in DIR: the closing lines say why the deviations are '-' and
+    # give the command that adds the reference (a pipe: one long line, rich's 150 columns)
+    tail = " ".join(res.stdout.split())
+    assert "deviations (dev ee m, dev f N) are '-' for short-b" in tail, res.stdout
+    assert f"denoc-bench run {b} --backend denoc --out {out}" in tail, res.stdout
     s = pd.read_csv(out / "summary.csv")
     assert sorted(zip(s["scenario"], s["backend"], strict=True)) == [
         ("short-a", "denoc"),
@@ -68,6 +73,7 @@ def test_run_writes_the_matrix_layout_and_adds_up(tmp_path):
     assert g.returncode == 1 and "short-b / pinocchio / dev_" in g.stdout
     res = cli("run", str(b), "--backend", "denoc", "--out", str(out))
     assert res.returncode == 0
+    assert "are '-' for" not in res.stdout  # the reference is there now
     g = cli("gate", str(out))
     assert g.returncode == 0, g.stdout
     assert "gate: PASS: 4 runs ok" in g.stdout
