@@ -293,6 +293,19 @@ def test_init_scenario_several_leaves_names_the_flag(tmp_path, capsys, workdir):
     assert "--ee-link" in err and "ee_link=" not in err and "tool0" in err
 
 
+@pytest.mark.parametrize("command,out", [("check", None), ("export", "u.xml"), ("render", "u.png")])
+def test_every_command_with_ee_link_names_the_flag(tmp_path, capsys, workdir, command, out):
+    # the loader's own message names the Python API's keyword (ee_link=); the CLI's commands
+    # name their option
+    argv = [command, str(workdir / "robots/ur5.urdf")]
+    if out:
+        argv += ["-o", str(tmp_path / out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    assert "--ee-link" in err and "ee_link=" not in err and "tool0" in err, err
+
+
 # ------------------------------------------------------------------------- the runs
 #: named, not discovered: an engine or loop that is missing fails here instead of being skipped
 BACKENDS = ("denoc", "pinocchio", "mujoco", "pybullet", "drake", "denoc-compiled")
