@@ -12,10 +12,13 @@ from __future__ import annotations
 import numpy as np
 
 
-def _first(t: np.ndarray, bad: np.ndarray) -> float | None:
-    """The first time (s) where ``bad`` holds, or None."""
+def _first(t: np.ndarray, v: np.ndarray, bad: np.ndarray, out: list, text: str) -> None:
+    """Append (time, warning) for the first sample where ``bad`` holds, if any: ``text``
+    formatted with the time ``tf`` and the value ``v`` there."""
     k = np.flatnonzero(bad)
-    return float(t[k[0]]) if len(k) else None
+    if len(k):
+        tf = float(t[k[0]])
+        out.append((tf, text.format(tf=tf, v=float(v[k[0]]))))
 
 
 def limit_warnings(model, A: np.ndarray, names: list[str]) -> list[str]:
@@ -32,31 +35,26 @@ def limit_warnings(model, A: np.ndarray, names: list[str]) -> list[str]:
         unit = "m" if j.type == "prismatic" else "rad"
         q = A[:, col[f"q{i + 1}"]]
         if lim.has_position:
-            bad = (q < lim.lower) | (q > lim.upper)
-            if (tf := _first(t, bad)) is not None:
-                k = int(np.flatnonzero(bad)[0])
-                out.append(
-                    (
-                        tf,
-                        f"joint '{j.name}' leaves its position limits [{lim.lower:.6g}, "
-                        f"{lim.upper:.6g}] {unit} at t = {tf:.6g} s (q = {q[k]:.6g} {unit})",
-                    )
-                )
+            _first(
+                t,
+                q,
+                (q < lim.lower) | (q > lim.upper),
+                out,
+                f"joint '{j.name}' leaves its position limits [{lim.lower:.6g}, "
+                f"{lim.upper:.6g}] {unit} at t = {{tf:.6g}} s (q = {{v:.6g}} {unit})",
+            )
         for kind, column, bound, u in (
             ("velocity", f"qd{i + 1}", lim.velocity, f"{unit}/s"),
             ("effort", f"tau{i + 1}", lim.effort, "N" if unit == "m" else "N m"),
         ):
-            if bound is None:
-                continue
-            v = A[:, col[column]]
-            bad = np.abs(v) > bound
-            if (tf := _first(t, bad)) is not None:
-                k = int(np.flatnonzero(bad)[0])
-                out.append(
-                    (
-                        tf,
-                        f"joint '{j.name}' exceeds its {kind} limit {bound:.6g} {u} at "
-                        f"t = {tf:.6g} s ({column} = {v[k]:.6g} {u})",
-                    )
+            if bound is not None:
+                v = A[:, col[column]]
+                _first(
+                    t,
+                    v,
+                    np.abs(v) > bound,
+                    out,
+                    f"joint '{j.name}' exceeds its {kind} limit {bound:.6g} {u} at "
+                    f"t = {{tf:.6g}} s ({column} = {{v:.6g}} {u})",
                 )
     return [w for _, w in sorted(out, key=lambda tw: tw[0])]
