@@ -29,3 +29,19 @@ def test_version_in_process(capsys):
         main(["--version"])
     assert exc.value.code == 0
     assert capsys.readouterr().out.strip() == f"denoc-bench {_declared()}"
+
+
+ENGINES = ("DeNOC", "Pinocchio", "MuJoCo", "PyBullet", "Drake")
+
+
+def test_help_and_package_description_name_all_five_engines(capsys):
+    from cli_helpers import ROOT
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())  # argparse wraps the description
+    desc = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["description"]
+    for engine in ENGINES:
+        assert engine in text, engine
+        assert engine in desc, engine
