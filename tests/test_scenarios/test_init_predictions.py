@@ -157,3 +157,15 @@ def test_no_admissible_pose_says_why(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "no start pose found" in err, err
     assert "above the base" in err and "--q0" in err
     assert not Path(out).exists()
+
+
+def test_no_preview_writes_the_file_without_running_it(tmp_path, capsys):
+    out = tmp_path / "rp.toml"
+    assert main(["init-scenario", "rp", "--no-preview", "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "predictions: not made (--no-preview)" in printed and "predicted (" not in printed
+    assert "# Predicted" not in out.read_text()
+    load_scenario(out)  # still the ordinary schema
+    assert main(["init-scenario", "rp", "-o", str(out)]) == 0
+    assert "predicted (this file run on denoc" in capsys.readouterr().out
+    assert "# Predicted by running this file on denoc" in out.read_text()

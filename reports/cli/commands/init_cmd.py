@@ -91,8 +91,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         nargs="+",
         default=None,
         metavar="Q",
-        help="start pose, n values (rad or m) (default: zero, or a bent pose when zero is "
-        "near-singular)",
+        help="start pose, n values (rad or m) (default: the middle of the joint limits, or the "
+        "first pose that passes the rules of docs/scenarios.md: inside the limits, above the "
+        "base, well conditioned)",
+    )
+    p.add_argument(
+        "--no-preview",
+        action="store_true",
+        help="write the file without running it first (no predicted contact time and "
+        "settling; for a robot whose run takes long)",
     )
 
 
@@ -120,7 +127,12 @@ def predicted(pred: Preview, target: float | None) -> list[str]:
         return ["the end-effector never meets the plane"]
     out = [
         f"contact at t = {pred.contact_t:.4g} s"
-        + (f", {pred.onsets} contact onsets (it bounces)" if pred.onsets > 1 else ", no bounce")
+        + (
+            f", {pred.onsets} contact onsets (it bounces: a longer --duration or a smaller "
+            "--gap slows the plane's approach)"
+            if pred.onsets > 1
+            else ", no bounce"
+        )
     ]
     aim = f"{target:.4g} N, the desired force" if target is not None else "its final value"
     if pred.stable:
@@ -332,9 +344,10 @@ def run(args: argparse.Namespace) -> int:
     from scenarios.metrics import desired_force
     from scenarios.preview import preview
 
-    pred = preview(sc)
+    pred = None if args.no_preview else preview(sc)
     target = desired_force(sc.setup.w_D, sc.task.names)
-    write_text_atomic(out, render(plan, robot_lines, out.stem, pred, target))
+    if pred is not None:
+        write_text_atomic(out, render(plan, robot_lines, out.stem, pred, target))
     con = Console(highlight=False, soft_wrap=True)
     con.print(
         f"wrote {out} (robot '{plan.robot_name}', {plural(plan.dof, 'joint')}, {plan.law}, "
@@ -351,12 +364,15 @@ def run(args: argparse.Namespace) -> int:
     )
     for note in plan.law_notes:
         con.print(f"note: {note}", markup=False)
-    con.print(
-        f"predicted (this file run on {pred.backend}, {pred.cpu_s:.2g} CPU-s): "
-        + "; ".join(predicted(pred, target)),
-        markup=False,
-    )
-    for w_ in pred.warnings:
-        con.print(f"the run will warn: {w_}", markup=False)
+    if pred is None:
+        con.print("predictions: not made (--no-preview)", markup=False)
+    else:
+        con.print(
+            f"predicted (this file run on {pred.backend}, {pred.cpu_s:.2g} CPU-s): "
+            + "; ".join(predicted(pred, target)),
+            markup=False,
+        )
+        for w_ in pred.warnings:
+            con.print(f"the run will warn: {w_}", markup=False)
     con.print(f"next: denoc-bench run {out}", markup=False)
     return 0
