@@ -2,12 +2,15 @@
 
     denoc-bench init-scenario ROBOT [--ee-link LINK] [--controller LAW] [--axis x|y|z]
                               [--gap M] [--duration S] [--bandwidth HZ] [--q0 Q...]
-                              [--lock JOINT[=VALUE]]... -o FILE
+                              [--lock JOINT[=VALUE]]... [--no-preview] -o FILE
 
 The file is the ordinary scenario schema (docs/scenarios.md, "init-scenario"); every number in
 it is derived here from the robot's mass matrix at the start pose, by the rules of
-:func:`scenarios.format.starter.plan_scenario` (also written into the file's comments).  Exit 0 when
-written, 2 on bad input (unknown robot or law, bad axis, an output path that cannot be written).
+:func:`scenarios.format.starter.plan_scenario` (also written into the file's comments).  Then
+the file is run on denoc (:mod:`scenarios.preview`, unless --no-preview) and what the run did
+(contact time, bounces, settling, warnings) is printed and written into its comments.  Exit 0
+when written, 2 on bad input (unknown robot or law, bad axis, a --q0 outside the joint limits,
+an output path that cannot be written).
 """
 
 from __future__ import annotations
