@@ -78,7 +78,17 @@ def _time_calls(fn, block_s: float, blocks: int) -> tuple[float, float, float]:
     )
 
 
-def run_case(case: Case, block_s: float = 0.02, blocks: int = 15) -> list[dict]:
+#: blocks per quantity of a chain case: the engine's own call (median, p10, p90), and the same
+#: through the Plant interface (a median only: the adapters' overhead).  Fewer than the paper
+#: robots' 15 interleaved blocks, so that the default bench (34 cases, each in a fresh process)
+#: stays within 2 minutes on 2 cores (docs/performance.md)
+CHAIN_BLOCKS = 11
+PLANT_BLOCKS = 5
+
+
+def run_case(
+    case: Case, block_s: float = 0.02, blocks: int = CHAIN_BLOCKS, plant_blocks: int = PLANT_BLOCKS
+) -> list[dict]:
     """Time every quantity of one case in this process; returns one record per quantity."""
     import denoc
     from backends import make_plant
@@ -125,7 +135,9 @@ def run_case(case: Case, block_s: float = 0.02, blocks: int = 15) -> list[dict]:
             first = time.perf_counter() - t1
             nb = blocks if first < 0.05 else max(3, min(blocks, int(2.0 / max(first, 1e-9))))
             med, p10, p90 = _time_calls(fn, max(block_s, first), nb)
-            plant_med = _time_calls(through_plant[quantity], max(block_s, first), nb)[0]
+            plant_med = _time_calls(
+                through_plant[quantity], max(block_s, first), min(nb, plant_blocks)
+            )[0]
             rec.update(median_us=med, p10_us=p10, p90_us=p90, plant_median_us=plant_med)
         # peak RSS growth of the process so far: model, plant, and this quantity's calls (and
         # the ones before it, which need less)

@@ -10,8 +10,8 @@ In the real browser (Debian's chromium, as tests/test_reports/test_report_html.p
   the bars the summary's median CPU per simulated second (both recomputed here with pandas);
 * every table of a report built from a real default-matrix summary (72 runs, 9 backends:
   tests/data/default_matrix_summary.csv, written by ``denoc-bench matrix --jobs 2 --gate`` on
-  this project's 2-core machine on 2026-12-20) fits the window: the CPU table was 1938 px wide before its ratio columns
-  went to a table of their own.
+  this project's 2-core machine on 2026-12-20) fits the window: the CPU table was 1938 px
+  wide before its ratio columns went to a table of their own.
 
 Without the browser: the grid falls back to the status and the gate where the summary has no
 ``verdict`` column (the default matrix: 8 reference runs, 8 native KUKA runs diverged as the
