@@ -9,18 +9,19 @@
    its ok runs, log axis), fastest first, with the ratio to the fastest.
 
 It is laid out for a 1400 x 900 px window: the grid and the CPU chart side by side, the force
-panels under them (docs/reports.md, "The first screen").
+panels under them (docs/reports.md, "The first screen").  The charts are inline SVG, drawn with
+the page: the first plotly figure of a page costs about 1.2 s of drawing in headless Chromium
+on the 2-core machine, which the page's render-time bound (3 s) cannot spare; the plotly
+figures, with hover and zoom, are each scenario's own, further down.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 
-from reports.pages.plotly_text import plotly_text
-from reports.pages.plots_run import display_indices, rounded
+from reports.pages.plots_run import display_indices
 from reports.pages.text import esc
 from reports.verdict.gate import Profile, evaluate
 from reports.verdict.summary import REFERENCE
@@ -48,6 +49,14 @@ table.verdicts th.b{writing-mode:vertical-rl;transform:rotate(180deg);text-align
 white-space:nowrap;max-height:9em}
 table.verdicts td.l{white-space:nowrap}
 td.warn{background:#fde6c4}td.ref{background:#e6e6f5;color:#333}
+#glance svg text{font-size:11px;fill:#333}#glance svg text.t{font-size:13px}
+#glance svg text.tick{font-size:9px;fill:#666}#glance svg .grid{stroke:#e4e4e4}
+#glance svg .box{fill:none;stroke:#ccc}
+.fpanels{display:grid;grid-template-columns:repeat(4,1fr);gap:0 .6em}
+.fpanel{margin:0}.fpanel figcaption{font-size:.78em;text-align:center;color:#333}
+.fpanel svg{width:100%;height:auto}.gtitle{font-size:.9em;margin:.6em 0 .2em}
+.legend{margin-left:1em}.sw{margin-right:.8em;white-space:nowrap;font-size:.85em}
+.sw i{display:inline-block;width:14px;height:3px;vertical-align:middle;margin-right:3px}
 """
 
 
@@ -142,107 +151,126 @@ def cpu_per_sim_s(summary, backends: list[str]) -> dict[str, tuple[float, int]]:
     return out
 
 
-def cpu_figure(summary, backends: list[str], colors: dict[str, str]):
-    """Horizontal bars, fastest on top: median CPU s per simulated s of each backend (log)."""
-    import plotly.graph_objects as go
+def _svg_text(x: float, y: float, text: str, cls: str = "", anchor: str = "start") -> str:
+    return (
+        f'<text x="{x:.1f}" y="{y:.1f}" text-anchor="{anchor}"'
+        + (f' class="{cls}"' if cls else "")
+        + f">{esc(text)}</text>"
+    )
 
+
+def cpu_bars(summary, backends: list[str], colors: dict[str, str]) -> str:
+    """Horizontal bars, fastest on top: median CPU s per simulated s of each backend, on a log
+    axis; each bar a ``<g class="bar" data-backend data-value>`` (the exact median)."""
     per = cpu_per_sim_s(summary, backends)
+    if not per:
+        return ""
     order = sorted(per, key=lambda b: per[b][0])
-    fast = per[order[0]][0] if order else math.nan
-    fig = go.Figure(
-        go.Bar(
-            orientation="h",
-            y=[plotly_text(b) for b in order],
-            x=[per[b][0] for b in order],
-            marker={"color": [colors.get(b, "#888") for b in order]},
-            text=[
-                f"{per[b][0]:.3g} s/s" + ("" if b == order[0] else f", {per[b][0] / fast:.0f}x")
-                for b in order
-            ],
-            textposition="outside",
-            cliponaxis=False,
-            hovertemplate="%{y}: %{x:.4g} CPU s per simulated s (median of "
-            + "%{customdata} runs)<extra></extra>",
-            customdata=[per[b][1] for b in order],
+    fast = per[order[0]][0]
+    lo = 10 ** math.floor(math.log10(fast))
+    hi = 10 ** math.ceil(math.log10(max(v for v, _ in per.values())) + 1e-12)
+    w, left, right, row = 560, 118, 92, 21
+    h = 22 + row * len(order) + 18
+    span = w - left - right
+
+    def x(v: float) -> float:
+        return left + span * (math.log10(v) - math.log10(lo)) / (math.log10(hi) - math.log10(lo))
+
+    parts = [
+        f'<svg class="glance-cpu" viewBox="0 0 {w} {h}" width="{w}" height="{h}" role="img">',
+        _svg_text(0, 13, "CPU s per simulated s (median over scenarios; fastest on top)", "t"),
+    ]
+    k = 0
+    while lo * 10**k <= hi * 1.0001:  # decades: grid lines and labels
+        v = lo * 10**k
+        parts.append(f'<line x1="{x(v):.1f}" x2="{x(v):.1f}" y1="20" y2="{h - 16}" class="grid"/>')
+        parts.append(_svg_text(x(v), h - 4, f"{v:g}", "tick", "middle"))
+        k += 1
+    for i, b in enumerate(order):
+        v, n = per[b]
+        y = 22 + row * i
+        label = f"{v:.3g} s/s" + ("" if b == order[0] else f", {v / fast:.0f}x")
+        parts.append(
+            f'<g class="bar" data-backend="{esc(b)}" data-value="{v!r}">'
+            f"<title>{esc(b)}: {v:.4g} CPU s per simulated s (median of {n} runs)</title>"
+            + _svg_text(left - 6, y + 13, b, "lab", "end")
+            + f'<rect x="{left}" y="{y + 2}" width="{max(x(v) - left, 1.0):.1f}" height="{row - 5}"'
+            f' fill="{esc(colors.get(b, "#888"))}"/>'
+            + _svg_text(max(x(v), left + 1) + 4, y + 13, label, "val")
+            + "</g>"
         )
-    )
-    fig.update_layout(
-        title={
-            "text": "CPU s per simulated s (median over scenarios; fastest on top)",
-            "font": {"size": 13},
-        },
-        xaxis={"type": "log", "exponentformat": "power", "title": None},
-        yaxis={"autorange": "reversed"},
-        height=max(180, 40 + 22 * len(order)),
-        margin={"t": 34, "b": 24, "l": 120, "r": 70},
-        template="plotly_white",
-        showlegend=False,
-    )
-    return fig
+    parts.append("</svg>")
+    return "".join(parts)
 
 
-def force_figure(trajectories: dict, scenarios: list[str], backends: list[str], colors):
-    """Small multiples: a panel per scenario, |f| (N) against t (s), every backend overlaid."""
-    import plotly.graph_objects as go
-    from plotly.subplots import make_subplots
+#: a force panel's size and plot area (px): the browser test reads them back from the SVG
+PANEL_W, PANEL_H = 310, 150
+PANEL_BOX = (40, 6, 302, 128)  # x0, y0 (top), x1, y1 (bottom) of the plot area
 
-    cols = min(PANELS_PER_ROW, max(1, len(scenarios)))
-    rows = max(1, math.ceil(len(scenarios) / cols))
-    fig = make_subplots(
-        rows=rows,
-        cols=cols,
-        subplot_titles=[plotly_text(s) for s in scenarios],
-        horizontal_spacing=0.05,
-        vertical_spacing=0.16 if rows > 1 else 0.1,
+
+def force_panels(trajectories: dict, scenarios: list[str], backends: list[str], colors) -> str:
+    """Small multiples as inline SVG: a panel per scenario, |f| (N) against t (s), one
+    ``<polyline class="f" data-backend>`` per backend in its palette colour, thinned to
+    N_GLANCE points (each bucket's min and max: spikes stay).  The panel's ``data-t0/t1`` and
+    ``data-f0/f1`` (s, N) map to the plot area ``data-x0/x1/y0/y1`` (px).  SVG, not plotly:
+    the first plotly figure on a page costs about 1.2 s of drawing, the page's render-time
+    budget (docs/reports.md)."""
+    x0, y0, x1, y1 = PANEL_BOX
+    used = [b for b in backends if any((s, b) in trajectories for s in scenarios)]
+    legend = "".join(
+        f'<span class="sw"><i style="background:{esc(colors.get(b, "#888"))}"></i>{esc(b)}</span>'
+        for b in used
     )
-    shown: set[str] = set()
-    for k, s in enumerate(scenarios):
-        r, c = divmod(k, cols)
+    panels = []
+    for s in scenarios:
+        runs = []
         for b in backends:
             df = trajectories.get((s, b))
             if df is None or not len(df):
                 continue
             t = df["t"].to_numpy(dtype=float)
             f = np.linalg.norm(df[["f_x", "f_y", "f_z"]].to_numpy(dtype=float), axis=1)
+            runs.append((b, t, f))
+        if not runs:
+            continue
+        t0 = 0.0
+        t1 = max(float(t[-1]) for _, t, _ in runs) or 1.0
+        f0 = 0.0
+        f1 = max(float(np.nanmax(f)) if np.isfinite(f).any() else 0.0 for _, _, f in runs)
+        f1 = f1 * 1.05 if f1 > 0 else 1.0
+        lines = []
+        for b, t, f in runs:
             idx = display_indices([f], N_GLANCE)
-            fig.add_trace(
-                go.Scatter(
-                    x=rounded(t[idx], 6),
-                    y=rounded(f[idx], 5),
-                    mode="lines",
-                    name=plotly_text(b),
-                    legendgroup=plotly_text(b),
-                    showlegend=b not in shown,
-                    line={"color": colors.get(b), "width": 2.2 if b == REFERENCE else 1.3},
-                    hovertemplate=f"{plotly_text(b)}: %{{y:.4g}} N at t=%{{x:.4f}} s"
-                    "<extra></extra>",
-                ),
-                row=r + 1,
-                col=c + 1,
+            xs = x0 + (t[idx] - t0) / (t1 - t0) * (x1 - x0)
+            ys = y1 - (np.nan_to_num(f[idx]) - f0) / (f1 - f0) * (y1 - y0)
+            pts = " ".join(f"{a:.2f},{c:.2f}" for a, c in zip(xs, ys, strict=True))
+            width = 2.0 if b == REFERENCE else 1.2
+            lines.append(
+                f'<polyline class="f" data-backend="{esc(b)}" points="{pts}" fill="none" '
+                f'stroke="{esc(colors.get(b, "#888"))}" stroke-width="{width}">'
+                f"<title>{esc(b)}</title></polyline>"
             )
-            shown.add(b)
-    fig.update_annotations(font_size=11)
-    fig.update_xaxes(title_text=None, tickfont_size=9)
-    fig.update_yaxes(tickfont_size=9)
-    fig.update_yaxes(title_text="|f| N", title_font_size=10, col=1)
-    fig.update_layout(
-        title={
-            "text": "Contact force |f| (N) against time (s), every backend overlaid",
-            "font": {"size": 13},
-        },
-        height=60 + 150 * rows,
-        margin={"t": 60, "b": 20, "l": 50, "r": 10},
-        template="plotly_white",
-        legend={
-            "orientation": "h",
-            "x": 1,
-            "xanchor": "right",
-            "y": 1.0 + 40 / (150 * rows),
-            "yanchor": "bottom",
-            "font": {"size": 10},
-        },
+        axes = (
+            f'<rect x="{x0}" y="{y0}" width="{x1 - x0}" height="{y1 - y0}" class="box"/>'
+            + _svg_text(x0 - 4, y0 + 9, f"{f1:.3g}", "tick", "end")
+            + _svg_text(x0 - 4, y1, "0", "tick", "end")
+            + _svg_text(x0, y1 + 13, "0", "tick", "middle")
+            + _svg_text(x1, y1 + 13, f"{t1:g} s", "tick", "end")
+            + _svg_text(x0 - 30, (y0 + y1) / 2, "|f| N", "tick")
+        )
+        panels.append(
+            f'<figure class="fpanel"><figcaption>{esc(s)}</figcaption>'
+            f'<svg viewBox="0 0 {PANEL_W} {PANEL_H}" width="{PANEL_W}" height="{PANEL_H}" '
+            f'data-scenario="{esc(s)}" data-t0="{t0!r}" data-t1="{t1!r}" data-f0="{f0!r}" '
+            f'data-f1="{f1!r}" data-x0="{x0}" data-x1="{x1}" data-y0="{y0}" data-y1="{y1}" '
+            f'role="img">{axes}{"".join(lines)}</svg></figure>'
+        )
+    if not panels:
+        return ""
+    return (
+        '<p class="gtitle">Contact force |f| (N) against time (s), every backend overlaid '
+        f'<span class="legend">{legend}</span></p><div class="fpanels">{"".join(panels)}</div>'
     )
-    return fig
 
 
 def glance_section(
@@ -251,15 +279,14 @@ def glance_section(
     trajectories: dict,
     backends: list[str],
     colors: dict[str, str],
-    place: Callable,
     anchors: dict[str, str] | None = None,
 ) -> str:
-    """The first screen's HTML; ``place(fig)`` the HTML of a figure (the page's compressed
-    embedding, reports/pages/assets.py); ``anchors``: scenario -> its section's id."""
+    """The first screen's HTML (no plotly figure: inline SVG, drawn with the page);
+    ``anchors``: scenario -> its section's id."""
     scenarios = list(dict.fromkeys(summary["scenario"].astype(str)))
     grid = verdict_grid(summary, profile, backends, anchors)
-    cpu = place(cpu_figure(summary, backends, colors)) if cpu_per_sim_s(summary, backends) else ""
-    force = place(force_figure(trajectories, scenarios, backends, colors)) if trajectories else ""
+    cpu = cpu_bars(summary, backends, colors)
+    force = force_panels(trajectories, scenarios, backends, colors)
     return (
         f'<section id="glance"><div class="glance"><div class="grid">{grid}</div>'
         f'<div class="cpu" id="glance-cpu">{cpu}</div></div>'

@@ -244,9 +244,7 @@ def build_html(out: Path, summary, records: list, profile: Profile) -> str:
                 trajectories[(rec.scenario, rec.backend)] = df
     figs = PageFigures()  # in page order: the head embeds them all
     anchors = {r.scenario: anchor([r], r.scenario) for r in records}  # the sections' ids
-    glance_html = glance_section(
-        summary, profile, trajectories, backends, colors, figs.div, anchors
-    )
+    glance_html = glance_section(summary, profile, trajectories, backends, colors, anchors)
     speed_html = speed_section(out, summary, backends, colors, figs.div)
     native_html = native_section(summary, trajectories, colors, fmt, figs.div)
     toc, scen_html = scenario_sections(out, records, trajectories, colors, figs)

@@ -3,11 +3,12 @@
 In the real browser (Debian's chromium, as tests/test_reports/test_report_html.py), a window of
 1400 x 900 px:
 
-* the verdict grid, the CPU chart and the contact-force panels lie inside the first screen
-  and are drawn without scrolling; the grid says ``agrees`` for the pinocchio runs of the
+* the verdict grid, the CPU chart and the contact-force panels (inline SVG) lie inside the
+  first screen; the grid says ``agrees`` for the pinocchio runs of the
   shared matrix (whose gate passes: ``denoc-bench gate`` exit 0, checked here), each panel
-  overlays every backend in its palette colour, and the panels' curves are the CSVs' |f| and
-  the bars the summary's median CPU per simulated second (both recomputed here with pandas);
+  overlays every backend in its palette colour, and the panels' curves, mapped back through
+  their axes, are the CSVs' |f| and the bars the summary's median CPU per simulated second
+  (both recomputed here with pandas);
 * every table of a report built from a real default-matrix summary (72 runs, 9 backends:
   tests/data/default_matrix_summary.csv, written by ``denoc-bench matrix --jobs 2 --gate`` on
   this project's 2-core machine on 2026-12-20) fits the window: the CPU table was 1938 px
@@ -69,15 +70,16 @@ def test_first_screen_answers_at_a_glance(report_dir, browser):  # noqa: F811
     page, errors = _window(browser, report_dir / "report.html")
     page.wait_for_function("window.__report && window.__report.done", timeout=60000)
     boxes = page.evaluate(
-        "['#glance-verdicts', '#glance-cpu div.plot', '#glance-force div.plot'].map(s => {"
-        " const e = document.querySelector(s); const r = e.getBoundingClientRect();"
-        " return [s, r.top, r.bottom, r.right, e.dataset.drawn || ''] })"
+        "['#glance-verdicts', '#glance-cpu svg', '#glance-force .fpanels'].map(s => {"
+        " const r = document.querySelector(s).getBoundingClientRect();"
+        " return [s, r.top, r.bottom, r.right] })"
     )
-    for sel, top, bottom, right, drawn in boxes:
+    for sel, top, bottom, right in boxes:
         assert 0 <= top and bottom <= WINDOW["height"] and right <= WINDOW["width"], (sel, boxes)
-        if "plot" in sel:
-            assert drawn == "1", sel  # drawn at load, no scrolling
     assert page.evaluate("window.scrollY") == 0
+    # inline SVG, drawn with the page: no plotly figure on the first screen (its first draw
+    # costs the page's render-time budget, docs/reports.md)
+    assert page.evaluate("document.querySelectorAll('#glance div.plot').length") == 0
 
     # 1. verdicts: a row per scenario, a column per backend
     cells = page.evaluate(
@@ -97,51 +99,53 @@ def test_first_screen_answers_at_a_glance(report_dir, browser):  # noqa: F811
             ref = str(ref["verdict"].iloc[0])
         assert row[1:] == [ref, "agrees"], row
 
-    # 2. contact force: a panel per scenario, every backend overlaid in its colour, |f| of
-    # each run's CSV at the plotted times
-    traces = page.evaluate(
-        "document.querySelector('#glance-force div.plot')._fullData.map(t =>"
-        " ({name: t.name, color: t.line.color, xaxis: t.xaxis, x: Array.from(t.x),"
-        " y: Array.from(t.y)}))"
-    )
-    titles = page.evaluate(
-        "Array.from(document.querySelectorAll('#glance-force .annotation-text'))"
-        ".map(e => e.textContent)"
+    # 2. contact force: a panel per scenario, every backend overlaid in its colour, the
+    # polylines' points mapped back through the panel's axes to (t, |f|) of each run's CSV
+    panels = page.evaluate(
+        "Array.from(document.querySelectorAll('#glance-force svg')).map(s => ({"
+        " d: Object.assign({}, s.dataset), lines: Array.from(s.querySelectorAll('polyline'))"
+        ".map(p => ({name: p.dataset.backend, color: p.getAttribute('stroke'),"
+        " pts: p.getAttribute('points')}))}))"
     )
     scenarios = list(dict.fromkeys(summary["scenario"]))
-    assert sorted(titles) == sorted(scenarios)  # in the report's order: the paper's laws
-    by_axis: dict[str, list] = {}
-    for t in traces:
-        by_axis.setdefault(t["xaxis"], []).append(t)
-    assert len(by_axis) == len(scenarios)
-    for k, (axis, ts) in enumerate(sorted(by_axis.items(), key=lambda kv: kv[0])):
-        assert sorted(t["name"] for t in ts) == ["denoc", "pinocchio"], axis
+    assert sorted(p["d"]["scenario"] for p in panels) == sorted(scenarios)
+    for p in panels:
+        d = {k: float(v) for k, v in p["d"].items() if k != "scenario"}
+        scen = p["d"]["scenario"]
+        assert sorted(x["name"] for x in p["lines"]) == ["denoc", "pinocchio"], scen
         # the palette, stated here: denoc near-black, pinocchio tab:blue
-        assert {t["name"]: t["color"] for t in ts} == {"denoc": "#222222", "pinocchio": "#1f77b4"}
-        scen = titles[0] if axis == "x" else titles[int(axis[1:]) - 1]
-        for t in ts:
-            df = pd.read_csv(report_dir / scen / f"{t['name']}.csv")
-            f = np.linalg.norm(df[["f_x", "f_y", "f_z"]].to_numpy(), axis=1)
-            # the plotted points are samples (their times to 6 significant digits)
-            ts_ = df["t"].to_numpy()
-            i = np.abs(ts_[None, :] - np.asarray(t["x"])[:, None]).argmin(axis=1)
-            assert np.allclose(ts_[i], t["x"], rtol=1e-6, atol=1e-12)
-            # |f| plotted to 5 significant digits: half a unit of the 5th, 5e-5 relative at most
-            bad = ~np.isclose(t["y"], f[i], rtol=5e-5, atol=1e-9)
-            assert not bad.any(), (scen, t["name"], np.asarray(t["y"])[bad][:5], f[i][bad][:5])
-        assert k < len(scenarios)
+        assert {x["name"]: x["color"] for x in p["lines"]} == {
+            "denoc": "#222222",
+            "pinocchio": "#1f77b4",
+        }
+        for x in p["lines"]:
+            xy = np.array([[float(v) for v in pt.split(",")] for pt in x["pts"].split()])
+            t = d["t0"] + (xy[:, 0] - d["x0"]) / (d["x1"] - d["x0"]) * (d["t1"] - d["t0"])
+            f = d["f0"] + (d["y1"] - xy[:, 1]) / (d["y1"] - d["y0"]) * (d["f1"] - d["f0"])
+            df = pd.read_csv(report_dir / scen / f"{x['name']}.csv")
+            ts = df["t"].to_numpy()
+            fs = np.linalg.norm(df[["f_x", "f_y", "f_z"]].to_numpy(), axis=1)
+            # points are samples, written to 0.01 px: half of it in t and in f
+            px_t = 0.005 / (d["x1"] - d["x0"]) * (d["t1"] - d["t0"])
+            px_f = 0.005 / (d["y1"] - d["y0"]) * (d["f1"] - d["f0"])
+            i = np.abs(ts[None, :] - t[:, None]).argmin(axis=1)
+            assert np.all(np.abs(ts[i] - t) <= px_t * 1.01 + 1e-12), (scen, x["name"])
+            assert np.all(np.abs(fs[i] - f) <= px_f * 1.01 + 1e-9), (scen, x["name"])
+            assert len(xy) >= 20  # the whole run, thinned, not a stub
 
     # 3. CPU per simulated second: a bar per backend, the median over its ok runs
     bars = page.evaluate(
-        "(t => ({y: Array.from(t.y), x: Array.from(t.x)}))"
-        "(document.querySelector('#glance-cpu div.plot')._fullData[0])"
+        "Array.from(document.querySelectorAll('#glance-cpu g.bar')).map(g =>"
+        " [g.dataset.backend, +g.dataset.value, +g.querySelector('rect').getAttribute('width')])"
     )
     ok = summary[summary["status"] == "ok"]
     want = (ok["cpu_s"] / ok["sim_s"]).groupby(ok["backend"]).median()
-    assert sorted(bars["y"]) == sorted(want.index)
-    for b, v in zip(bars["y"], bars["x"], strict=True):
+    assert sorted(b for b, _, _ in bars) == sorted(want.index)
+    for b, v, _ in bars:
         assert v == pytest.approx(want[b], rel=1e-12)
-    assert bars["x"] == sorted(bars["x"])  # fastest first
+    assert [v for _, v, _ in bars] == sorted(v for _, v, _ in bars)  # fastest first
+    widths = [w for _, _, w in bars]
+    assert widths == sorted(widths)  # longer bar, more CPU (a log axis keeps the order)
     assert errors == []
     page.close()
 

@@ -181,26 +181,24 @@ def check_page(browser, path: Path, loads: int = 3) -> dict:
 @pytest.mark.slow  # the real browser
 def test_report_renders_in_a_browser(report_dir, browser):
     got = check_page(browser, report_dir / "report.html", loads=1)
-    # the first screen's CPU chart and force panels (tests/test_reports/test_report_glance.py),
     # the speed section's CPU-time figure, then per scenario: motion and contact, torques,
     # deviations, replay
-    assert got["plots"] == 2 + 1 + 2 * 4
+    assert got["plots"] == 1 + 2 * 4
     page, errors, _ = open_page(browser, report_dir / "report.html")
     page.wait_for_function("window.__report && window.__report.done", timeout=60000)
-    k = 3  # rp-stiffness: motion and contact, after the first screen's two and the speed one
-    first = page.locator("div.plot[data-fig]").nth(k)
+    first = page.locator("div.plot[data-fig]").nth(1)  # rp-stiffness: motion and contact
     first.scroll_into_view_if_needed()
     page.wait_for_function(
-        f"document.querySelectorAll('div.plot[data-fig]')[{k}].dataset.drawn === '1'"
+        "document.querySelectorAll('div.plot[data-fig]')[1].dataset.drawn === '1'"
     )
     legend = page.evaluate(
-        f"Array.from(document.querySelectorAll('div.plot[data-fig]')[{k}]"
+        "Array.from(document.querySelectorAll('div.plot[data-fig]')[1]"
         ".querySelectorAll('.legendtext')).map(e => e.textContent)"
     )
     # every backend overlaid, one legend entry each (colours, not line styles, encode them)
     assert sorted(legend) == ["denoc", "pinocchio"]
     colors = page.evaluate(
-        f"Object.fromEntries(document.querySelectorAll('div.plot[data-fig]')[{k}]._fullData"
+        "Object.fromEntries(document.querySelectorAll('div.plot[data-fig]')[1]._fullData"
         ".map(t => [t.name, t.line.color]))"
     )
     # the palette's colours, stated here (not read from reports.pages.palette): the reference
@@ -360,9 +358,7 @@ def ur5_report(tmp_path_factory) -> Path:
 @pytest.mark.timing  # its render-time bound holds only with no other test beside it
 def test_report_of_a_users_robot(ur5_report, browser):
     got = check_page(browser, ur5_report / "report.html")
-    # the first screen's CPU bars and force panels; CPU dots; motion, torques (6 panels),
-    # deviations, replay
-    assert got["plots"] == 2 + 1 + 4
+    assert got["plots"] == 1 + 4  # CPU dots; motion, torques (6 panels), deviations, replay
     print(f"UR5 report: {got['size'] / 1e6:.2f} MB, {got['render_ms']:.0f} ms")
     assert got["size"] <= MAX_PAGE_BYTES and got["render_ms"] < MAX_RENDER_MS, got
     text = (ur5_report / "report.html").read_text(encoding="utf-8")
