@@ -16,6 +16,7 @@ __getattr__ = lazy_getattr(
     {
         "DHRow": ".model",
         "Joint": ".model",
+        "JointLimits": ".model",
         "Link": ".model",
         "RobotModel": ".model",
         "from_dh": ".model",
@@ -28,6 +29,7 @@ __getattr__ = lazy_getattr(
 __all__ = [
     "DHRow",
     "Joint",
+    "JointLimits",
     "Link",
     "Robot",
     "RobotFileError",

@@ -30,10 +30,11 @@ from reports.verdict.summary import deviations
 from scenarios import ScenarioError, load_scenario, run_scenario
 from scenarios.controllers import registry
 from scenarios.controllers.base import has_starting_gains
+from scenarios.format.starter import CONTACT_AT
 
 #: every law that can start a scenario (each declares its starting gains): any number of laws
 LAWS = tuple(n for n, c in registry().items() if has_starting_gains(c))
-DURATION = 0.3  # s: contact at ~0.1 s (a third of it), keeps the 40 runs to seconds
+DURATION = 0.3  # s: contact at ~0.09 s (CONTACT_AT of it), keeps the 40 runs to seconds
 ROBOTS = {
     # name: (example-robot-data file, ee_link)
     "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
@@ -292,6 +293,19 @@ def test_init_scenario_several_leaves_names_the_flag(tmp_path, capsys, workdir):
     assert "--ee-link" in err and "ee_link=" not in err and "tool0" in err
 
 
+@pytest.mark.parametrize("command,out", [("check", None), ("export", "u.xml"), ("render", "u.png")])
+def test_every_command_with_ee_link_names_the_flag(tmp_path, capsys, workdir, command, out):
+    # the loader's own message names the Python API's keyword (ee_link=); the CLI's commands
+    # name their option
+    argv = [command, str(workdir / "robots/ur5.urdf")]
+    if out:
+        argv += ["-o", str(tmp_path / out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    assert "--ee-link" in err and "ee_link=" not in err and "tool0" in err, err
+
+
 # ------------------------------------------------------------------------- the runs
 #: named, not discovered: an engine or loop that is missing fails here instead of being skipped
 BACKENDS = ("denoc", "pinocchio", "mujoco", "pybullet", "drake", "denoc-compiled")
@@ -306,10 +320,12 @@ def test_generated_scenario_runs_and_agrees_on_every_engine(workdir, robot, law)
     ref = run_scenario(sc, "denoc")
     assert ref.status == "ok", ref.reason
     t_c = ref.stats["contact_t"]
-    # contact made, near the third of the duration the file plans (the admittance law moves
-    # its set-point toward the plane before contact, so it meets the plane earlier)
+    # contact made, where the file plans it for a still end-effector (CONTACT_AT of the
+    # duration; the admittance law moves its set-point toward the plane before contact, so it
+    # meets the plane earlier)
     assert ref.stats["contact_events"] >= 1 and 0.0 < t_c < DURATION
-    assert abs(t_c - DURATION / 3) <= (0.04 if law == "admittance" else 1e-3)
+    planned = CONTACT_AT * DURATION
+    assert abs(t_c - planned) <= (0.15 * planned if law == "admittance" else 1e-3)
     assert ref.stats["peak_force"] > 1.0  # N: the plane really pushed
     worst = {}
     for b in BACKENDS:
@@ -344,14 +360,18 @@ def test_gain_rule_gives_the_intended_natural_frequency(tmp_path):
     data = tomllib.loads(path.read_text())
     omega = 2 * math.pi * 4.0  # rad/s, --bandwidth 4
     g = data["controller"]["gains"]
-    # the file's gains: K_p = Lambda omega^2, K_v = 2 zeta sqrt(Lambda K_p), zeta = 1
-    # (written to 4 significant digits: 5e-4 relative)
+    k = data["plane"]["stiffness"]
+    # the file's gains: K_p = Lambda omega^2; the damping along the normal (the slider's only
+    # row), K_v + K_vq, makes the contact mode, m on K_p and the plane's k together, critically
+    # damped: 2 sqrt(m (K_p + k)) (written to 4 significant digits: 5e-4 relative each)
     assert g["K_p"][0] == pytest.approx(MASS * omega**2, rel=5e-4)
-    assert g["K_v"][0] == pytest.approx(2.0 * math.sqrt(MASS * g["K_p"][0]), rel=5e-4)
+    c = g["K_v"][0] + g["K_vq"][0]
+    assert c == pytest.approx(2.0 * math.sqrt(MASS * (g["K_p"][0] + k)), rel=1e-3)
     assert data["initial"]["q"] == [0.0]  # the zero pose is well-conditioned: kept
     # the closed loop: a 1 cm step of the set-point, no joint damping, the plane far away:
-    # m x'' = K_p (x_D - x) - K_v x' is critically damped at omega:
-    # x(t) = x_D (1 - (1 + omega t) e^(-omega t))
+    # m x'' = K_p (x_D - x) - K_v x', overdamped (zeta = K_v / (2 sqrt(m K_p)) > 1), roots
+    # r1, r2 = omega (-zeta +- sqrt(zeta^2 - 1)):  x(t) = x_D (1 + (r2 e^(r1 t) - r1 e^(r2 t))
+    # / (r1 - r2))
     step = 0.01
     sc = load_scenario(
         path,
@@ -365,13 +385,18 @@ def test_gain_rule_gives_the_intended_natural_frequency(tmp_path):
     assert r.status == "ok", r.reason
     t = r.trajectory["t"].to_numpy()
     z = r.trajectory["ee_z"].to_numpy()
-    expected = step * (1.0 - (1.0 + omega * t) * np.exp(-omega * t))
+
+    def response(w: float) -> np.ndarray:
+        zeta = g["K_v"][0] / (2.0 * MASS * w)
+        r1, r2 = w * (-zeta + math.sqrt(zeta**2 - 1)), w * (-zeta - math.sqrt(zeta**2 - 1))
+        return step * (1.0 + (r2 * np.exp(r1 * t) - r1 * np.exp(r2 * t)) / (r1 - r2))
+
+    assert g["K_v"][0] / (2.0 * MASS * omega) > 1.0
     # gains rounded to 5e-4 relative move the response by about that much of the step;
     # the integrator (rtol 1e-8) adds nothing visible
-    assert np.max(np.abs(z - expected)) <= 2e-3 * step
+    assert np.max(np.abs(z - response(omega))) <= 2e-3 * step
     # and it is not blind: 10 % off in omega is seen
-    wrong = step * (1.0 - (1.0 + 1.1 * omega * t) * np.exp(-1.1 * omega * t))
-    assert np.max(np.abs(z - wrong)) > 2e-2 * step
+    assert np.max(np.abs(z - response(1.1 * omega))) > 1e-2 * step
 
 
 def test_stiff_robot_gets_radau(tmp_path):
