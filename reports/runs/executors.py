@@ -145,6 +145,7 @@ class LocalExecutor(Executor):
                         inflight[f1] = (t1, s1, True)
                 done, _ = cf.wait(inflight, timeout=self.poll_s, return_when=cf.FIRST_COMPLETED)
                 broken = False
+                ready: list[tuple[RunTask, Outcome]] = []
                 for fut in done:
                     task, _, alone = inflight.pop(fut)
                     try:
@@ -163,14 +164,22 @@ class LocalExecutor(Executor):
                         outcome = failure_outcome(task, system_exit_reason(exc, task))
                     except Exception as exc:  # e.g. an outcome that cannot be unpickled
                         outcome = failure_outcome(task, f"{type(exc).__name__}: {exc}")
-                    yield task, outcome
+                    ready.append((task, outcome))
                 if broken:
                     # every other task in flight shares the broken pool's fate
                     for task, _, _ in inflight.values():
                         solo.append(task)
                     inflight.clear()
                     self._kill_pool()
+                    yield from ready
                     continue
+                # the freed workers get their next tasks before the results go to the caller:
+                # its work on a result (the record, the verdict of the run's line) must not
+                # leave a worker idle
+                while not solo and pending and len(inflight) < self.jobs:
+                    t = pending.popleft()
+                    inflight[self._submit(t)] = (t, time.monotonic(), False)
+                yield from ready
                 now = time.monotonic()
                 late = [f for f, (t, s, _) in inflight.items() if now - s > t.hard_limit_s]
                 if late:

@@ -107,8 +107,8 @@ def test_a_heavier_link_disagrees_and_fails_the_gate(robot, scenario_files, plug
         """The largest deviation over its bound (q, end-effector, force)."""
         return max(s.loc[b, f"dev_{x}_max"] / s.loc[b, f"bound_{x}"] for x in ("q", "ee", "f"))
 
-    # orders of magnitude apart: the 3 % link far over its bound (measured 88x on the Panda's
-    # second link, more on the UR5's), the rounding-only engine far inside it (1e-5 of it)
+    # orders of magnitude apart: the 3 % link far over its bound (third link, measured 80x on
+    # the Panda, 470x on the UR5), the rounding-only engine far inside it (2e-5 of it)
     assert ratio("heavy") > 50, ratio("heavy")
     assert ratio("rounded") < 1e-3, ratio("rounded")
     _no_agreement_past_the_caps(s.reset_index())

@@ -15,7 +15,7 @@ import numpy as np
 from backends.denoc_backend import DenocPlant
 
 #: the link (0-based) made heavier, and by how much
-HEAVY_LINK = 1
+HEAVY_LINK = 2
 HEAVY_FACTOR = 1.03
 
 
