@@ -93,12 +93,13 @@ def _robot_error(src: str, spec: RobotSpec, given_ee: bool, exc) -> ScenarioErro
         return ScenarioError(src, "robot.locked_joints", f"{exc.problem} (robot file {where})")
     key = "robot.file" if spec.file else "robot"
     what = f"robot '{spec.name}'" if spec.name else "the robot file"  # exc names the file
-    text = str(exc)
-    try:  # a robot file beside the scenario is named relative to it: one path in the line
-        rel = Path(exc.source).resolve().relative_to(Path(src).resolve().parent)
-        text = f"{rel}: {exc.field}: {exc.problem}"
-    except (ValueError, OSError, AttributeError):
-        pass
+    # a robot file beside the scenario is named relative to it: one path in the line
+    here, path = Path(src).resolve().parent, Path(exc.source).resolve()
+    text = (
+        f"{path.relative_to(here)}: {exc.field}: {exc.problem}"
+        if path.is_relative_to(here)
+        else str(exc)
+    )
     return ScenarioError(src, key, f"cannot load {what}: {text}")
 
 

@@ -1,5 +1,5 @@
 """Plug-in laws that misbehave, for the corpus (tests/bad_inputs/cases.toml, ``law-*``) and
-tests/test_reports/test_plugin_laws.py: each is a stiffness-like law that, once the run has
+tests/test_reports/test_hardening.py: each is a stiffness-like law that, once the run has
 begun (t > 0.01 s), blocks, exits or kills its own process.  ``Calm`` behaves (the run beside
 them that must go on)."""
 
@@ -26,7 +26,8 @@ class _Spring(Controller):
         return u.J.T @ (self.K["K_p"] @ e), np.empty(0)
 
     def misbehave(self):
-        pass
+        """What the law does once the run has begun: nothing here (``Calm``); each
+        misbehaving law below overrides it."""
 
 
 class Calm(_Spring):
