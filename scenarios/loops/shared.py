@@ -102,6 +102,8 @@ class ClosedLoop:
             "w_E": w_E,
             "tau": tau,
             "zdot": zdot,
+            "u": u,  # the law's input and the gravity torque: the native loop linearises the law
+            "g": g,
         }
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:

@@ -12,6 +12,8 @@ Per engine step i, t_i = i dt (dt from ``[native.ENGINE]``):
    scenario) the closed loop of the shared loop evaluates the law there
    (:meth:`scenarios.loops.shared.ClosedLoop.sample`) and holds tau_law + g_hat; K_vq qd is
    the engine's own joint damping (continuous, as on the shared loop's sampled controller);
+   a continuous law's own velocity feedback D+ moves into the engine too, where the engine
+   integrates it implicitly (:mod:`._damping`): the hold is then tau_law + g_hat + D+ qd_k;
 4. an output sample is recorded where t_i is the nearest step to an output time;
 5. the engine advances one step with the held torque (bench: and the force at the
    end-effector point).
@@ -28,9 +30,10 @@ import time
 import numpy as np
 
 from ...events import Stop
-from ...kernels.control import held_torque
+from ...kernels.control import held_torque, hold_torque
 from ...result import RunResult, build_result, columns, flag_warnings
 from ..shared import ClosedLoop
+from ._damping import REFRESH_S, law_damping, positive_part, realised
 
 #: engine -> "module:class" of its simulation wrapper
 ENGINES = {
@@ -108,6 +111,13 @@ def run_native(
         f_prev = np.zeros(3)
         f_rate = np.zeros(3)
         held_prev = None  # the torque held over the step that led here
+        # the law's velocity feedback the engine integrates implicitly (_damping): continuous
+        # controllers on an engine that can; Kd = K_vq + D+ is every damping applied inside
+        # the engine's step, Kd_prev the one over the step that led here
+        feedback = not sc.control.sampled and sim.supports_velocity_feedback()
+        Kd = loop.ctrl.Kvq[:n, :n].copy()
+        Kd_prev = Kd
+        t_refresh = -math.inf
         sim.set_state(np.array(sc.q0, dtype=float), np.array(sc.qd0, dtype=float))
         for i in range(nsteps + 1):
             t = i * dt
@@ -154,6 +164,16 @@ def run_native(
             if sampling:
                 e = loop.sample(t, y, mode, fc)
                 samples += 1
+                if feedback:
+                    if t - t_refresh >= REFRESH_S * (1.0 - 1e-9):
+                        lam, V = positive_part(law_damping(loop.ctrl, e["u"], e["g"], e["tau"]))
+                        sim.set_velocity_feedback(lam, V)
+                        Kd = loop.ctrl.Kvq[:n, :n] + realised(lam, V)
+                        t_refresh = t
+                    # tau_law + g_hat + D+ qd_k: the engine takes D+ qd back out in its step
+                    held_k = np.empty(n)
+                    hold_torque(e["tau"], Kd, np.ascontiguousarray(qd, dtype=float), held_k)
+                    loop.held = (held_k, loop.held[1])
             elif recording:
                 e = loop.evaluate(t, y, mode, fc)
             # the applied torque at t_i: its left limit, the held torque of the step that led
@@ -163,7 +183,7 @@ def run_native(
             else:
                 tau_rec = np.empty(n)
                 qd_c = np.ascontiguousarray(qd, dtype=float)  # the kernel wants contiguous
-                held_torque(held_prev, loop.ctrl.Kvq, qd_c, tau_rec)
+                held_torque(held_prev, Kd_prev, qd_c, tau_rec)
             if recording:
                 rows.append(
                     np.concatenate(
@@ -196,7 +216,7 @@ def run_native(
             if warn:
                 raise Stop("diverged", f"{warn}; the step from t = {t:.6g} s failed")
             z = z + dt * zdot
-            held_prev = held
+            held_prev, Kd_prev = held, Kd
     except Stop as stop:
         status, reason = stop.status, stop.reason
     except Exception as exc:  # an engine error must not escape: it is recorded

@@ -28,3 +28,14 @@ class Observed:
     def jacobian(self, q=None) -> np.ndarray:
         """(6, n) at the end-effector point, angular rows first, as of the last ``observe()``."""
         return self._J
+
+    def supports_velocity_feedback(self) -> bool:
+        """Whether the engine integrates :meth:`set_velocity_feedback` implicitly in its step
+        with the settings of this run (scenarios/loops/native/_damping.py); False: the law's
+        damping stays in the held torque."""
+        return False
+
+    def set_velocity_feedback(self, lam: np.ndarray, V: np.ndarray) -> None:
+        """Apply -V diag(lam) V^T qd (N m, N; lam (k,) > 0 N m s/rad, V (n, k) orthonormal
+        columns) inside every following step, integrated implicitly, until the next call."""
+        raise NotImplementedError(f"{type(self).__name__} has no implicit velocity feedback")

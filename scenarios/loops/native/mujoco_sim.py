@@ -115,6 +115,14 @@ class MujocoSim(Observed):
                 condim=1,
                 solimp=solimp,
             )
+        # one fixed tendon per joint-space direction of the law's velocity feedback
+        # (_damping): coefficients and damping are set by set_velocity_feedback
+        self._fb = settings.integrator == "implicitfast" and self.dof > 0
+        if self._fb:
+            for i in range(self.dof):
+                ten = spec.add_tendon(name=f"feedback{i}")
+                for j in spec.joints:
+                    ten.wrap_joint(j.name, 0.0)
         try:
             self.m = spec.compile()
         except ValueError as exc:
@@ -148,6 +156,22 @@ class MujocoSim(Observed):
                 self.m.geom_solref[g] = (k, b)
             self._mocap = self.m.body_mocapid[self.m.geom_bodyid[self.plane_geom]]
             self.move_plane(0.0)
+
+    def supports_velocity_feedback(self) -> bool:
+        """implicitfast integrates tendon damping implicitly (its qDeriv holds it)."""
+        return self._fb
+
+    def set_velocity_feedback(self, lam: np.ndarray, V: np.ndarray) -> None:
+        m = self.m
+        n = self.dof
+        for i in range(n):
+            adr = m.tendon_adr[i]
+            if i < len(lam):
+                m.wrap_prm[adr : adr + n] = V[:, i]
+                m.tendon_damping[i] = lam[i]
+            else:
+                m.wrap_prm[adr : adr + n] = 0.0
+                m.tendon_damping[i] = 0.0
 
     # ------------------------------------------------------------------ state and reading
     def set_state(self, q: np.ndarray, qd: np.ndarray) -> None:
