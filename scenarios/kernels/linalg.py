@@ -214,3 +214,56 @@ def damped_solve(A, b, out, sigma_min, W, piv, m, n):
             acc += A[i, k] * yv[i]
         out[k] = acc
     return True
+
+
+@njit(**JIT)
+def eig_sym_jacobi(S, lam, V):
+    """The eigenpairs of the symmetric S (n, n), by cyclic Jacobi rotations: lam (n,) the
+    eigenvalues (unordered), V (n, n) orthonormal eigenvectors in its columns; S is overwritten
+    (it ends diagonal).  Allocation-free, for the loops that run without numba's reference
+    counting (LAPACK's eigh through numba allocates its workspace); n small (a robot's joints),
+    to the precision of the rotations: off-diagonal mass below 1e-30 of the whole (or 60 sweeps).
+    """
+    n = S.shape[0]
+    for i in range(n):
+        for j in range(n):
+            V[i, j] = 1.0 if i == j else 0.0
+    for _sweep in range(60):
+        off = 0.0
+        tot = 0.0
+        for i in range(n):
+            tot += S[i, i] * S[i, i]
+            for j in range(i + 1, n):
+                off += S[i, j] * S[i, j]
+        if off <= 1e-30 * (tot + off) or off == 0.0:
+            break
+        for p in range(n - 1):
+            for q in range(p + 1, n):
+                apq = S[p, q]
+                if apq == 0.0:
+                    continue
+                theta = (S[q, q] - S[p, p]) / (2.0 * apq)
+                t = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                if theta < 0.0:
+                    t = -t
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(n):  # columns p, q: S <- S G
+                    skp = S[k, p]
+                    skq = S[k, q]
+                    S[k, p] = c * skp - s * skq
+                    S[k, q] = s * skp + c * skq
+                for k in range(n):  # rows p, q: S <- G^T S
+                    spk = S[p, k]
+                    sqk = S[q, k]
+                    S[p, k] = c * spk - s * sqk
+                    S[q, k] = s * spk + c * sqk
+                S[p, q] = 0.0
+                S[q, p] = 0.0
+                for k in range(n):
+                    vkp = V[k, p]
+                    vkq = V[k, q]
+                    V[k, p] = c * vkp - s * vkq
+                    V[k, q] = s * vkp + c * vkq
+    for i in range(n):
+        lam[i] = S[i, i]

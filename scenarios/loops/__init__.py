@@ -19,6 +19,7 @@ takes ``--backend`` (run, matrix, check, bench) finds its labels through
 
 from __future__ import annotations
 
+import functools
 import importlib
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -53,6 +54,9 @@ class LoopSpec:
     engines: tuple[str, ...] | None = None
     warm_up: str | None = None
     warm_up_message: str = ""
+    #: the warm-up function is called with the run's labels of this loop (a loop whose
+    #: engines have one-off costs of their own warms only those that run)
+    warm_up_takes_labels: bool = False
     per_call_dynamics: bool = False
     speedup_reference: bool = False
     own_stepping: bool = False
@@ -89,10 +93,22 @@ LOOPS: dict[str, LoopSpec] = {
             "the engine's own time stepping and contact, the controller sampled (docs/native.md)",
             "scenarios.loops.native:run_native",
             engines=("mujoco", "pybullet", "drake"),
+            warm_up="scenarios.loops:_warm_native",
+            warm_up_message="compiling MuJoCo's native driver (numba; cached after the first time)",
+            warm_up_takes_labels=True,
             own_stepping=True,
         ),
     )
 }
+
+
+def _warm_native(labels: list[str] | None = None) -> float:
+    """The native loop's one-off cost: MuJoCo's compiled driver, where mujoco-native runs."""
+    if labels is not None and "mujoco-native" not in labels:
+        return 0.0
+    from .native.mujoco_lean import warm_up as warm
+
+    return warm()
 
 
 def _run_compiled(
@@ -227,6 +243,8 @@ def warm_up(labels: Iterable[str], announce=None) -> dict[str, float]:
         spec = LOOPS[loop]
         msg = spec.warm_up_message.format(labels=", ".join(labs), loop=loop)
         fn = _resolve(spec.warm_up)
+        if spec.warm_up_takes_labels:  # warms what these labels need only
+            fn = functools.partial(fn, labs)
         try:
             out[loop] = float(announce(msg, fn) if announce is not None else fn())
         except Exception:  # each run of the loop then records the error itself

@@ -62,18 +62,68 @@ def joint_damping(sc) -> np.ndarray:
     return np.diag(K).copy()
 
 
+#: the native loop's drivers (run_native's ``driver``, ``DENOC_NATIVE_DRIVER``)
+DRIVERS = ("auto", "python", "compiled")
+
+
+def step_plan(sc, settings, engine: str) -> tuple[float, int, int, float, float, int]:
+    """(dt s, engine steps, steps per control sample, sample period s, steps per output
+    sample, output samples) of a native run; Stop ("error") when the control period is not a
+    whole number of engine steps."""
+    dt = settings.dt
+    nsteps = int(round(sc.duration / dt))
+    per_sample = max(1, int(round(sc.control.period / dt))) if sc.control.sampled else 1
+    if sc.control.sampled and abs(per_sample * dt - sc.control.period) > 1e-9 * dt:
+        raise Stop(
+            "error",
+            f"the control period 1 / control.rate_hz = {sc.control.period:g} s is not a "
+            f"whole number of {engine} steps (dt {dt:g} s): give native.{engine}.dt "
+            "dividing it (the samples must fall on engine steps)",
+        )
+    n_out = int(math.floor(sc.duration / sc.dt_out + 1e-9)) + 1
+    return dt, nsteps, per_sample, per_sample * dt, sc.dt_out / dt, n_out
+
+
 def run_native(
-    scenario, engine: str, label: str, *, wall_limit_s: float | None = None
+    scenario,
+    engine: str,
+    label: str,
+    *,
+    wall_limit_s: float | None = None,
+    driver: str | None = None,
 ) -> RunResult:
     """Simulate ``scenario`` with ``engine`` stepping itself; never raises for engine errors
     or divergence.  Stats as the shared loop's (``steps``: engine steps; ``rhs_evals``: law
     samples; ``plant_s``: s inside engine calls), plus ``max_penetration`` (m, the largest
-    penetration of the end-effector point into the bench plane over the steps, 0 if none)."""
+    penetration of the end-effector point into the bench plane over the steps, 0 if none).
+
+    ``driver``: "auto" (the engine's compiled driver where it has one and the scenario's law
+    has a numba kernel: MuJoCo's, scenarios/loops/native/mujoco_lean.py), "python" (this
+    function's loop, the reference the compiled one is tested against) or "compiled"; None:
+    the environment's ``DENOC_NATIVE_DRIVER``, else "auto" (docs/native.md)."""
     import pandas as pd
 
     sc = scenario
     settings = sc.native.of(engine)
     wall_limit = wall_limit_s if wall_limit_s is not None else sc.integrator.wall_limit_s
+    if driver is None:
+        import os
+
+        driver = os.environ.get("DENOC_NATIVE_DRIVER", "auto") or "auto"
+    bad_driver = "" if driver in DRIVERS else (
+        f"the native driver (DENOC_NATIVE_DRIVER) must be auto, python or compiled, "
+        f"got {driver!r}"
+    )  # fmt: skip
+    if not bad_driver and driver != "python" and engine == "mujoco":
+        from .mujoco_lean import lean_unsupported, run_lean
+
+        why = lean_unsupported(sc)
+        if not why:
+            return run_lean(sc, engine, label, settings, wall_limit)
+        if driver == "compiled":
+            bad_driver = f"the compiled MuJoCo driver cannot run this scenario: {why}"
+    elif driver == "compiled" and not bad_driver:
+        bad_driver = f"{engine} has no compiled native driver (only mujoco has)"
     cpu0, wall0 = time.process_time(), time.perf_counter()
     status, reason, tb = "ok", "", ""
     rows: list[np.ndarray] = []
@@ -87,22 +137,12 @@ def run_native(
     engine_s = 0.0
     sim = None
     try:
+        if bad_driver:
+            raise Stop("error", bad_driver)
         sim = _sim_class(engine)(sc, settings, joint_damping(sc))
         engine_version = str(sim.engine_version)
         loop = ClosedLoop(sc, sim, wall_limit)
-        dt = settings.dt
-        nsteps = int(round(sc.duration / dt))
-        per_sample = max(1, int(round(sc.control.period / dt))) if sc.control.sampled else 1
-        if sc.control.sampled and abs(per_sample * dt - sc.control.period) > 1e-9 * dt:
-            raise Stop(
-                "error",
-                f"the control period 1 / control.rate_hz = {sc.control.period:g} s is not a "
-                f"whole number of {engine} steps (dt {dt:g} s): give native.{engine}.dt "
-                "dividing it (the samples must fall on engine steps)",
-            )
-        t_sample = per_sample * dt
-        out_every = sc.dt_out / dt
-        n_out = int(math.floor(sc.duration / sc.dt_out + 1e-9)) + 1
+        dt, nsteps, per_sample, t_sample, out_every, n_out = step_plan(sc, settings, engine)
         k_out = 0
         engine_contact = settings.contact == "engine"
         plane = sc.plane
@@ -243,7 +283,11 @@ def run_native(
         "rhs_evals": samples,
         "jac_evals": 0,
         "lu_decompositions": 0,
-        "plant_s": engine_s,
+        # the engine's own calls: observe, the state, the contact force and the step here,
+        # the gravity torque inside the closed loop's evaluate; perf_counter time scaled by
+        # the run's CPU over wall time (waiting for a core is not the engine's)
+        "plant_s": (engine_s + (loop.plant_s if loop is not None else 0.0))
+        * (min(1.0, cpu_s / wall_s) if wall_s > 0 else 1.0),
     }
     method = f"{engine} {settings.integrator}, dt {settings.dt:g} s, contact {settings.contact}"
     res = build_result(

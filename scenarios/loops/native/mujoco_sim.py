@@ -37,6 +37,12 @@ INTEGRATORS = {
     "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
     "RK4": mujoco.mjtIntegrator.mjINT_RK4,
 }
+#: the contact sensor's data fields: found, force, normal (mjtConDataField bits)
+CONTACT_DATA = (
+    (1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND))
+    | (1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE))
+    | (1 << int(mujoco.mjtConDataField.mjCONDATA_NORMAL))
+)
 #: MuJoCo's warnings that mean the step failed (it resets the state on a bad qacc)
 _FATAL = ("mjWARN_BADQACC", "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_CNSTRFULL")
 
@@ -115,6 +121,18 @@ class MujocoSim(Observed):
                 condim=1,
                 solimp=solimp,
             )
+            # MuJoCo's contact sensor of the pair: found, the force in the contact frame and
+            # the frame's normal (from the sphere to the plane), as mj_contactForce gives them
+            # (one array the lean driver reads in place: scenarios/loops/native/mujoco_lean.py)
+            spec.add_sensor(
+                name="ee_contact",
+                type=mujoco.mjtSensor.mjSENS_CONTACT,
+                objtype=mujoco.mjtObj.mjOBJ_GEOM,
+                objname="ee_sphere",
+                reftype=mujoco.mjtObj.mjOBJ_GEOM,
+                refname="plane",
+                intprm=[CONTACT_DATA, 0, 1],  # data fields, no reduction, one contact
+            )
         # one fixed tendon per joint-space direction of the law's velocity feedback
         # (_damping): coefficients and damping are set by set_velocity_feedback
         self._fb = settings.integrator == "implicitfast" and self.dof > 0
@@ -155,6 +173,8 @@ class MujocoSim(Observed):
             for g in (self.sphere_geom, self.plane_geom):
                 self.m.geom_solref[g] = (k, b)
             self._mocap = self.m.body_mocapid[self.m.geom_bodyid[self.plane_geom]]
+            sid = mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_SENSOR, "ee_contact")
+            self.sensor_adr = int(self.m.sensor_adr[sid])
             self.move_plane(0.0)
 
     def supports_velocity_feedback(self) -> bool:
@@ -216,20 +236,14 @@ class MujocoSim(Observed):
 
     def contact_force(self) -> tuple[np.ndarray, bool]:
         """(f (3,) N, the force of the plane on the end-effector, base axes; in contact?):
-        ``mj_contactForce`` of the sphere's contacts as of the last :meth:`observe`."""
-        f = np.zeros(3)
-        active = False
-        d = self.d
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if self.sphere_geom not in (c.geom1, c.geom2):
-                continue
-            mujoco.mj_contactForce(self.m, d, i, self._f6)
-            if self._f6[0] > 0.0:  # a contact within margin carries no force: not touching
-                active = True
-            fw = c.frame.reshape(3, 3).T @ self._f6[:3]  # on geom2, along frame's normal
-            f += fw if c.geom2 == self.sphere_geom else -fw
-        return f, active
+        MuJoCo's contact sensor of the sphere and the plane as of the last :meth:`observe`
+        (``mj_contactForce`` of their contact: frictionless, the normal force along the
+        contact normal); a contact within margin carries no force: not touching."""
+        a = self.sensor_adr
+        sd = self.d.sensordata
+        if not (sd[a] > 0.0 and sd[a + 1] > 0.0):
+            return np.zeros(3), False
+        return -sd[a + 1] * sd[a + 4 : a + 7], True
 
     # ------------------------------------------------------------------------- stepping
     def step(self, t: float, tau: np.ndarray, f_ext: np.ndarray | None) -> str:
