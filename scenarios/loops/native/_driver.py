@@ -34,6 +34,7 @@ from ...kernels.control import held_torque, hold_torque
 from ...result import RunResult, build_result, columns, flag_warnings
 from ..shared import ClosedLoop
 from ._damping import REFRESH_S, law_damping, positive_part, realised
+from ._plan import joint_damping, step_plan
 
 #: engine -> "module:class" of its simulation wrapper
 ENGINES = {
@@ -50,38 +51,8 @@ def _sim_class(engine: str):
     return getattr(importlib.import_module(module), cls)
 
 
-def joint_damping(sc) -> np.ndarray:
-    """The diagonal of K_vq (n,), realised as the engine's joint damping; a non-diagonal K_vq
-    cannot be (ValueError)."""
-    K = np.asarray(sc.gains["K_vq"], dtype=float)
-    if np.any(K != np.diag(np.diag(K))):
-        raise ValueError(
-            "the native loop realises K_vq as the engine's joint damping, which is diagonal; "
-            "this scenario's K_vq has off-diagonal entries"
-        )
-    return np.diag(K).copy()
-
-
 #: the native loop's drivers (run_native's ``driver``, ``DENOC_NATIVE_DRIVER``)
 DRIVERS = ("auto", "python", "compiled")
-
-
-def step_plan(sc, settings, engine: str) -> tuple[float, int, int, float, float, int]:
-    """(dt s, engine steps, steps per control sample, sample period s, steps per output
-    sample, output samples) of a native run; Stop ("error") when the control period is not a
-    whole number of engine steps."""
-    dt = settings.dt
-    nsteps = int(round(sc.duration / dt))
-    per_sample = max(1, int(round(sc.control.period / dt))) if sc.control.sampled else 1
-    if sc.control.sampled and abs(per_sample * dt - sc.control.period) > 1e-9 * dt:
-        raise Stop(
-            "error",
-            f"the control period 1 / control.rate_hz = {sc.control.period:g} s is not a "
-            f"whole number of {engine} steps (dt {dt:g} s): give native.{engine}.dt "
-            "dividing it (the samples must fall on engine steps)",
-        )
-    n_out = int(math.floor(sc.duration / sc.dt_out + 1e-9)) + 1
-    return dt, nsteps, per_sample, per_sample * dt, sc.dt_out / dt, n_out
 
 
 def run_native(

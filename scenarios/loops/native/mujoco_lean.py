@@ -109,7 +109,7 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
 
     from ...compiled._robot import scratch, views
     from ...compiled._run import pack_scenario
-    from ._driver import joint_damping, step_plan
+    from ._plan import joint_damping, step_plan
 
     cpu0, wall0 = time.process_time(), time.perf_counter()
     status, reason, tb = "ok", "", ""
