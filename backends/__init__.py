@@ -11,6 +11,7 @@ from .base import Plant, UnsupportedModel
 from .registry import (
     BACKENDS,
     ENTRY_POINT_GROUP,
+    STEPPER_GROUP,
     BackendUnavailable,
     EngineSpec,
     available_backends,
@@ -19,15 +20,21 @@ from .registry import (
     engine_specs,
     engine_version,
     make_plant,
+    native_engines,
+    stepper_class,
     unavailable_reason,
 )
+from .stepper import Setting, Stepper
 
 __all__ = [
     "BACKENDS",
     "ENTRY_POINT_GROUP",
+    "STEPPER_GROUP",
     "BackendUnavailable",
     "EngineSpec",
     "Plant",
+    "Setting",
+    "Stepper",
     "UnsupportedModel",
     "available_backends",
     "available_engines",
@@ -35,5 +42,7 @@ __all__ = [
     "engine_specs",
     "engine_version",
     "make_plant",
+    "native_engines",
+    "stepper_class",
     "unavailable_reason",
 ]

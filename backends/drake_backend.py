@@ -6,7 +6,7 @@ link frame ``i``, with ``SpatialInertia.MakeFromCentralInertia(mass, com, Rotati
 about the com)``, and a ``RevoluteJoint`` / ``PrismaticJoint`` from that offset frame to the
 body frame about ``Joint.axis``.  The end-effector is a ``FixedOffsetFrame`` ``denoc.ee`` at
 ``RobotModel.ee`` on the last body.  :func:`add_robot` adds these to any plant (the native
-loop's, with a SceneGraph and a time step: scenarios/loops/native/drake_sim.py);
+loop's, with a SceneGraph and a time step: backends/drake_native.py);
 :func:`build_plant` is it on a finalised continuous plant.  docs/backends.md lists each
 choice; in short:
 

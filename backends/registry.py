@@ -16,6 +16,14 @@ distribution's version) and ``tolerances`` (quantity -> relative tolerance of it
 with denoc for ``denoc-bench check``; default :data:`PLUGIN_RTOL` for every quantity).  A
 plug-in whose import fails is listed as unavailable with the import error; it never breaks the
 built-in engines.
+
+An engine that steps itself joins the native loop (scenarios/loops/native/) with a
+:class:`backends.stepper.Stepper`: the built-in ones are declared in :mod:`backends.steppers`, a
+plug-in declares its class under the entry-point group ``denoc_bench.steppers``, named as its
+engine::
+
+    [project.entry-points."denoc_bench.steppers"]
+    myengine = "my_package.stepper:MyStepper"
 """
 
 from __future__ import annotations
@@ -32,6 +40,8 @@ from .base import Plant
 
 #: the entry-point group third-party engines register under
 ENTRY_POINT_GROUP = "denoc_bench.engines"
+#: the entry-point group third-party engines' steppers register under (native loop)
+STEPPER_GROUP = "denoc_bench.steppers"
 #: relative agreement tolerance of a plug-in engine with denoc, unless its class says otherwise
 PLUGIN_RTOL = 1e-12
 
@@ -284,6 +294,56 @@ def make_plant(name: str, model: RobotModel) -> Plant:
         )
     cls = getattr(importlib.import_module(spec.module), spec.cls)
     return cls(model)
+
+
+@cache
+def _stepper_entry_points() -> dict[str, str]:
+    """engine -> "module:Class" of every entry point in :data:`STEPPER_GROUP`, once per process."""
+    try:
+        eps = metadata.entry_points(group=STEPPER_GROUP)
+    except Exception:  # a broken metadata directory must not break the built-in steppers
+        return {}
+    return {ep.name: ep.value for ep in sorted(eps, key=lambda e: e.name)}
+
+
+def native_engines() -> list[str]:
+    """The engines with a stepper (the native loop's), built-in first, installed or not."""
+    from .steppers import BUILT_IN
+
+    specs = engine_specs()
+    out = [e for e in specs if e in BUILT_IN]
+    out += [e for e in _stepper_entry_points() if e in specs and e not in BUILT_IN]
+    return out
+
+
+@cache
+def stepper_class(name: str):
+    """Engine ``name``'s :class:`backends.stepper.Stepper` class (its class data need no
+    engine import for a built-in one).  KeyError when the engine has none; BackendUnavailable
+    when a plug-in's stepper does not import or is not a Stepper."""
+    from .stepper import Stepper
+    from .steppers import BUILT_IN
+
+    if name in BUILT_IN:
+        return BUILT_IN[name]
+    value = _stepper_entry_points().get(name)
+    if value is None or name not in engine_specs():
+        raise KeyError(f"engine '{name}' has no stepper (engines with one: "
+                       f"{', '.join(native_engines())})")  # fmt: skip
+    module, _, attr = value.partition(":")
+    try:
+        cls = getattr(importlib.import_module(module.strip()), attr.strip())
+    except Exception as exc:  # any failure of a third-party import is "unavailable"
+        raise BackendUnavailable(
+            f"engine '{name}': its stepper {value!r} failed to import ({type(exc).__name__}: {exc})"
+        ) from None
+    if not (isinstance(cls, type) and issubclass(cls, Stepper)):
+        raise BackendUnavailable(f"engine '{name}': {value} is not a backends.stepper.Stepper")
+    if cls.engine != name:
+        raise BackendUnavailable(
+            f"engine '{name}': its stepper {value} declares engine '{cls.engine}'"
+        )
+    return cls
 
 
 #: the former name of :class:`EngineSpec`

@@ -66,11 +66,12 @@ ATOL_RATIO = 1e-2
 def _native_integrators() -> tuple[dict[str, tuple[str, ...]], dict[str, str]]:
     """({engine: its integrators}, {engine: the key that picks one}) of the native loop; an
     engine whose integrator is not a setting (PyBullet's one) turns dt only."""
-    from scenarios.format.native_table import ENGINE_KEYS, NATIVE_INTEGRATORS
+    from scenarios.format.native_table import native_steppers
 
-    keys = {e: "native.{engine}.integrator" for e in NATIVE_INTEGRATORS
-            if "integrator" in ENGINE_KEYS.get(e, ())}  # fmt: skip
-    return dict(NATIVE_INTEGRATORS), keys
+    steppers = native_steppers()
+    keys = {e: "native.{engine}.integrator" for e, c in steppers.items()
+            if len(c.integrators) > 1}  # fmt: skip
+    return {e: c.integrators for e, c in steppers.items()}, keys
 
 
 RTOLS = tuple(10.0**-k for k in range(3, 11))  # 1e-3 .. 1e-10

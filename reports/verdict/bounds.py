@@ -53,7 +53,7 @@ import numpy as np
 CAP_EE = 1e-2
 #: the loosest bound on the contact force, as a share of the reference's peak force
 CAP_F_SHARE = 0.25
-#: MuJoCo's contact impedance d of the engine contact (scenarios/loops/native/mujoco_sim.py)
+#: MuJoCo's contact impedance d of the engine contact (backends/mujoco_native.py)
 MUJOCO_IMPEDANCE = 1e-3
 #: relative rounding floor of every bound (the engines' own arithmetic, double precision)
 ROUNDING = 1e-12

@@ -23,27 +23,30 @@ which no sampled loop at these rates could realise (KUKA wrist: a 1e-8 s time co
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from scenarios.format._parse import Table
 
-#: the native loop's engines and the integrators each offers (first: the default)
-NATIVE_INTEGRATORS: dict[str, tuple[str, ...]] = {
-    "mujoco": ("implicitfast", "Euler", "RK4"),
-    "pybullet": ("semi-implicit Euler",),
-    "drake": ("runge_kutta3", "radau3", "implicit_euler", "discrete"),
-}
 CONTACT_MODES = ("engine", "bench")
-#: the settings each engine has besides dt and contact (another is an unknown field)
-ENGINE_KEYS = {
-    "mujoco": ("integrator",),
-    "pybullet": ("substeps",),
-    "drake": ("integrator", "accuracy"),
-}
-#: the default engine time step (s) of each engine (docs/native.md says why)
-DEFAULT_DT = {"mujoco": 1e-4, "pybullet": 1e-4, "drake": 1e-4}
 #: the default target accuracy of Drake's error-controlled integrators
 DEFAULT_ACCURACY = 1e-6
+
+
+def native_steppers() -> dict:
+    """engine -> its :class:`backends.stepper.Stepper` class, for every engine with one (the
+    registry's: built-in, then plug-ins; a plug-in whose stepper does not import is left out
+    here, its runs say why).  The engines, their integrators, settings and default steps all
+    come from these classes' data: this module names no engine."""
+    from backends import native_engines, stepper_class
+
+    out = {}
+    for eng in native_engines():
+        try:
+            out[eng] = stepper_class(eng)
+        except Exception:  # an unavailable plug-in: its own runs record the reason
+            continue
+    return out
 
 
 @dataclass(frozen=True)
@@ -66,16 +69,36 @@ class Control:
 class NativeEngine:
     """One engine's settings in the native loop (``[native.ENGINE]``).
 
-    ``dt`` (s) the engine's step; ``integrator`` one of :data:`NATIVE_INTEGRATORS`;
-    ``accuracy`` the target accuracy of an error-controlled integrator (Drake);
-    ``substeps`` engine sub-steps per step (PyBullet); ``contact`` "engine" or "bench".
+    ``dt`` (s) the engine's step; ``integrator`` one of the stepper's ``integrators``;
+    ``contact`` "engine" or "bench"; ``options`` the engine's own keys (the stepper's
+    ``settings``: PyBullet's ``substeps``, Drake's ``accuracy``, ...), each with its default
+    where the scenario is silent, also read as attributes (``settings.substeps``).
     """
 
     dt: float
     integrator: str
-    accuracy: float = DEFAULT_ACCURACY
-    substeps: int = 1
     contact: str = "engine"
+    options: Mapping[str, object] = field(default_factory=dict)
+
+    def __getattr__(self, key: str):
+        opts = self.__dict__.get("options", {})
+        if key in opts:
+            return opts[key]
+        raise AttributeError(f"{type(self).__name__} has no setting {key!r}")
+
+    @property
+    def accuracy(self) -> float:
+        """Drake's target accuracy (the default where the engine has no such key)."""
+        return float(self.options.get("accuracy", DEFAULT_ACCURACY))
+
+    @property
+    def substeps(self) -> int:
+        """PyBullet's sub-steps per step (1 where the engine has no such key)."""
+        return int(self.options.get("substeps", 1))
+
+
+def _defaults(cls) -> dict:
+    return {k: s.default for k, s in cls.settings.items()}
 
 
 @dataclass(frozen=True)
@@ -87,7 +110,10 @@ class Native:
     def of(self, engine: str) -> NativeEngine:
         if engine in self.engines:
             return self.engines[engine]
-        return NativeEngine(DEFAULT_DT[engine], NATIVE_INTEGRATORS[engine][0])
+        from backends import stepper_class
+
+        cls = stepper_class(engine)
+        return NativeEngine(cls.default_dt, cls.integrators[0], options=_defaults(cls))
 
 
 def parse_control(top: Table, duration: float | None = None) -> Control:
@@ -125,9 +151,10 @@ def parse_native(
     t = top.table("native", required=False)
     contact = t.string("contact", "engine", choices=CONTACT_MODES)
     engines = {}
-    for eng, integrators in NATIVE_INTEGRATORS.items():
+    for eng, cls in native_steppers().items():
+        integrators = cls.integrators
         et = t.table(eng, required=False)
-        dt = et.number("dt", DEFAULT_DT[eng], positive=True)
+        dt = et.number("dt", cls.default_dt, positive=True)
         if duration is not None and et.has("dt"):
             from scenarios.format.work import NATIVE_STEPS, check_work
 
@@ -142,20 +169,22 @@ def parse_native(
             _steps_per(et, "dt", dt_out, dt, "output.dt")
             if control.sampled:
                 _steps_per(et, "dt", control.period, dt, "the control period 1 / control.rate_hz")
-        keys = ENGINE_KEYS[eng]
         integ = integrators[0]
-        if "integrator" in keys:
+        if len(integrators) > 1:
             integ = et.string("integrator", integrators[0], choices=integrators)
-        acc = (
-            et.number("accuracy", DEFAULT_ACCURACY, positive=True)
-            if "accuracy" in keys
-            else (DEFAULT_ACCURACY)
-        )
-        sub = et.number("substeps", 1, positive=True) if "substeps" in keys else 1
-        if sub != int(sub):
-            raise et.error("substeps", f"must be a whole number, got {sub!r}")
+        opts = {}
+        for key, setting in cls.settings.items():
+            if setting.kind == "choice":
+                opts[key] = et.string(key, setting.default, choices=setting.choices)
+            elif setting.kind == "count":
+                v = et.number(key, setting.default, positive=True)
+                if v != int(v):
+                    raise et.error(key, f"must be a whole number, got {v!r}")
+                opts[key] = int(v)
+            else:
+                opts[key] = et.number(key, setting.default, positive=True)
         c = et.string("contact", contact, choices=CONTACT_MODES)
         et.check_unknown()
-        engines[eng] = NativeEngine(dt, integ, acc, int(sub), c)
+        engines[eng] = NativeEngine(dt, integ, c, opts)
     t.check_unknown()
     return Native(engines)

@@ -54,6 +54,9 @@ class LoopSpec:
     engines: tuple[str, ...] | None = None
     warm_up: str | None = None
     warm_up_message: str = ""
+    #: runs on the engines that step themselves (a backends.stepper.Stepper in the registry,
+    #: plug-ins included) rather than on a fixed list
+    needs_stepper: bool = False
     #: the warm-up function is called with the run's labels of this loop (a loop whose
     #: engines have one-off costs of their own warms only those that run)
     warm_up_takes_labels: bool = False
@@ -62,7 +65,13 @@ class LoopSpec:
     own_stepping: bool = False
 
     def supports(self, engine: str) -> bool:
-        return self.engines is None or engine in self.engines
+        if self.engines is not None and engine not in self.engines:
+            return False
+        if self.needs_stepper:
+            from backends import native_engines
+
+            return engine in native_engines()
+        return True
 
     def label(self, engine: str) -> str:
         """The backend label of ``engine`` in this loop."""
@@ -92,7 +101,7 @@ LOOPS: dict[str, LoopSpec] = {
             "native",
             "the engine's own time stepping and contact, the controller sampled (docs/native.md)",
             "scenarios.loops.native:run_native",
-            engines=("mujoco", "pybullet", "drake"),
+            needs_stepper=True,
             warm_up="scenarios.loops:_warm_native",
             warm_up_message="compiling MuJoCo's native driver (numba; cached after the first time)",
             warm_up_takes_labels=True,

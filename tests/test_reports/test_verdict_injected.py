@@ -126,11 +126,14 @@ def test_a_heavier_link_disagrees_and_fails_the_gate(robot, scenario_files, plug
 
 # ------------------------------------------------------------------------- the native engines
 def _sim_class(engine: str):
-    mod = importlib.import_module(f"scenarios.loops.native.{engine}_sim")
+    mod = importlib.import_module(f"backends.{engine}_native")
     return mod, next(v for k, v in vars(mod).items() if k.endswith("Sim"))
 
 
 def _inject(monkeypatch, engine: str, fault: str, sc) -> None:
+    # the Python driver: the faults are injected into its stepper's methods (MuJoCo's compiled
+    # driver calls MuJoCo itself, and is tested equal to this one: test_native_lean.py)
+    monkeypatch.setenv("DENOC_NATIVE_DRIVER", "python")
     mod, cls = _sim_class(engine)
     if fault == "sign":
         right = cls.contact_force

@@ -166,8 +166,8 @@ def test_mujoco_contact_mapping_uses_mujocos_own_diagonal():
     # force of a penetration r is K_E r to 1 % (the virtual-mass term a1 / R at a0 != 0)
     import mujoco
 
+    from backends.mujoco_native import SPHERE_RADIUS, MujocoSim
     from scenarios.loops.native._driver import joint_damping
-    from scenarios.loops.native.mujoco_sim import SPHERE_RADIUS, MujocoSim
 
     sc = load_scenario("rp-stiffness")
     sim = MujocoSim(sc, sc.native.of("mujoco"), joint_damping(sc))
@@ -189,8 +189,8 @@ def test_mujoco_direct_solref_is_scaled_by_the_impedance_as_mapped():
     # B = b_s / d (efc_KBIP), and R = (1 - d) / d A_hat (efc_R), with a plane damping this time
     import mujoco
 
+    from backends.mujoco_native import IMPEDANCE, SPHERE_RADIUS, MujocoSim
     from scenarios.loops.native._driver import joint_damping
-    from scenarios.loops.native.mujoco_sim import IMPEDANCE, SPHERE_RADIUS, MujocoSim
 
     sc = load_scenario("rp-stiffness", {"plane": {"damping": 300.0}})
     sim = MujocoSim(sc, sc.native.of("mujoco"), joint_damping(sc))
@@ -244,7 +244,7 @@ def test_the_profile_passes_the_right_mujoco_run(rp_reference):
 
 @pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
 def test_a_wrong_contact_mapping_fails_the_gate(monkeypatch, rp_reference):
-    import scenarios.loops.native.mujoco_sim as ms
+    import backends.mujoco_native as ms
 
     right = ms.solref_of
     monkeypatch.setattr(ms, "solref_of", lambda K, c, a, d=ms.IMPEDANCE: right(2.0 * K, c, a, d))
@@ -262,7 +262,7 @@ def test_pybullets_series_spring_mistake_fails_the_gate(monkeypatch, rp_referenc
     # K_E on the plane body too: Bullet puts the two springs in series, K_E / 2 (the first
     # version of pybullet_sim.py did this)
     require_label("pybullet-native")
-    import scenarios.loops.native.pybullet_sim as ps
+    import backends.pybullet_native as ps
 
     sc = load_scenario("rp-stiffness")
     monkeypatch.setattr(ps, "PLANE_STIFFNESS", sc.plane.stiffness)
@@ -271,8 +271,11 @@ def test_pybullets_series_spring_mistake_fails_the_gate(monkeypatch, rp_referenc
 
 @pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
 def test_a_wrong_force_sign_fails_the_gate(monkeypatch, rp_reference):
-    import scenarios.loops.native.mujoco_sim as ms
+    import backends.mujoco_native as ms
 
+    # the Python driver: the fault is injected into its stepper's method (the compiled driver
+    # reads MuJoCo's sensor itself, and is tested equal to this one: test_native_lean.py)
+    monkeypatch.setenv("DENOC_NATIVE_DRIVER", "python")
     right = ms.MujocoSim.contact_force
 
     def flipped(self):
@@ -289,7 +292,8 @@ def test_a_torque_on_the_wrong_joint_fails_the_gate(monkeypatch, label, rp_refer
     import importlib
 
     engine = label.removesuffix("-native")
-    mod = importlib.import_module(f"scenarios.loops.native.{engine}_sim")
+    monkeypatch.setenv("DENOC_NATIVE_DRIVER", "python")  # the fault is in the stepper's step
+    mod = importlib.import_module(f"backends.{engine}_native")
     cls = next(v for k, v in vars(mod).items() if k.endswith("Sim"))
     right = cls.step
     monkeypatch.setattr(cls, "step", lambda self, t, tau, f: right(self, t, tau[::-1].copy(), f))

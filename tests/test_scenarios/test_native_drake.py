@@ -139,7 +139,7 @@ def test_the_profile_passes_the_right_drake_run_and_fails_a_halved_spring(monkey
     # the sphere's (half the spring: the mistake Bullet's combination invited)
     from test_native import _gate_failures
 
-    import scenarios.loops.native.drake_sim as ds
+    import backends.drake_native as ds
 
     ref = run_scenario(load_scenario("rp-stiffness"), "denoc")
     assert _gate_failures("drake-native", ref) == []

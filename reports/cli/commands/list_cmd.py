@@ -40,7 +40,12 @@ def collect() -> dict:
             {
                 "name": lp.name,
                 "description": lp.description,
-                "engines": list(lp.engines) if lp.engines is not None else "every engine",
+                # a loop on the engines that step themselves: those the registry has
+                "engines": list(lp.engines)
+                if lp.engines is not None
+                else [e["name"] for e in engines if lp.supports(e["name"])]
+                if lp.needs_stepper
+                else "every engine",
                 "per_call_dynamics": lp.per_call_dynamics,
             }
             for lp in LOOPS.values()

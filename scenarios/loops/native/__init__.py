@@ -10,6 +10,6 @@ driver, the same for every engine.
 
 from __future__ import annotations
 
-from ._driver import ENGINES, run_native
+from ._driver import run_native
 
-__all__ = ["ENGINES", "run_native"]
+__all__ = ["run_native"]

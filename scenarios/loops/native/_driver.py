@@ -24,10 +24,13 @@ A non-finite state, a runaway joint rate or the engine's own failure warning end
 
 from __future__ import annotations
 
+import importlib
 import math
 import time
 
 import numpy as np
+
+from backends import stepper_class
 
 from ...events import Stop
 from ...kernels.control import held_torque, hold_torque
@@ -35,21 +38,6 @@ from ...result import RunResult, build_result, columns, flag_warnings
 from ..shared import ClosedLoop
 from ._damping import REFRESH_S, law_damping, positive_part, realised
 from ._plan import joint_damping, step_plan
-
-#: engine -> "module:class" of its simulation wrapper
-ENGINES = {
-    "mujoco": "scenarios.loops.native.mujoco_sim:MujocoSim",
-    "pybullet": "scenarios.loops.native.pybullet_sim:PybulletSim",
-    "drake": "scenarios.loops.native.drake_sim:DrakeSim",
-}
-
-
-def _sim_class(engine: str):
-    import importlib
-
-    module, _, cls = ENGINES[engine].partition(":")
-    return getattr(importlib.import_module(module), cls)
-
 
 #: the native loop's drivers (run_native's ``driver``, ``DENOC_NATIVE_DRIVER``)
 DRIVERS = ("auto", "python", "compiled")
@@ -75,7 +63,10 @@ def run_native(
     import pandas as pd
 
     sc = scenario
-    settings = sc.native.of(engine)
+    try:
+        settings, setup_error = sc.native.of(engine), ""
+    except Exception as exc:  # a plug-in's stepper that cannot be used: the run says why
+        settings, setup_error = None, str(exc)
     wall_limit = wall_limit_s if wall_limit_s is not None else sc.integrator.wall_limit_s
     if driver is None:
         import os
@@ -85,16 +76,22 @@ def run_native(
         f"the native driver (DENOC_NATIVE_DRIVER) must be auto, python or compiled, "
         f"got {driver!r}"
     )  # fmt: skip
-    if not bad_driver and driver != "python" and engine == "mujoco":
-        from .mujoco_lean import lean_unsupported, run_lean
-
-        why = lean_unsupported(sc)
+    compiled = ""
+    try:
+        compiled = stepper_class(engine).compiled_driver
+    except (KeyError, RuntimeError):  # no stepper: the run below records why
+        pass
+    bad_driver = setup_error or bad_driver
+    if not bad_driver and driver != "python" and compiled:
+        mod, _, fn = compiled.partition(":")
+        drv = importlib.import_module(mod)
+        why = drv.unsupported(sc)
         if not why:
-            return run_lean(sc, engine, label, settings, wall_limit)
+            return getattr(drv, fn)(sc, engine, label, settings, wall_limit)
         if driver == "compiled":
-            bad_driver = f"the compiled MuJoCo driver cannot run this scenario: {why}"
+            bad_driver = f"the compiled {engine} driver cannot run this scenario: {why}"
     elif driver == "compiled" and not bad_driver:
-        bad_driver = f"{engine} has no compiled native driver (only mujoco has)"
+        bad_driver = f"{engine} has no compiled native driver"
     cpu0, wall0 = time.process_time(), time.perf_counter()
     status, reason, tb = "ok", "", ""
     rows: list[np.ndarray] = []
@@ -110,7 +107,7 @@ def run_native(
     try:
         if bad_driver:
             raise Stop("error", bad_driver)
-        sim = _sim_class(engine)(sc, settings, joint_damping(sc))
+        sim = stepper_class(engine).open(sc, settings, joint_damping(sc))
         engine_version = str(sim.engine_version)
         loop = ClosedLoop(sc, sim, wall_limit)
         dt, nsteps, per_sample, t_sample, out_every, n_out = step_plan(sc, settings, engine)
@@ -260,7 +257,11 @@ def run_native(
         "plant_s": (engine_s + (loop.plant_s if loop is not None else 0.0))
         * (min(1.0, cpu_s / wall_s) if wall_s > 0 else 1.0),
     }
-    method = f"{engine} {settings.integrator}, dt {settings.dt:g} s, contact {settings.contact}"
+    method = (
+        f"{engine} {settings.integrator}, dt {settings.dt:g} s, contact {settings.contact}"
+        if settings is not None
+        else engine
+    )
     res = build_result(
         sc, label, engine_version, status, reason, traj, events, warnings, timing, method
     )

@@ -5,10 +5,11 @@ Python per engine step around ~5 to 10 us of MuJoCo (docs/performance.md, "The n
 per-step split"), so its CPU figures measure the bench.  This driver runs the same steps in the
 same order (:mod:`._mjlean`), with MuJoCo's C functions called from the compiled loop through
 their addresses and the law kernel and the task-space and plane kernels of the compiled loop
-inlined: the same model (:class:`.mujoco_sim.MujocoSim` builds it), the same MuJoCo calls, the
-same held torque and velocity feedback (scenarios/loops/native/_damping.py).  It serves every
-scenario whose law has a numba kernel (the library laws, a plug-in law with a kernel); any other
-runs on the Python driver, which stays the reference the tests compare this one with.
+inlined: the same model (:class:`backends.mujoco_native.MujocoSim` builds it), the same MuJoCo
+calls, the same held torque and velocity feedback (scenarios/loops/native/_damping.py).  It
+serves every scenario whose law has a numba kernel (the library laws, a plug-in law with a
+kernel); any other runs on the Python driver, which stays the reference the tests compare this
+one with.
 
 ``plant_s`` is the time inside MuJoCo's calls (observe: the plane moved and ``mj_forward``, or
 ``mj_kinematics`` and ``mj_comPos`` for bench contact, and ``mj_jacSite``; the gravity torque:
@@ -28,11 +29,12 @@ import time
 import mujoco
 import numpy as np
 
+from backends.mujoco_native import _FATAL, SPHERE_RADIUS, MujocoSim
+
 from ...events import Stop
 from ...result import RunResult, build_result, columns, flag_warnings
 from ._ccall import address
 from ._damping import EIG_FLOOR, FD_STEP, REFRESH_S
-from .mujoco_sim import _FATAL, SPHERE_RADIUS, MujocoSim
 
 
 def _import_kernel():
@@ -85,7 +87,7 @@ def _addresses() -> dict[str, int]:
     return _LIB
 
 
-def lean_unsupported(sc) -> str:
+def unsupported(sc) -> str:
     """Why ``sc`` cannot run on the lean driver ("" when it can): a law without a numba
     kernel, or a robot without joints."""
     from ...controllers import kernel_of

@@ -24,9 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from backends.pybullet_backend import PybulletPlant, p
-
-from ._observed import Observed
+from .pybullet_backend import PybulletPlant, p
+from .steppers import PybulletStepper
 
 #: radius (m) of the contact sphere on the end-effector link (engine contact)
 SPHERE_RADIUS = 1e-3
@@ -55,11 +54,12 @@ class _Robot(PybulletPlant):
         return head + coll + tail if sep else text
 
 
-class PybulletSim(Observed):
+class PybulletSim(PybulletStepper):
     """The robot in PyBullet for the native loop (methods as :class:`MujocoSim`'s)."""
 
     def __init__(self, sc, settings, damping: np.ndarray) -> None:
         model = sc.robot_model
+        self._model = model
         self.dof = model.dof
         self.plane = sc.plane
         self.engine_contact = settings.contact == "engine"
@@ -133,8 +133,9 @@ class PybulletSim(Observed):
             self.move_plane(t)
 
     def gravity_torques(self, q=None) -> np.ndarray:
-        """g (n,): ``calculateInverseDynamics(q, 0, 0)`` (state-free)."""
-        return self.robot.gravity_torques(self._q)
+        """g (n,): ``calculateInverseDynamics(q, 0, 0)`` (state-free) at q (None: the
+        observed q)."""
+        return self.robot.gravity_torques(self._q if q is None else q)
 
     def contact_force(self) -> tuple[np.ndarray, bool]:
         """The force (3,) N on the end-effector from PyBullet's contact points of the last

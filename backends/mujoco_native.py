@@ -23,9 +23,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from backends.mjcf import EE_SITE, build_spec
-
-from ._observed import Observed
+from .mjcf import EE_SITE, build_spec
+from .steppers import MujocoStepper
 
 #: the radius (m) of the contact sphere at the end-effector (engine contact)
 SPHERE_RADIUS = 1e-3
@@ -67,7 +66,7 @@ def solref_of(K_E: float, c_E: float, a_hat: float, d: float = IMPEDANCE) -> tup
     return -K_E * s, -c_E * s
 
 
-class MujocoSim(Observed):
+class MujocoSim(MujocoStepper):
     """The robot in MuJoCo for the native loop; reads and writes its own MjData.
 
     ``ee_pose``, ``jacobian``, ``gravity_torques`` (the plant methods the closed loop calls)
@@ -78,6 +77,7 @@ class MujocoSim(Observed):
 
     def __init__(self, sc, settings, damping: np.ndarray) -> None:
         model = sc.robot_model
+        self._model = model
         self.dof = model.dof
         self.dt = settings.dt
         self.engine_contact = settings.contact == "engine"
@@ -209,6 +209,8 @@ class MujocoSim(Observed):
             mujoco.mj_kinematics(self.m, self.d)
             mujoco.mj_comPos(self.m, self.d)
         mujoco.mj_jacSite(self.m, self.d, self._jacp, self._jacr, self.site)
+        self._q = self.d.qpos.copy()  # the state the readings are of (ee_pose(q) compares)
+        self._qd = self.d.qvel.copy()
         # read once per step: the closed loop and the driver share these (not to be mutated)
         self._T[:3, :3] = self.d.site_xmat[self.site].reshape(3, 3)
         self._T[:3, 3] = self.d.site_xpos[self.site]
@@ -219,9 +221,9 @@ class MujocoSim(Observed):
         return self.d.qpos.copy(), self.d.qvel.copy()
 
     def gravity_torques(self, q=None) -> np.ndarray:
-        """g (n,): ``mj_rne`` at qd = 0 on a scratch MjData at the current q."""
+        """g (n,): ``mj_rne`` at qd = 0 on a scratch MjData at q (None: the current q)."""
         s = self._scratch
-        s.qpos[:] = self.d.qpos
+        s.qpos[:] = self.d.qpos if q is None else q
         s.qvel[:] = 0.0
         mujoco.mj_kinematics(self.m, s)
         mujoco.mj_comPos(self.m, s)

@@ -52,9 +52,8 @@ from pydrake.multibody.tree import JacobianWrtVariable, PrismaticJoint, SpatialI
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from backends.drake_backend import DrakePlant, add_robot
-
-from ._observed import Observed
+from .drake_backend import DrakePlant, add_robot
+from .steppers import DrakeStepper
 
 #: the radius (m) of the contact sphere at the end-effector (engine contact)
 SPHERE_RADIUS = 1e-3
@@ -113,13 +112,14 @@ class BenchPlaneForce(LeafSystem):
         output.set_value([force])
 
 
-class DrakeSim(Observed):
+class DrakeSim(DrakeStepper):
     """The robot in Drake for the native loop (methods as :class:`MujocoSim`'s)."""
 
     engine_version = DrakePlant.engine_version
 
     def __init__(self, sc, settings, damping: np.ndarray) -> None:
         model = sc.robot_model
+        self._model = model
         self.dof = model.dof
         self.plane = sc.plane
         self.engine_contact = settings.contact == "engine"
@@ -245,7 +245,10 @@ class DrakeSim(Observed):
         self._J = J[:, self._v_idx]
 
     def gravity_torques(self, q=None) -> np.ndarray:
-        """g (n,) = -``CalcGravityGeneralizedForces`` at the current state, robot joints."""
+        """g (n,) = -``CalcGravityGeneralizedForces`` at the current state, robot joints (at
+        another q: the drake plant's)."""
+        if not self._observed(q):
+            return self.engine_plant().gravity_torques(q)
         return -self.plant.CalcGravityGeneralizedForces(self.ctx)[self._v_idx]
 
     def contact_force(self) -> tuple[np.ndarray, bool]:
