@@ -43,7 +43,7 @@ CONTACT_DATA = (
     | (1 << int(mujoco.mjtConDataField.mjCONDATA_NORMAL))
 )
 #: MuJoCo's warnings that mean the step failed (it resets the state on a bad qacc)
-_FATAL = ("mjWARN_BADQACC", "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_CNSTRFULL")
+FATAL_WARNINGS = ("mjWARN_BADQACC", "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_CNSTRFULL")
 
 
 def solref_of(K_E: float, c_E: float, a_hat: float, d: float = IMPEDANCE) -> tuple[float, float]:
@@ -154,8 +154,8 @@ class MujocoSim(MujocoStepper):
         self._f6 = np.zeros(6)
         self._T = np.eye(4)
         self._J = np.zeros((6, self.dof))
-        self._warn_ids = [(w, int(getattr(mujoco.mjtWarning, w))) for w in _FATAL]
-        self._warn = {w: 0 for w in _FATAL}
+        self._warn_ids = [(w, int(getattr(mujoco.mjtWarning, w))) for w in FATAL_WARNINGS]
+        self._warn = {w: 0 for w in FATAL_WARNINGS}
         # MuJoCo's warning text goes to the run's reason, not to the terminal (only reports/
         # prints); the handler is process-wide, so it is put back by close()
         self.warning_text: list[str] = []

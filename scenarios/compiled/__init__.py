@@ -55,10 +55,11 @@ from ._driver import (
     events,
     plan,
 )
-from ._lawcall import law_code
+from ._lawcall import call_law, law_code
+from ._loop import contact_stage, task_stage, torque_stage
 from ._radau import RADAU
 from ._rk import tableau
-from ._robot import drive_robot
+from ._robot import drive_robot, scratch, views
 from ._run import METHOD_MAP, Run, Unsupported, gain_slot, pack_scenario, run_compiled, warm_up
 from ._views import view
 
@@ -75,6 +76,14 @@ __all__ = [
     "pack_scenario",
     "run_compiled",
     "warm_up",
+    # the closed loop's stages, the law call and the scratch of a run, for another compiled
+    # loop on the same packing (MuJoCo's native driver, scenarios/loops/native/_mjlean.py)
+    "call_law",
+    "contact_stage",
+    "scratch",
+    "task_stage",
+    "torque_stage",
+    "views",
     # the cached entry (its numba cache is what tests inspect) and the view intrinsic
     "drive_robot",
     "view",

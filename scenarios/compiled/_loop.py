@@ -99,7 +99,7 @@ def plane_position(SEG, t):
 
 
 @njit(**JIT)
-def _task_stage(I, R):
+def task_stage(I, R):
     """The task pose X[0] and full [rpy; p] R_FULL, the analytic Jacobian R_JA, from the pose
     R_T and geometric Jacobian R_J (scenarios.kernels.task).  True where RPY is singular."""
     n = I[I_N]
@@ -120,7 +120,7 @@ def _task_stage(I, R):
 
 
 @njit(**JIT)
-def _contact_stage(I, F, R, SEG, t, y, mode):
+def contact_stage(I, F, R, SEG, t, y, mode):
     """The end-effector velocity R_VEL, the plane's force R_FC (scenarios.kernels.plane), the
     sensed wrench and its rate in X, the task rates xd = Ja qd in X."""
     n = I[I_N]
@@ -143,7 +143,7 @@ def _contact_stage(I, F, R, SEG, t, y, mode):
 
 
 @njit(**JIT)
-def _torque_stage(I, F, R, G, t, y, mode):
+def torque_stage(I, F, R, G, t, y, mode):
     """The commanded torque R_TAU and the law's state rates R_ZD: the law kernel and the
     common part (scenarios.kernels.control), or a sampled controller's hold.  The law's flags."""
     n = I[I_N]
@@ -199,9 +199,9 @@ def evaluate(I, F, S, R, G, SEG, t, y, mode):
     gravity_torques(S, R[R_G])
     for j in range(n):
         R[R_QL, j] = y[j]
-    rpy_sing = _task_stage(I, R)
-    _contact_stage(I, F, R, SEG, t, y, mode)
-    flags = _torque_stage(I, F, R, G, t, y, mode)
+    rpy_sing = task_stage(I, R)
+    contact_stage(I, F, R, SEG, t, y, mode)
+    flags = torque_stage(I, F, R, G, t, y, mode)
     if (flags & 1) != 0 and math.isnan(R[R_FL, FL_DAMPED]):
         R[R_FL, FL_DAMPED] = t
     if rpy_sing and math.isnan(R[R_FL, FL_RPY]):

@@ -30,54 +30,59 @@ import math
 
 from numba import njit
 
-from ...compiled._lawcall import call_law
-from ...compiled._layout import (
-    F_PLANE,
-    F_SIGMA,
-    FL_DAMPED,
-    FL_RPY,
-    I_CCT,
-    I_CEE,
-    I_CF,
-    I_CPL,
-    I_CQ,
-    I_CQD,
-    I_CRPY,
-    I_CTAU,
-    I_CZ,
-    I_IDX,
-    I_IW,
-    I_LAWC,
-    I_LAWJ,
-    I_LAWK,
-    I_M,
-    I_N,
-    I_NZ,
-    I_REC,
-    R_FC,
-    R_FL,
-    R_FULL,
-    R_G,
-    R_HOLD,
-    R_HOLDZ,
-    R_J,
-    R_JA,
-    R_LW,
-    R_SMP,
-    R_T,
-    R_TAU,
-    R_VEL,
-    R_X,
-    R_ZD,
+from ...compiled import (
+    call_law,
+    contact_stage,
+    layout,
+    task_stage,
+    torque_stage,
+    view,
 )
-from ...compiled._loop import _contact_stage, _task_stage, _torque_stage
-from ...compiled._views import view
 from ...kernels import plane as kplane
 from ...kernels import task as ktask
 from ...kernels.control import common_torque, held_torque, hold_torque
 from ...kernels.law import IW_LEN, NX, W_ROWS
 from ...kernels.linalg import eig_sym_jacobi
 from ._ccall import call_ip, call_pp, call_ppip, call_ppppi
+
+# the packed arrays' offsets (scenarios/compiled/_layout.py), as compile-time constants
+F_PLANE = layout.F_PLANE
+F_SIGMA = layout.F_SIGMA
+FL_DAMPED = layout.FL_DAMPED
+FL_RPY = layout.FL_RPY
+I_CCT = layout.I_CCT
+I_CEE = layout.I_CEE
+I_CF = layout.I_CF
+I_CPL = layout.I_CPL
+I_CQ = layout.I_CQ
+I_CQD = layout.I_CQD
+I_CRPY = layout.I_CRPY
+I_CTAU = layout.I_CTAU
+I_CZ = layout.I_CZ
+I_IDX = layout.I_IDX
+I_IW = layout.I_IW
+I_LAWC = layout.I_LAWC
+I_LAWJ = layout.I_LAWJ
+I_LAWK = layout.I_LAWK
+I_M = layout.I_M
+I_N = layout.I_N
+I_NZ = layout.I_NZ
+I_REC = layout.I_REC
+R_FC = layout.R_FC
+R_FL = layout.R_FL
+R_FULL = layout.R_FULL
+R_G = layout.R_G
+R_HOLD = layout.R_HOLD
+R_HOLDZ = layout.R_HOLDZ
+R_J = layout.R_J
+R_JA = layout.R_JA
+R_LW = layout.R_LW
+R_SMP = layout.R_SMP
+R_T = layout.R_T
+R_TAU = layout.R_TAU
+R_VEL = layout.R_VEL
+R_X = layout.R_X
+R_ZD = layout.R_ZD
 
 P_NAMES = (
     "nsteps", "per_sample", "n_out", "engine_contact", "feedback", "site", "mocap", "sensor_adr",
@@ -309,21 +314,21 @@ def mj_run(I, F, R, G, SEG, P, Q, A, qpos, qvel, qfrc, site_xpos, site_xmat, moc
             y[2 * n + k] = z[k]
         if sampling or recording:
             I[I_REC] = 1 if recording else 0
-            rpy_sing = _task_stage(I, R)
+            rpy_sing = task_stage(I, R)
             I[I_REC] = 0
             if engine:
                 X = view(R, R_X * w, (NX, m))
                 ktask.sensed(fc, view(I, I_IDX, m), X[2], X[3])
                 ktask.rates(view(R, R_JA * w, (m, n)), view(y, n, n), X[1])
             else:
-                _contact_stage(I, F, R, SEG, t, y, mode)
+                contact_stage(I, F, R, SEG, t, y, mode)
             if rpy_sing and math.isnan(R[R_FL, FL_RPY]):
                 R[R_FL, FL_RPY] = t
         if sampling:
             for j in range(n):
                 R[R_G, j] = gout[j]
             R[R_SMP, 1] = 0.0
-            flags = _torque_stage(I, F, R, G, t, y, mode)
+            flags = torque_stage(I, F, R, G, t, y, mode)
             if (flags & 1) != 0 and math.isnan(R[R_FL, FL_DAMPED]):
                 R[R_FL, FL_DAMPED] = t
             CT[C_SMP] += 1

@@ -29,7 +29,7 @@ import time
 import mujoco
 import numpy as np
 
-from backends.mujoco_native import _FATAL, SPHERE_RADIUS, MujocoSim
+from backends.mujoco_native import FATAL_WARNINGS, SPHERE_RADIUS, MujocoSim
 
 from ...events import Stop
 from ...result import RunResult, build_result, columns, flag_warnings
@@ -109,8 +109,7 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
     docstring); the same RunResult, stats and reasons as the Python driver's ``run_native``."""
     import pandas as pd
 
-    from ...compiled._robot import scratch, views
-    from ...compiled._run import pack_scenario
+    from ...compiled import pack_scenario, scratch, views
     from ._plan import joint_damping, step_plan
 
     cpu0, wall0 = time.process_time(), time.perf_counter()
@@ -132,7 +131,7 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
         R = scratch(prob)
         G, SEG = views(prob)
         m_, d_ = sim.m, sim.d
-        fatal = [int(getattr(mujoco.mjtWarning, w)) for w in _FATAL]
+        fatal = [int(getattr(mujoco.mjtWarning, w)) for w in FATAL_WARNINGS]
         engine_contact = settings.contact == "engine"
         P = np.array(
             [
@@ -230,7 +229,9 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
                     f"more than {sc.integrator.max_events} contact events (chattering) "
                     f"by t = {t:.6g} s",
                 )
-            name = next(w for w in _FATAL if int(getattr(mujoco.mjtWarning, w)) == CT[k.C_WARN])
+            name = next(
+                w for w in FATAL_WARNINGS if int(getattr(mujoco.mjtWarning, w)) == CT[k.C_WARN]
+            )
             text = sim.warning_text[-1].strip() if sim.warning_text else ""
             warn = f"MuJoCo {name}, index {int(CT[k.C_WINFO])}" + (f": {text}" if text else "")
             raise Stop("diverged", f"{warn}; the step from t = {t:.6g} s failed")
@@ -260,11 +261,9 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
     ]
     flags = {}
     if R is not None:
-        from ...compiled._layout import FL_DAMPED, FL_RPY, R_FL
-
-        for name, j in (("damped_inverse", FL_DAMPED), ("rpy_singular", FL_RPY)):
-            if not math.isnan(R[R_FL, j]):
-                flags[name] = float(R[R_FL, j])
+        for name, j in (("damped_inverse", k.FL_DAMPED), ("rpy_singular", k.FL_RPY)):
+            if not math.isnan(R[k.R_FL, j]):
+                flags[name] = float(R[k.R_FL, j])
     timing = {
         "cpu_s": cpu_s,
         "wall_s": wall_s,
