@@ -12,6 +12,7 @@ import pytest
 from conftest import require_label
 
 from scenarios import load_scenario, run_scenario
+from scenarios.loops.native._driver import joint_damping
 
 #: every native label; a test of one whose engine is missing fails (conftest.require_label)
 NATIVE = ["mujoco-native", "pybullet-native", "drake-native"]
@@ -138,12 +139,15 @@ def test_bench_contact_steady_force_within_a_step_of_lag(label, rp_reference):
 
 
 # the engine contact's measured steady-force error on rp-stiffness at the default dt 1e-4 s
-# (docs/native.md): 4.5e-4 N and 4.3e-3 N; the bounds are about twice that
-# and Drake's (runge_kutta3, its compliant point contact) 1.5e-4 N: the hold of one step alone
-ENGINE_FORCE_BOUND = {"mujoco-native": 1e-3, "pybullet-native": 1e-2, "drake-native": 3e-4}
-# and of its contact onset, s (measured 1e-5, 3.1e-4 and 8.6e-6: Bullet reports the contact
-# late; the others at the first step in contact)
-ENGINE_ONSET_BOUND = {"mujoco-native": 1e-4, "pybullet-native": 7e-4, "drake-native": 1e-4}
+# (docs/native.md): MuJoCo 4.5e-4 N; PyBullet 2.2e-3 N (Bullet's contactSlop 0: 4.3e-3 N with
+# its default); Drake (runge_kutta3, its compliant point contact) 1.5e-4 N, the hold of one
+# step alone; the bounds are about twice that
+ENGINE_FORCE_BOUND = {"mujoco-native": 1e-3, "pybullet-native": 5e-3, "drake-native": 3e-4}
+# and of its contact onset, s: MuJoCo and Drake at the first step in contact (measured 8.6e-6
+# and 1e-5 s after the located onset: within one step); PyBullet one step later (1.09e-4 s:
+# getContactPoints reports the collision detection at the start of the last step), at most
+# two steps, where Bullet's default slop left it 3.1e-4 s late
+ENGINE_ONSET_BOUND = {"mujoco-native": 1e-4, "pybullet-native": 2e-4, "drake-native": 1e-4}
 
 
 @pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
@@ -210,18 +214,112 @@ def test_mujoco_direct_solref_is_scaled_by_the_impedance_as_mapped():
     assert sim.d.efc_R[0] == pytest.approx((1 - d) / d * sim.a_hat, rel=1e-9)
 
 
+#: kuka-impedance with its law sampled at 10 kHz, once per engine step: a digital controller,
+#: whose velocity feedback is part of the sample and stays in the held torque (docs/native.md,
+#: "Implicit velocity feedback"), so the task-space damping K_v = 20 N m s/rad on the KUKA's
+#: 1e-5 kg m^2 wrist is applied explicitly over each 1e-4 s step: dt K_v / m ~ 200, far past
+#: any explicit step's limit of 2.  The continuous library file runs (the engine integrates
+#: that damping implicitly); this one diverges on every native engine for that reason.
+SAMPLED_KUKA = {"control": {"rate_hz": 1.0e4}}
+
+
 @pytest.mark.parametrize("label", NATIVE)
 def test_a_diverging_native_run_says_so_and_when(label):
-    # the KUKA impedance law's task-space damping sampled at 10 kHz on a 1e-5 kg m^2 wrist:
-    # unstable in any explicit step; recorded, not retried.  Drake's discrete plant (the
-    # library file's choice; joint damping implicit) survives the free flight and diverges
-    # after the contact near 0.1 s (measured 0.225 s)
-    r = run_scenario(load_scenario("kuka-impedance"), label)
-    assert r.status == "diverged"
+    # recorded, not retried.  Drake's discrete plant (the library file's choice; joint damping
+    # implicit) survives the free flight and diverges after the contact near 0.23 s (measured
+    # 0.225 s); MuJoCo and PyBullet within 2 ms (measured 1.4 and 0.7 ms)
+    r = run_scenario(load_scenario("kuka-impedance", SAMPLED_KUKA), label)
+    assert r.status == "diverged", (r.status, r.reason)
     assert "at t =" in r.reason
     t = float(r.reason.split("at t = ")[1].split()[0])
     assert 0.0 < t < (0.3 if label == "drake-native" else 0.01)
     assert math.isfinite(r.stats["cpu_s"])
+
+
+@pytest.mark.slow  # native engine runs of the RP at three steps
+def test_mujoco_rk4_engine_contact_is_not_first_order():
+    # RK4 evaluates its stages at t, t + h/2 and t + h, and MuJoCo's mocap plane stays where
+    # it was put: at s(t) (the first version) the stages saw a plane that lags by up to h s',
+    # and the steady force of rp-stiffness was first order, 1.49 N high at dt 1e-4 s and 0.75 N
+    # at 5e-5 s; the plane at s(t + h/2) cancels the lags (measured -1.5e-4 N and 2.0e-5 N,
+    # the hold's share, as implicitfast's 4.5e-4 N)
+    require_label("mujoco-native")
+    ref = run_scenario(load_scenario("rp-stiffness"), "denoc")
+    for dt in (1e-4, 5e-5):
+        sc = load_scenario("rp-stiffness", {"native": {"mujoco": {"integrator": "RK4", "dt": dt}}})
+        r = run_scenario(sc, "mujoco-native")
+        assert r.status == "ok", r.reason
+        err = abs(r.stats["final_force"] - ref.stats["final_force"])
+        assert err <= ENGINE_FORCE_BOUND["mujoco-native"], f"dt {dt}: {err:.3g} N"
+
+
+#: the issue's closeness for a KUKA library scenario stepped natively: the end-effector within
+#: 1 mm of the reference at every output sample, the final force within 5 % plus 0.5 N
+KUKA_EE_M, KUKA_F_REL, KUKA_F_ABS = 1e-3, 0.05, 0.5
+KUKA = ["kuka-stiffness", "kuka-impedance", "kuka-admittance", "kuka-hybrid"]
+#: measured (docs/native.md, "The library"): MuJoCo every KUKA file, PyBullet kuka-admittance
+KUKA_NATIVE_OK = [("mujoco-native", n) for n in KUKA] + [("pybullet-native", "kuka-admittance")]
+
+
+@pytest.mark.slow  # a KUKA reference and a native run each (1 to 3 s at load 2)
+@pytest.mark.parametrize(("label", "name"), KUKA_NATIVE_OK)
+def test_the_kuka_library_runs_natively_close_to_the_reference(label, name):
+    from reports.verdict.summary import deviations
+
+    require_label(label)
+    ref = run_scenario(load_scenario(name), "denoc")
+    r = run_scenario(load_scenario(name), label)
+    assert ref.status == "ok", ref.reason
+    assert r.status == "ok", r.reason
+    assert len(r.trajectory) == len(ref.trajectory)
+    dev = deviations(r.trajectory, ref.trajectory)["dev_ee_max"]
+    assert dev <= KUKA_EE_M, dev
+    f, f_ref = r.stats["final_force"], ref.stats["final_force"]
+    assert abs(f - f_ref) <= KUKA_F_REL * abs(f_ref) + KUKA_F_ABS, (f, f_ref)
+
+
+def test_pybullets_kuka_divergences_name_their_cause():
+    # PyBullet has no implicit damping of any kind: the impedance law's task-space damping
+    # stays in the hold (a diagonal of it as velocity motors only delayed the divergence from
+    # 0.7 to 2.3 ms, docs/native.md), and kuka-stiffness's K_vq = 1000 on the wrist is a capped
+    # velocity motor that damps less than K_vq: the end-effector drifts off its 2.5 um contact
+    # and chatters near 0.42 s (measured)
+    require_label("pybullet-native")
+    r = run_scenario(load_scenario("kuka-impedance"), "pybullet-native")
+    assert r.status == "diverged"
+    assert "velocity feedback" in r.reason and "pybullet does not integrate it" in r.reason
+    r = run_scenario(load_scenario("kuka-stiffness"), "pybullet-native")
+    assert r.status == "diverged"
+    assert "chattering" in r.reason and "joint(s) 4, 5, 6" in r.reason
+    assert "velocity motor" in r.reason and "velocity feedback" not in r.reason
+
+
+def test_pybullet_stiff_joint_damping_stops_the_joint_rather_than_reversing_it():
+    # the wrist's K_vq = 1000 N m s/rad on mu ~ 1e-5 kg m^2: dt c / mu ~ 1e4, so jointDamping
+    # (explicit, -c qd_k over the step) would turn a 1 rad/s rate into about -1e4 rad/s; as a
+    # velocity motor capped at c |qd_k| (1000 N m, far above the 0.1 N m that stops it in the
+    # step) Bullet's solver stops the joint and no more
+    require_label("pybullet-native")
+    import pybullet as p
+
+    from scenarios.loops.native.pybullet_sim import PybulletSim
+
+    sc = load_scenario("kuka-stiffness")
+    sim = PybulletSim(sc, sc.native.of("pybullet"), joint_damping(sc))
+    try:
+        assert list(sim.motor) == [False, False, False, True, True, True]
+        p.setGravity(0.0, 0.0, 0.0, physicsClientId=sim.c)
+        v0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+        sim.set_state(np.asarray(sc.q0, dtype=float), v0)
+        sim.observe(0.0)
+        assert 1e-4 * 1000.0 / sim.mu[5] > 1e3  # the explicit update's factor, 1 - dt c / mu
+        sim.step(0.0, np.zeros(6), None)
+        sim.observe(1e-4)
+        _, qd = sim.state()
+        # stopped to 1e-6 of its rate (the coupling to the free joints 1-3 moves it by less)
+        assert 0.0 <= qd[5] <= 1e-6, qd
+    finally:
+        sim.close()
 
 
 # ------------------------------------------------------------------ the gate sees regressions
@@ -398,7 +496,7 @@ def test_mujocos_own_warning_ends_the_run_with_its_text(capfd):
     import mujoco
 
     before = mujoco.get_mju_user_warning()
-    sc = load_scenario("kuka-impedance", {"integrator": {"max_joint_rate": 1e300}})
+    sc = load_scenario("kuka-impedance", {**SAMPLED_KUKA, "integrator": {"max_joint_rate": 1e300}})
     r = run_scenario(sc, "mujoco-native")
     assert r.status == "diverged"
     assert "mjWARN_BADQACC" in r.reason and "QACC" in r.reason and "from t = " in r.reason

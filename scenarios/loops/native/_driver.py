@@ -62,6 +62,27 @@ def joint_damping(sc) -> np.ndarray:
     return np.diag(K).copy()
 
 
+def _explicit_damping(sc, sim, engine: str, d_hold: float) -> str:
+    """What a diverged run applied explicitly over each step, for its reason ("" if nothing):
+    the law's own velocity feedback where it stayed in the hold, and what the engine's stepper
+    names (``divergence_hint``, e.g. PyBullet's capped joint-damping motors)."""
+    why = []
+    if d_hold > 0.0:
+        where = (
+            "a sampled controller holds it"
+            if sc.control.sampled
+            else f"{engine} does not integrate it implicitly with these settings"
+        )
+        why.append(
+            f"the law's velocity feedback (|D| up to {d_hold:.3g} N m s/rad) is held "
+            f"explicitly over each step ({where})"
+        )
+    hint = getattr(sim, "divergence_hint", None)
+    if hint is not None and hint():
+        why.append(hint())
+    return "".join(f"; {w}" for w in why)
+
+
 def run_native(
     scenario, engine: str, label: str, *, wall_limit_s: float | None = None
 ) -> RunResult:
@@ -118,6 +139,7 @@ def run_native(
         Kd = loop.ctrl.Kvq[:n, :n].copy()
         Kd_prev = Kd
         t_refresh = -math.inf
+        d_hold = 0.0  # N m s/rad: the largest |D| of the law's damping left in the hold
         sim.set_state(np.array(sc.q0, dtype=float), np.array(sc.qd0, dtype=float))
         for i in range(nsteps + 1):
             t = i * dt
@@ -164,6 +186,11 @@ def run_native(
             if sampling:
                 e = loop.sample(t, y, mode, fc)
                 samples += 1
+                if i == 0 and not feedback:  # named in a divergence's reason
+                    D = law_damping(loop.ctrl, e["u"], e["g"], e["tau"])
+                    # above the forward differences' rounding, eps |tau| / FD_STEP ~ 2e-10 |tau|
+                    if np.max(np.abs(D)) > 1e-6 * max(1.0, float(np.max(np.abs(e["tau"])))):
+                        d_hold = float(np.max(np.abs(D)))
                 if feedback:
                     if t - t_refresh >= REFRESH_S * (1.0 - 1e-9):
                         lam, V = positive_part(law_damping(loop.ctrl, e["u"], e["g"], e["tau"]))
@@ -219,6 +246,8 @@ def run_native(
             held_prev, Kd_prev = held, Kd
     except Stop as stop:
         status, reason = stop.status, stop.reason
+        if status == "diverged":
+            reason += _explicit_damping(sc, sim, engine, d_hold)
     except Exception as exc:  # an engine error must not escape: it is recorded
         import traceback
 

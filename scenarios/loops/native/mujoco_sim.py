@@ -115,6 +115,10 @@ class MujocoSim(Observed):
                 condim=1,
                 solimp=solimp,
             )
+        # RK4 evaluates the step's contact at t, t + h/2 (twice) and t + h, and a mocap body
+        # stays where it was put: the plane goes to s(t + h/2) for the step, where the
+        # stages' lags cancel (weights 1/6, 1/3, 1/3, 1/6 on -h/2, 0, 0, h/2; docs/native.md)
+        self._rk4_midpoint = self.engine_contact and settings.integrator == "RK4"
         # one fixed tendon per joint-space direction of the law's velocity feedback
         # (_damping): coefficients and damping are set by set_velocity_feedback
         self._fb = settings.integrator == "implicitfast" and self.dof > 0
@@ -237,6 +241,8 @@ class MujocoSim(Observed):
         for bench contact, the force ``f_ext`` (3,) N at the end-effector point through
         MuJoCo's site Jacobian; returns MuJoCo's warning ("" when none)."""
         d = self.d
+        if self._rk4_midpoint:
+            self.move_plane(t + 0.5 * self.dt)
         d.qfrc_applied[:] = tau if f_ext is None else tau + self._jacp.T @ f_ext
         mujoco.mj_step(self.m, d)
         return self._new_warning()

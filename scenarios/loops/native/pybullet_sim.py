@@ -30,6 +30,13 @@ from ._observed import Observed
 
 #: radius (m) of the contact sphere on the end-effector link (engine contact)
 SPHERE_RADIUS = 1e-3
+#: Bullet's contactSlop (m), the penetration its solver leaves uncorrected; 0 so that the
+#: contact pushes from the first step in penetration (docs/native.md, "PyBullet")
+CONTACT_SLOP = 0.0
+#: a joint whose damping c an explicit step cannot hold, dt c / mu >= this (mu = 1 / (M^-1)_jj
+#: at q0; the explicit update scales the joint's rate by 1 - dt c / mu, which stops or
+#: reverses it from 1 on), gets that damping as a velocity motor instead of jointDamping
+STIFF_DAMPING = 1.0
 #: the plane body's contact stiffness (N/m): Bullet's own default for "rigid" (BT_LARGE_FLOAT),
 #: so that the series combination with the sphere's K_E is K_E to 1e-12
 PLANE_STIFFNESS = 1e18
@@ -69,12 +76,18 @@ class PybulletSim(Observed):
         self.c, self.b, self.ee = c, b, self.robot.ee_index
         self._joints = list(range(self.dof))
         self._zeros = [0.0] * self.dof
+        self.dt = settings.dt
         p.setTimeStep(settings.dt, physicsClientId=c)
         p.setPhysicsEngineParameter(numSubSteps=settings.substeps, physicsClientId=c)
-        for i, cv in enumerate(damping):
-            p.changeDynamics(
-                b, i, jointDamping=float(model.joints[i].damping) + float(cv), physicsClientId=c
-            )
+        c_all = np.array([float(j.damping) for j in model.joints]) + np.asarray(damping, float)
+        self.mu = self._joint_inertia(np.asarray(sc.q0, dtype=float))
+        #: the joints whose damping is a capped velocity motor (:meth:`_motor_damping`)
+        self.motor = settings.dt * c_all / self.mu >= STIFF_DAMPING
+        self.c_motor = np.where(self.motor, c_all, 0.0)
+        for i, cv in enumerate(c_all):
+            jd = 0.0 if self.motor[i] else float(cv)
+            p.changeDynamics(b, i, jointDamping=jd, physicsClientId=c)
+        self.c_feedback = np.zeros(self.dof)
         if self.engine_contact:
             shape = p.createCollisionShape(
                 p.GEOM_PLANE,
@@ -100,9 +113,51 @@ class PybulletSim(Observed):
                     restitution=0.0,
                     physicsClientId=c,
                 )
+            p.setPhysicsEngineParameter(contactSlop=CONTACT_SLOP, physicsClientId=c)
             self.move_plane(0.0)
         self._q = np.zeros(self.dof)
         self._qd = np.zeros(self.dof)
+
+    def _joint_inertia(self, q: np.ndarray) -> np.ndarray:
+        """mu (n,) = 1 / diag(M^-1) at q (kg m^2, kg): each joint's inertia with the others
+        free, from ``calculateMassMatrix``."""
+        M = np.array(
+            p.calculateMassMatrix(self.b, [float(x) for x in q], physicsClientId=self.c),
+            dtype=float,
+        )
+        return 1.0 / np.diag(np.linalg.inv(M))
+
+    def _motor_damping(self) -> None:
+        """The stiff joints' damping as Bullet velocity motors (``VELOCITY_CONTROL``, target
+        0, velocity gain 1), each capped at the damper's force at the step's start rate,
+        (c + c_fb) |qd_k|: Bullet's constraint solver applies up to that force against the
+        joint's motion but never more than it takes to stop the joint in the step, so the
+        rate is never reversed, where an explicit damper (jointDamping) reverses it.  Not the
+        implicit damper: in the stiff limit it damps at most like 2 mu / dt (docs/native.md)."""
+        cap = (self.c_motor + self.c_feedback) * np.abs(self._qd)
+        p.setJointMotorControlArray(
+            self.b,
+            self._joints,
+            p.VELOCITY_CONTROL,
+            targetVelocities=self._zeros,
+            forces=[float(x) for x in cap],
+            velocityGains=[1.0] * self.dof,
+            physicsClientId=self.c,
+        )
+
+    def divergence_hint(self) -> str:
+        """For a diverged run's reason: the joints whose damping is a capped motor ("" if
+        none)."""
+        if not np.any(self.motor):
+            return ""
+        idx = np.flatnonzero(self.motor)
+        ratio = float(np.max(self.dt * self.c_motor[idx] / self.mu[idx]))
+        joints = ", ".join(str(i + 1) for i in idx)
+        return (
+            f"PyBullet has no implicit joint damping: the damping of joint(s) {joints} "
+            f"(dt c / mu up to {ratio:.3g}, too stiff for an explicit step) is a velocity motor "
+            "capped at c |qd| at each step's start, which damps at most like 2 mu / dt"
+        )
 
     def set_state(self, q, qd) -> None:
         for i in self._joints:
@@ -150,6 +205,8 @@ class PybulletSim(Observed):
 
     def step(self, t: float, tau: np.ndarray, f_ext) -> str:
         c, b = self.c, self.b
+        if np.any(self.motor) or np.any(self.c_feedback):
+            self._motor_damping()
         p.setJointMotorControlArray(
             b, self._joints, p.TORQUE_CONTROL, forces=[float(x) for x in tau], physicsClientId=c
         )
