@@ -257,8 +257,11 @@ def test_mujoco_rk4_engine_contact_is_not_first_order():
 #: 1 mm of the reference at every output sample, the final force within 5 % plus 0.5 N
 KUKA_EE_M, KUKA_F_REL, KUKA_F_ABS = 1e-3, 0.05, 0.5
 KUKA = ["kuka-stiffness", "kuka-impedance", "kuka-admittance", "kuka-hybrid"]
-#: measured (docs/native.md, "The library"): MuJoCo every KUKA file, PyBullet kuka-admittance
-KUKA_NATIVE_OK = [("mujoco-native", n) for n in KUKA] + [("pybullet-native", "kuka-admittance")]
+#: measured (docs/native.md, "The library"): MuJoCo every KUKA file; PyBullet the two whose
+#: laws have no velocity feedback of their own (their K_vq as Bullet velocity motors)
+KUKA_NATIVE_OK = [("mujoco-native", n) for n in KUKA] + [
+    ("pybullet-native", n) for n in ("kuka-stiffness", "kuka-admittance")
+]
 
 
 @pytest.mark.slow  # a KUKA reference and a native run each (1 to 3 s at load 2)
@@ -279,26 +282,22 @@ def test_the_kuka_library_runs_natively_close_to_the_reference(label, name):
 
 
 def test_pybullets_kuka_divergences_name_their_cause():
-    # PyBullet has no implicit damping of any kind: the impedance law's task-space damping
-    # stays in the hold (a diagonal of it as velocity motors only delayed the divergence from
-    # 0.7 to 2.3 ms, docs/native.md), and kuka-stiffness's K_vq = 1000 on the wrist is a capped
-    # velocity motor that damps less than K_vq: the end-effector drifts off its 2.5 um contact
-    # and chatters near 0.42 s (measured)
+    # PyBullet integrates no velocity feedback implicitly: the impedance and hybrid laws'
+    # task-space damping stays in the hold (its diagonal as velocity motors only delayed the
+    # divergence, docs/native.md), and the reason says so, with the wrist's motor
     require_label("pybullet-native")
-    r = run_scenario(load_scenario("kuka-impedance"), "pybullet-native")
-    assert r.status == "diverged"
-    assert "velocity feedback" in r.reason and "pybullet does not integrate it" in r.reason
-    r = run_scenario(load_scenario("kuka-stiffness"), "pybullet-native")
-    assert r.status == "diverged"
-    assert "chattering" in r.reason and "joint(s) 4, 5, 6" in r.reason
-    assert "velocity motor" in r.reason and "velocity feedback" not in r.reason
+    for name in ("kuka-impedance", "kuka-hybrid"):
+        r = run_scenario(load_scenario(name), "pybullet-native")
+        assert r.status == "diverged"
+        assert "velocity feedback" in r.reason and "pybullet does not integrate it" in r.reason
+        assert "joint(s) 6 " in r.reason and "velocity motor" in r.reason
 
 
-def test_pybullet_stiff_joint_damping_stops_the_joint_rather_than_reversing_it():
-    # the wrist's K_vq = 1000 N m s/rad on mu ~ 1e-5 kg m^2: dt c / mu ~ 1e4, so jointDamping
-    # (explicit, -c qd_k over the step) would turn a 1 rad/s rate into about -1e4 rad/s; as a
-    # velocity motor capped at c |qd_k| (1000 N m, far above the 0.1 N m that stops it in the
-    # step) Bullet's solver stops the joint and no more
+def test_pybullet_stiff_joint_damping_is_implicit_on_the_joints_inertia():
+    # the wrist's K_vq = 1000 N m s/rad on mu ~ 1e-5 kg m^2: a = dt c / mu ~ 1e4, so
+    # jointDamping (explicit, -c qd_k over the step) would turn 1 rad/s and 50 N m into
+    # v (1 - a) + dt tau / mu ~ -9.5e3 rad/s; as Bullet's velocity motor (k_d = a / (1 + a)) the
+    # step is implicit Euler of the damper on the joint's inertia, (v + dt tau / mu) / (1 + a)
     require_label("pybullet-native")
     import pybullet as p
 
@@ -309,15 +308,19 @@ def test_pybullet_stiff_joint_damping_stops_the_joint_rather_than_reversing_it()
     try:
         assert list(sim.motor) == [False, False, False, True, True, True]
         p.setGravity(0.0, 0.0, 0.0, physicsClientId=sim.c)
-        v0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+        v0, tau = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0]), np.array([0.0] * 5 + [50.0])
         sim.set_state(np.asarray(sc.q0, dtype=float), v0)
         sim.observe(0.0)
-        assert 1e-4 * 1000.0 / sim.mu[5] > 1e3  # the explicit update's factor, 1 - dt c / mu
-        sim.step(0.0, np.zeros(6), None)
-        sim.observe(1e-4)
+        dt, c, mu = 1e-4, 1000.0, sim.mu[5]
+        a = dt * c / mu
+        assert a > 1e3
+        sim.step(0.0, tau, None)
+        sim.observe(dt)
         _, qd = sim.state()
-        # stopped to 1e-6 of its rate (the coupling to the free joints 1-3 moves it by less)
-        assert 0.0 <= qd[5] <= 1e-6, qd
+        implicit = (v0[5] + dt * tau[5] / mu) / (1.0 + a)
+        # 1e-2: mu is the joint's inertia with the others free, and joints 4 and 5 (motors
+        # too) and 1-3 move with it through M's coupling (measured 8.7e-4)
+        assert qd[5] == pytest.approx(implicit, rel=1e-2), (qd, implicit)
     finally:
         sim.close()
 

@@ -5,6 +5,11 @@ inertias and joints as the ``mujoco`` plant) with:
 
 * ``opt.timestep`` and ``opt.integrator`` from ``[native.mujoco]`` (Euler, implicitfast, RK4);
   Euler's implicit joint damping (``eulerdamp``) is left on, as MuJoCo ships it.
+* the law's velocity feedback D+ (scenarios/loops/native/_damping.py), under implicitfast only:
+  one fixed tendon per eigenvector of D+ (``wrap_prm`` its joint coefficients, as
+  engine_core_smooth.c reads them: L = sum coef q), its eigenvalue the tendon's damping, which
+  implicitfast's qDeriv holds (engine_derivative.c, mjd_passive_vel); Euler's implicit
+  damping is the joint damping alone (mj_EulerSkip), RK4 has none: they keep the hold.
 * joint damping = the robot file's + the diagonal of K_vq: the controller's continuous joint
   damping realised as MuJoCo's own, integrated implicitly by implicitfast and Euler (the
   KUKA wrist's 1e-8 s time constant survives no explicit step).  A non-diagonal K_vq is
@@ -12,7 +17,8 @@ inertias and joints as the ``mujoco`` plant) with:
 * contact ``engine``: a sphere of radius :data:`SPHERE_RADIUS` at the end-effector site and a
   plane geom on a mocap body, its surface at s(t) + r along the scenario's normal (so the
   sphere touches it when the end-effector point reaches the bench plane), moved before each
-  step; frictionless (condim 1).  K_E maps into solref's direct mode (see :func:`solref_of`).
+  step (under RK4 to s(t + dt/2): its stages see the plane where it is on average);
+  frictionless (condim 1).  K_E maps into solref's direct mode (see :func:`solref_of`).
   The sensed force is ``mj_contactForce`` of the sphere's contacts.
 * contact ``bench``: contacts and constraints disabled as in the plant; the bench's force of
   eq 18 enters as ``qfrc_applied += J_p^T f`` (MuJoCo's own site Jacobian), once per step.

@@ -6,9 +6,17 @@ velocity motors disabled), in its own DIRECT client, with:
 
 * ``setTimeStep(dt)`` and ``numSubSteps`` from ``[native.pybullet]``; torque control
   (``TORQUE_CONTROL``, given again at every step: a command lasts one step);
-* joint damping = the robot file's + the diagonal of K_vq, as ``changeDynamics(jointDamping)``,
-  which Bullet applies explicitly (-c qd before each step): there is no implicit joint damping
-  in PyBullet, so the KUKA scenarios' K_vq diverges (recorded as such);
+* joint damping c = the robot file's + the diagonal of K_vq, as ``changeDynamics(jointDamping)``,
+  which Bullet applies explicitly (-c qd before each step).  A joint where that explicit step
+  would stop or reverse the rate (a = dt c / mu >= :data:`STIFF_DAMPING`, mu = 1 / (M^-1)_jj:
+  the KUKA's wrist) gets its damping as a velocity motor instead, solved inside Bullet's
+  constraint solver: ``VELOCITY_CONTROL`` with target 0, velocity gain k_d = a / (1 + a) and
+  no force cap makes the joint's rate after the step (1 - k_d) times its rate after the free
+  update, v_free / (1 + dt c / mu): implicit Euler of the damper on the joint's inertia
+  (docs/native.md, "PyBullet's joint damping"); mu is refreshed every
+  :data:`~scenarios.loops.native._damping.REFRESH_S` of simulated time;
+* no implicit velocity feedback (``supports_velocity_feedback`` false): Bullet's motors are
+  per joint and a law's D+ is not diagonal (docs/native.md, "Implicit velocity feedback");
 * contact ``bench``: ``applyExternalForce`` of eq 18's force at the end-effector point
   (world frame), each step;
 * contact ``engine``: a collision sphere of radius :data:`SPHERE_RADIUS` on the end-effector
@@ -16,8 +24,8 @@ velocity motors disabled), in its own DIRECT client, with:
   (``resetBasePositionAndOrientation``: PyBullet has no kinematic body velocity, so the
   contact's damping sees the end-effector's velocity alone); ``contactStiffness`` = K_E and
   ``contactDamping`` = c_E on the sphere (Bullet turns them into the contact's ERP and CFM:
-  a spring-damper solved implicitly), frictionless; the sensed force is ``getContactPoints``'
-  normalForce along contactNormalOnB.
+  a spring-damper solved implicitly), frictionless, ``contactSlop`` :data:`CONTACT_SLOP`; the
+  sensed force is ``getContactPoints``' normalForce along contactNormalOnB.
 """
 
 from __future__ import annotations
@@ -26,6 +34,7 @@ import numpy as np
 
 from backends.pybullet_backend import PybulletPlant, p
 
+from ._damping import REFRESH_S
 from ._observed import Observed
 
 #: radius (m) of the contact sphere on the end-effector link (engine contact)
@@ -37,6 +46,9 @@ CONTACT_SLOP = 0.0
 #: at q0; the explicit update scales the joint's rate by 1 - dt c / mu, which stops or
 #: reverses it from 1 on), gets that damping as a velocity motor instead of jointDamping
 STIFF_DAMPING = 1.0
+#: N m (N): the motors' force limit, "none": Bullet's impulse cap is this times dt, far above
+#: any impulse the library's robots see (a KUKA joint's whole torque range is ~1e3 N m)
+UNCAPPED = 1e12
 #: the plane body's contact stiffness (N/m): Bullet's own default for "rigid" (BT_LARGE_FLOAT),
 #: so that the series combination with the sphere's K_E is K_E to 1e-12
 PLANE_STIFFNESS = 1e18
@@ -81,13 +93,13 @@ class PybulletSim(Observed):
         p.setPhysicsEngineParameter(numSubSteps=settings.substeps, physicsClientId=c)
         c_all = np.array([float(j.damping) for j in model.joints]) + np.asarray(damping, float)
         self.mu = self._joint_inertia(np.asarray(sc.q0, dtype=float))
-        #: the joints whose damping is a capped velocity motor (:meth:`_motor_damping`)
+        #: the joints whose damping is a velocity motor (:meth:`_motor_damping`)
         self.motor = settings.dt * c_all / self.mu >= STIFF_DAMPING
         self.c_motor = np.where(self.motor, c_all, 0.0)
         for i, cv in enumerate(c_all):
             jd = 0.0 if self.motor[i] else float(cv)
             p.changeDynamics(b, i, jointDamping=jd, physicsClientId=c)
-        self.c_feedback = np.zeros(self.dof)
+        self._t_mu = -np.inf  # when mu was last refreshed (s of simulated time)
         if self.engine_contact:
             shape = p.createCollisionShape(
                 p.GEOM_PLANE,
@@ -127,21 +139,25 @@ class PybulletSim(Observed):
         )
         return 1.0 / np.diag(np.linalg.inv(M))
 
-    def _motor_damping(self) -> None:
-        """The stiff joints' damping as Bullet velocity motors (``VELOCITY_CONTROL``, target
-        0, velocity gain 1), each capped at the damper's force at the step's start rate,
-        (c + c_fb) |qd_k|: Bullet's constraint solver applies up to that force against the
-        joint's motion but never more than it takes to stop the joint in the step, so the
-        rate is never reversed, where an explicit damper (jointDamping) reverses it.  Not the
-        implicit damper: in the stiff limit it damps at most like 2 mu / dt (docs/native.md)."""
-        cap = (self.c_motor + self.c_feedback) * np.abs(self._qd)
+    def _motor_damping(self, t: float) -> None:
+        """The stiff joints' damping as Bullet velocity motors, with mu refreshed at the
+        current q every REFRESH_S: target 0, k_d = a / (1 + a) (a = dt c / mu), no force cap.
+        Bullet's motor row drives the joint's rate after the step to (1 - k_d) times its rate
+        after the free update (btMultiBodyJointMotor: rhs = v + k_d (0 - v)), so
+        v+ = v_free / (1 + dt c / mu): the damper integrated implicitly on the joint's inertia,
+        whatever torque the joint carries (tests/test_scenarios/test_native.py)."""
+        if t - self._t_mu < REFRESH_S * (1.0 - 1e-9):
+            return
+        self._t_mu = t
+        self.mu = self._joint_inertia(self._q)
+        a = self.dt * self.c_motor / self.mu
         p.setJointMotorControlArray(
             self.b,
             self._joints,
             p.VELOCITY_CONTROL,
             targetVelocities=self._zeros,
-            forces=[float(x) for x in cap],
-            velocityGains=[1.0] * self.dof,
+            forces=[UNCAPPED if m else 0.0 for m in self.motor],
+            velocityGains=[float(x) for x in a / (1.0 + a)],
             physicsClientId=self.c,
         )
 
@@ -156,7 +172,7 @@ class PybulletSim(Observed):
         return (
             f"PyBullet has no implicit joint damping: the damping of joint(s) {joints} "
             f"(dt c / mu up to {ratio:.3g}, too stiff for an explicit step) is a velocity motor "
-            "capped at c |qd| at each step's start, which damps at most like 2 mu / dt"
+            "each, implicit on the joint's own inertia but not in the joints' coupling"
         )
 
     def set_state(self, q, qd) -> None:
@@ -205,8 +221,8 @@ class PybulletSim(Observed):
 
     def step(self, t: float, tau: np.ndarray, f_ext) -> str:
         c, b = self.c, self.b
-        if np.any(self.motor) or np.any(self.c_feedback):
-            self._motor_damping()
+        if np.any(self.motor):
+            self._motor_damping(t)
         p.setJointMotorControlArray(
             b, self._joints, p.TORQUE_CONTROL, forces=[float(x) for x in tau], physicsClientId=c
         )
