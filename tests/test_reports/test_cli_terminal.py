@@ -281,12 +281,13 @@ def test_matrix_closing_line_counts_failures(tmp_path: Path) -> None:
 
 @pytest.mark.slow  # the CLI in a subprocess (a pseudo-terminal or a pipe)
 def test_matrix_counts_a_measured_divergence_ok(tmp_path: Path) -> None:
-    """kuka-admittance on pybullet-native diverges, as the shipped tolerance profile measured:
-    counted ok (the gate passes it too), and said so on its own line."""
-    rc, out = piped_cli("matrix", "--scenario", "kuka-admittance", "--backend",
+    """kuka-impedance on pybullet-native diverges (the law's task-space damping held over each
+    step, docs/native.md), as the shipped tolerance profile measured: counted ok (the gate
+    passes it too), and said so on its own line."""
+    rc, out = piped_cli("matrix", "--scenario", "kuka-impedance", "--backend",
                         "pybullet-native", "--out", str(tmp_path / "m"), "--gate")  # fmt: skip
     assert rc == 0, out
-    assert re.search(r"^  diverged kuka-admittance +pybullet-native ", out, re.M), out
+    assert re.search(r"^  diverged kuka-impedance +pybullet-native ", out, re.M), out
     assert _closing(out)[:7] == (2, 1, 0, 1, 0, 0, 0)  # denoc, the reference, is added
     assert "(1 diverged as the tolerance profile records for the library)" in _closing(out)[7]
     assert "1 run diverged as the tolerance profile measured (counted ok)" in out

@@ -227,7 +227,7 @@ SAMPLED_KUKA = {"control": {"rate_hz": 1.0e4}}
 def test_a_diverging_native_run_says_so_and_when(label):
     # recorded, not retried.  Drake's discrete plant (the library file's choice; joint damping
     # implicit) survives the free flight and diverges after the contact near 0.23 s (measured
-    # 0.225 s); MuJoCo and PyBullet within 2 ms (measured 1.4 and 0.7 ms)
+    # 0.225 s); MuJoCo and PyBullet within 2 ms (measured 1.4 and 1.1 ms)
     r = run_scenario(load_scenario("kuka-impedance", SAMPLED_KUKA), label)
     assert r.status == "diverged", (r.status, r.reason)
     assert "at t =" in r.reason
