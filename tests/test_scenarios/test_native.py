@@ -231,6 +231,9 @@ def test_a_diverging_native_run_says_so_and_when(label):
     r = run_scenario(load_scenario("kuka-impedance", SAMPLED_KUKA), label)
     assert r.status == "diverged", (r.status, r.reason)
     assert "at t =" in r.reason
+    # and it names the cause: the law's damping (Ja^T K_v Ja, 411 N m s/rad at q0) in the hold
+    assert "velocity feedback (|D| up to 411 N m s/rad) is held explicitly" in r.reason
+    assert "(a sampled controller holds it)" in r.reason
     t = float(r.reason.split("at t = ")[1].split()[0])
     assert 0.0 < t < (0.3 if label == "drake-native" else 0.01)
     assert math.isfinite(r.stats["cpu_s"])

@@ -65,7 +65,7 @@ def joint_damping(sc) -> np.ndarray:
 def _explicit_damping(sc, sim, engine: str, d_hold: float) -> str:
     """What a diverged run applied explicitly over each step, for its reason ("" if nothing):
     the law's own velocity feedback where it stayed in the hold, and what the engine's stepper
-    names (``divergence_hint``, e.g. PyBullet's capped joint-damping motors)."""
+    names (``divergence_hint``, e.g. PyBullet's joint-damping motors)."""
     why = []
     if d_hold > 0.0:
         where = (

@@ -162,7 +162,7 @@ class PybulletSim(Observed):
         )
 
     def divergence_hint(self) -> str:
-        """For a diverged run's reason: the joints whose damping is a capped motor ("" if
+        """For a diverged run's reason: the joints whose damping is a velocity motor ("" if
         none)."""
         if not np.any(self.motor):
             return ""
