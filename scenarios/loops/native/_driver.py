@@ -62,11 +62,21 @@ def joint_damping(sc) -> np.ndarray:
     return np.diag(K).copy()
 
 
-def _explicit_damping(sc, sim, engine: str, d_hold: float) -> str:
+def _explicit_damping(sc, sim, engine: str, loop, e_first) -> str:
     """What a diverged run applied explicitly over each step, for its reason ("" if nothing):
-    the law's own velocity feedback where it stayed in the hold, and what the engine's stepper
-    names (``divergence_hint``, e.g. PyBullet's joint-damping motors)."""
+    the law's own velocity feedback where it stayed in the hold (its largest |D| at the first
+    sample ``e_first``, None where the engine took it), and what the engine's stepper names
+    (``divergence_hint``, e.g. PyBullet's joint-damping motors)."""
     why = []
+    d_hold = 0.0
+    if e_first is not None:
+        try:
+            D = law_damping(loop.ctrl, e_first["u"], e_first["g"], e_first["tau"])
+        except Exception:  # a diagnostic only: a law that fails here leaves it out
+            D = np.zeros((1, 1))
+        # above the forward differences' rounding, eps |tau| / FD_STEP ~ 2e-10 |tau|
+        if np.max(np.abs(D)) > 1e-6 * max(1.0, float(np.max(np.abs(e_first["tau"])))):
+            d_hold = float(np.max(np.abs(D)))
     if d_hold > 0.0:
         where = (
             "a sampled controller holds it"
@@ -139,7 +149,7 @@ def run_native(
         Kd = loop.ctrl.Kvq[:n, :n].copy()
         Kd_prev = Kd
         t_refresh = -math.inf
-        d_hold = 0.0  # N m s/rad: the largest |D| of the law's damping left in the hold
+        e_first = None  # the first sample, where the law's damping stays in the hold
         sim.set_state(np.array(sc.q0, dtype=float), np.array(sc.qd0, dtype=float))
         for i in range(nsteps + 1):
             t = i * dt
@@ -186,11 +196,8 @@ def run_native(
             if sampling:
                 e = loop.sample(t, y, mode, fc)
                 samples += 1
-                if i == 0 and not feedback:  # named in a divergence's reason
-                    D = law_damping(loop.ctrl, e["u"], e["g"], e["tau"])
-                    # above the forward differences' rounding, eps |tau| / FD_STEP ~ 2e-10 |tau|
-                    if np.max(np.abs(D)) > 1e-6 * max(1.0, float(np.max(np.abs(e["tau"])))):
-                        d_hold = float(np.max(np.abs(D)))
+                if i == 0 and not feedback:  # its damping is named in a divergence's reason
+                    e_first = e
                 if feedback:
                     if t - t_refresh >= REFRESH_S * (1.0 - 1e-9):
                         lam, V = positive_part(law_damping(loop.ctrl, e["u"], e["g"], e["tau"]))
@@ -247,7 +254,7 @@ def run_native(
     except Stop as stop:
         status, reason = stop.status, stop.reason
         if status == "diverged":
-            reason += _explicit_damping(sc, sim, engine, d_hold)
+            reason += _explicit_damping(sc, sim, engine, loop, e_first)
     except Exception as exc:  # an engine error must not escape: it is recorded
         import traceback
 
