@@ -36,7 +36,7 @@ from ...events import Stop
 from ...kernels.control import held_torque, hold_torque
 from ...result import RunResult, build_result, columns, flag_warnings
 from ..shared import ClosedLoop
-from ._damping import REFRESH_S, law_damping, positive_part, realised
+from ._damping import REFRESH_S, explicit_damping, law_damping, positive_part, realised
 from ._plan import joint_damping, step_plan
 
 #: the native loop's drivers (run_native's ``driver``, ``DENOC_NATIVE_DRIVER``)
@@ -126,6 +126,7 @@ def run_native(
         Kd = loop.ctrl.Kvq[:n, :n].copy()
         Kd_prev = Kd
         t_refresh = -math.inf
+        e_first = None  # the first sample, where the law's damping stays in the hold
         sim.set_state(np.array(sc.q0, dtype=float), np.array(sc.qd0, dtype=float))
         for i in range(nsteps + 1):
             t = i * dt
@@ -172,6 +173,8 @@ def run_native(
             if sampling:
                 e = loop.sample(t, y, mode, fc)
                 samples += 1
+                if i == 0 and not feedback:  # its damping is named in a divergence's reason
+                    e_first = e
                 if feedback:
                     if t - t_refresh >= REFRESH_S * (1.0 - 1e-9):
                         lam, V = positive_part(law_damping(loop.ctrl, e["u"], e["g"], e["tau"]))
@@ -227,6 +230,8 @@ def run_native(
             held_prev, Kd_prev = held, Kd
     except Stop as stop:
         status, reason = stop.status, stop.reason
+        if status == "diverged":
+            reason += explicit_damping(sc, sim, engine, loop, e_first)
     except Exception as exc:  # an engine error must not escape: it is recorded
         import traceback
 

@@ -86,7 +86,7 @@ R_ZD = layout.R_ZD
 
 P_NAMES = (
     "nsteps", "per_sample", "n_out", "engine_contact", "feedback", "site", "mocap", "sensor_adr",
-    "max_events", "nwarn", "fatal0", "fatal1", "fatal2", "fatal3",
+    "max_events", "rk4_midpoint", "nwarn", "fatal0", "fatal1", "fatal2", "fatal3",
 )  # fmt: skip
 Q_NAMES = ("dt", "t_sample", "out_every", "max_rate", "sphere_r", "refresh_s", "fd_step",
            "eig_floor")  # fmt: skip
@@ -97,8 +97,8 @@ ST_NAMES = ("t_refresh", "max_pen", "engine_s", "f0", "f1", "f2", "fr0", "fr1", 
 CT_NAMES = ("i", "steps", "samples", "k_out", "n_events", "reason", "held", "warn", "warn_info")
 B_NAMES = ("Kd", "Kd_prev", "D", "held_prev", "tau0", "qdp", "tau2", "tau_rec", "xd0", "zd0", "z",
            "lam", "V", "warn_seen", "y", "S")  # fmt: skip
-(P_NSTEPS, P_PER, P_NOUT, P_ENGINE, P_FB, P_SITE, P_MOCAP, P_SENS, P_MAXEV, P_NWARN,
- P_FATAL) = range(11)  # fmt: skip
+(P_NSTEPS, P_PER, P_NOUT, P_ENGINE, P_FB, P_SITE, P_MOCAP, P_SENS, P_MAXEV, P_RK4, P_NWARN,
+ P_FATAL) = range(12)  # fmt: skip
 Q_DT, Q_TS, Q_OUT, Q_MAXRATE, Q_R, Q_REFRESH, Q_FD, Q_EIG = range(8)
 A_M, A_D, A_S, A_FWD, A_KIN, A_COMPOS, A_COMVEL, A_RNE, A_JAC, A_STEP, A_CLOCK = range(11)
 S_TREF, S_PEN, S_ENG, S_F, S_FR, S_MODE, S_T, S_RATE = 0, 1, 2, 3, 6, 9, 10, 11
@@ -399,6 +399,10 @@ def mj_run(I, F, R, G, SEG, P, Q, A, qpos, qvel, qfrc, site_xpos, site_xmat, moc
         else:
             for j in range(n):
                 qfrc[j] = held[j]
+            if P[P_RK4] == 1:  # RK4's stages see the plane at mid-step (MujocoSim.step)
+                s_mid = kplane.motion(SEG, t + 0.5 * dt)[0]
+                for k in range(3):
+                    mocap_pos[P[P_MOCAP], k] = (s_mid + Q[Q_R]) * F[F_PLANE + k]
         t2 = _now(A, ts)
         call_pp(A[A_STEP], A[A_M], A[A_D])
         t0 = _now(A, ts)

@@ -104,6 +104,29 @@ def _one(a: np.ndarray, shape, dtype=float) -> np.ndarray:
     return a if a.size else np.zeros(shape, dtype=dtype)
 
 
+def _divergence_note(sc, sim, engine: str, P: np.ndarray, t_sample: float) -> str:
+    """The Python driver's note on a diverged run (_damping.explicit_damping), from its first
+    sample rebuilt at the start state: the law's damping held explicitly, if it was."""
+    from ..shared import ClosedLoop
+    from ._damping import explicit_damping
+
+    if P[k.P_FB] == 1:  # the engine took the law's damping: nothing held explicitly
+        return explicit_damping(sc, sim, engine, None, None)
+    sim.set_state(np.array(sc.q0, dtype=float), np.array(sc.qd0, dtype=float))
+    sim.observe(0.0)
+    loop = ClosedLoop(sc, sim, math.inf)
+    q, qd = sim.state()
+    fc = None
+    mode = False
+    if P[k.P_ENGINE] == 1:
+        f, mode = sim.contact_force()
+        fc = np.concatenate([f, f / t_sample])
+    else:
+        mode = sc.plane.penetration(0.0, sim.ee_pose()[:3, 3]) > 0.0
+    e = loop.sample(0.0, np.concatenate([q, qd, loop.ctrl.initial_state()]), mode, fc)
+    return explicit_damping(sc, sim, engine, loop, e)
+
+
 def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunResult:
     """Simulate ``sc`` on MuJoCo stepping itself with the compiled per-step body (module
     docstring); the same RunResult, stats and reasons as the Python driver's ``run_native``."""
@@ -144,6 +167,7 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
                 int(sim._mocap) if engine_contact else 0,
                 sim.sensor_adr if engine_contact else 0,
                 sc.integrator.max_events,
+                1 if sim._rk4_midpoint else 0,
                 len(fatal),
                 *fatal,
             ],
@@ -237,6 +261,8 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
             raise Stop("diverged", f"{warn}; the step from t = {t:.6g} s failed")
     except Stop as stop:
         status, reason = stop.status, stop.reason
+        if status == "diverged" and sim is not None:
+            reason += _divergence_note(sc, sim, engine, P, t_sample)
     except Exception as exc:  # an engine error must not escape: it is recorded
         import traceback
 
