@@ -12,6 +12,9 @@
     [native.pybullet]
     dt = 1e-4
     substeps = 1
+    [native.drake]
+    integrator = "discrete"     # runge_kutta3 | radau3 | implicit_euler | discrete
+    discrete_solver = "sap"     # or "tamsi": the discrete plant's contact solver
 
 A sampled controller (rate_hz > 0) is a digital one: at each sample instant k / rate_hz it reads
 the state and evaluates the law; the torque tau_law + g_hat(q_k) is held until the next sample
@@ -38,8 +41,11 @@ CONTACT_MODES = ("engine", "bench")
 ENGINE_KEYS = {
     "mujoco": ("integrator",),
     "pybullet": ("substeps",),
-    "drake": ("integrator", "accuracy"),
+    "drake": ("integrator", "accuracy", "discrete_solver"),
 }
+#: Drake's discrete contact solvers (first: the default, Drake's own); the continuous
+#: integrators ignore the key, as ``discrete`` ignores ``accuracy`` (docs/native.md)
+DISCRETE_SOLVERS = ("sap", "tamsi")
 #: the default engine time step (s) of each engine (docs/native.md says why)
 DEFAULT_DT = {"mujoco": 1e-4, "pybullet": 1e-4, "drake": 1e-4}
 #: the default target accuracy of Drake's error-controlled integrators
@@ -68,7 +74,9 @@ class NativeEngine:
 
     ``dt`` (s) the engine's step; ``integrator`` one of :data:`NATIVE_INTEGRATORS`;
     ``accuracy`` the target accuracy of an error-controlled integrator (Drake);
-    ``substeps`` engine sub-steps per step (PyBullet); ``contact`` "engine" or "bench".
+    ``substeps`` engine sub-steps per step (PyBullet); ``contact`` "engine" or "bench";
+    ``discrete_solver`` the discrete plant's contact solver, one of :data:`DISCRETE_SOLVERS`
+    (Drake with ``integrator = "discrete"``).
     """
 
     dt: float
@@ -76,6 +84,7 @@ class NativeEngine:
     accuracy: float = DEFAULT_ACCURACY
     substeps: int = 1
     contact: str = "engine"
+    discrete_solver: str = DISCRETE_SOLVERS[0]
 
 
 @dataclass(frozen=True)
@@ -154,8 +163,11 @@ def parse_native(
         sub = et.number("substeps", 1, positive=True) if "substeps" in keys else 1
         if sub != int(sub):
             raise et.error("substeps", f"must be a whole number, got {sub!r}")
+        solver = DISCRETE_SOLVERS[0]
+        if "discrete_solver" in keys:
+            solver = et.string("discrete_solver", solver, choices=DISCRETE_SOLVERS)
         c = et.string("contact", contact, choices=CONTACT_MODES)
         et.check_unknown()
-        engines[eng] = NativeEngine(dt, integ, acc, int(sub), c)
+        engines[eng] = NativeEngine(dt, integ, acc, int(sub), c, solver)
     t.check_unknown()
     return Native(engines)

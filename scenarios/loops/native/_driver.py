@@ -245,7 +245,8 @@ def run_native(
         "lu_decompositions": 0,
         "plant_s": engine_s,
     }
-    method = f"{engine} {settings.integrator}, dt {settings.dt:g} s, contact {settings.contact}"
+    integrator = getattr(sim, "integrator_name", settings.integrator)  # Drake: + its solver
+    method = f"{engine} {integrator}, dt {settings.dt:g} s, contact {settings.contact}"
     res = build_result(
         sc, label, engine_version, status, reason, traj, events, warnings, timing, method
     )

@@ -7,12 +7,18 @@ plant), added to a plant made by ``AddMultibodyPlantSceneGraph``, with:
 * ``[native.drake] integrator``: ``runge_kutta3`` (default), ``radau3`` or ``implicit_euler``
   on the continuous plant (``time_step = 0``), error-controlled at the target ``accuracy``
   with the maximum step ``dt``; or ``discrete``: the discrete plant at ``time_step = dt`` with
-  Drake's default contact solver (SAP, the lagged approximation in drake 1.51);
+  the contact solver ``[native.drake] discrete_solver``: ``sap`` (default: Drake's own, the
+  lagged approximation in drake 1.51) or ``tamsi`` (``set_discrete_contact_approximation``);
 * the controller's zero-order hold: the robot instance's actuation input port is fixed to the
   held torque and the simulator advanced with ``AdvanceTo(t + dt)``: the integrator takes what
   steps its error control needs inside each hold, never across a new sample;
 * joint damping = the robot file's + the diagonal of K_vq (Drake's joint damping: explicit in
   the continuous dynamics, implicit in the discrete plant's solver);
+* the law's velocity feedback D+ (scenarios/loops/native/_damping.py), discrete plant only: its
+  diagonal added to the joint damping (a parameter in the context, ``SetDampingVector``, so
+  the solver integrates it implicitly), its off-diagonal rest D+ - diag(D+) held explicitly
+  over the step (subtracted at the step's start rates); the continuous plant keeps the law's
+  damping in the hold (its joint damping is explicit anyway);
 * contact ``bench``: a LeafSystem (:class:`BenchPlaneForce`) computes eq 18's force at the
   end-effector point from the plant's body-pose and spatial-velocity output ports (the
   state the integrator is evaluating, not a value fixed per sample) and feeds it to the
@@ -27,8 +33,9 @@ plant), added to a plant made by ``AddMultibodyPlantSceneGraph``, with:
   The plane body is the prescribed motion: a body of mass :data:`PLANE_MASS` on a prismatic
   joint along the normal, in a model instance without gravity, its joint set to (s(t) + r,
   s'(t)) before each step and driven by M s''(t) inside it (the contact force moves it by
-  f dt^2 / 2M, 1e-13 m for 25 N); Drake's continuous plant has no kinematic body, so this is the
-  prescribed motion both plants support.  The sensed force is the plant's contact-results
+  about f dt^2 / M within a step, 3.3e-11 m measured for rp-stiffness's 32 N impact at dt
+  1e-4 s); Drake's continuous plant has no kinematic body, so this is the prescribed motion
+  both plants support.  The sensed force is the plant's contact-results
   output (the point pair's ``contact_force``, signed onto the end-effector).
 
 A step Drake refuses (an integrator failing to reach its accuracy, a solver not converging)
@@ -46,6 +53,7 @@ from pydrake.multibody.plant import (
     AddMultibodyPlantSceneGraph,
     ContactModel,
     CoulombFriction,
+    DiscreteContactApproximation,
     ExternallyAppliedSpatialForce_,
 )
 from pydrake.multibody.tree import JacobianWrtVariable, PrismaticJoint, SpatialInertia
@@ -54,6 +62,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from backends.drake_backend import DrakePlant, add_robot
 
+from ._damping import realised
 from ._observed import Observed
 
 #: the radius (m) of the contact sphere at the end-effector (engine contact)
@@ -61,9 +70,19 @@ SPHERE_RADIUS = 1e-3
 #: the plane body's point-contact stiffness (N/m): in series with the sphere's K_E, K_E to
 #: 1e-12 relative
 PLANE_STIFFNESS = 1e18
-#: the plane body's mass (kg): large enough that a contact force of tens of N moves it by
-#: 1e-13 m over a 1e-4 s step between the resets of its state
-PLANE_MASS = 1e6
+#: the plane body's mass (kg): heavy enough that the contact force moves it by f dt^2 / M
+#: within a step (3.3e-11 m for 32 N at dt 1e-4 s, 3e-5 N of a 9e5 N/m spring), light enough
+#: that SAP's stopping criterion sees the robot: SAP stops when its momentum residual is below
+#: 1e-6 of the norm of the generalized momentum scaled by diag(A)^-1/2, where the plane body
+#: contributes sqrt(M) |s'|; at 1e6 kg that accepts the previous step's robot velocity
+#: unchanged on 89% of rp-stiffness's contact steps and leaves its force 0.086 N low
+#: (docs/native.md, "Drake's discrete plant")
+PLANE_MASS = 1e4
+#: Drake's discrete contact solvers by their ``[native.drake] discrete_solver`` name
+DISCRETE_SOLVERS = {
+    "sap": DiscreteContactApproximation.kLagged,  # drake 1.51's default, solved by SAP
+    "tamsi": DiscreteContactApproximation.kTamsi,
+}
 #: the plane body's box (m): 20 m wide (every library end-effector lies within 1 m of the
 #: normal through the origin), 2 m deep (no end-effector reaches through it)
 PLANE_BOX = (20.0, 20.0, 2.0)
@@ -135,6 +154,12 @@ class DrakeSim(Observed):
         plant, scene_graph = AddMultibodyPlantSceneGraph(
             builder, time_step=settings.dt if self.discrete else 0.0
         )
+        if self.discrete:
+            plant.set_discrete_contact_approximation(DISCRETE_SOLVERS[settings.discrete_solver])
+        #: the integrator as the run's method names it
+        self.integrator_name = (
+            f"discrete ({settings.discrete_solver})" if self.discrete else settings.integrator
+        )
         robot = plant.AddModelInstance("denoc.robot")
         self.ee, self.joints = add_robot(plant, model, instance=robot, extra_damping=damping)
         ee_body = self.ee.body()
@@ -164,6 +189,12 @@ class DrakeSim(Observed):
             self._plane_act = plant.get_actuation_input_port(self._plane_instance)
             self._plane_act.FixValue(self.ctx, np.zeros(1))
         self._v_idx = [j.velocity_start() for j in self.joints]
+        # the law's velocity feedback (_damping): the discrete plant's joint damping, a
+        # parameter in the context that its solver integrates implicitly, carries D+'s
+        # diagonal; the rest stays in the hold (set_velocity_feedback)
+        self._fb = self.discrete and self.dof > 0
+        self._joint_damping = np.array([j.GetDampingVector(self.ctx)[0] for j in self.joints])
+        self._explicit = np.zeros((self.dof, self.dof))
         self._world = plant.world_frame()
         self._zero3 = np.zeros(3)
         self._initialised = False
@@ -216,6 +247,24 @@ class DrakeSim(Observed):
         self._plane_instance = inst
         self._ee_body = ee_body.index()
         self._plane_body = body.index()
+
+    def supports_velocity_feedback(self) -> bool:
+        """The discrete plant: its solver integrates joint damping implicitly."""
+        return self._fb
+
+    def set_velocity_feedback(self, lam: np.ndarray, V: np.ndarray) -> None:
+        """D+ = V diag(lam) V^T (n, n) N m s/rad: its diagonal joins each joint's damping (the
+        robot file's + K_vq), implicit in the discrete solver; the rest E = D+ - diag(D+) is
+        applied explicitly, -E qd_k over each step (:meth:`step`).  Drake's joint damping is
+        diagonal, and Drake's other implicit forms are too (PD-controlled actuators: one joint
+        each) or task-space lines (distance constraints); docs/native.md measures the split:
+        the wrist's explicit remainder is stable (spectral radius 0.999 at dt 1e-4 s on
+        kuka-impedance, 33.9 with all of D+ explicit)."""
+        D = realised(lam, V)
+        d = np.diag(D)
+        for joint, base, extra in zip(self.joints, self._joint_damping, d, strict=True):
+            joint.SetDampingVector(self.ctx, np.array([base + extra]))
+        self._explicit = D - np.diag(d)
 
     # ------------------------------------------------------------------ state and reading
     def set_state(self, q: np.ndarray, qd: np.ndarray) -> None:
@@ -272,7 +321,10 @@ class DrakeSim(Observed):
         """Advance from t to t + dt holding the actuation ``tau`` (n,); ``f_ext`` is unused (the
         bench force is the diagram's :class:`BenchPlaneForce`, evaluated at every state the
         integrator visits).  Returns Drake's message when it refuses the step ("" else)."""
-        self._act.FixValue(self.ctx, np.asarray(tau, float))
+        tau = np.asarray(tau, float)
+        if self._fb:  # D+'s off-diagonal rest at the step's start rates (set_velocity_feedback)
+            tau = tau - self._explicit @ self.plant.GetVelocities(self.ctx, self.robot)
+        self._act.FixValue(self.ctx, tau)
         # to the next point of the driver's grid i dt exactly (t + dt may fall an ulp short of
         # the discrete plant's periodic update, which would then slip to the next call)
         t_next = (round(t / self._dt) + 1) * self._dt
