@@ -30,13 +30,13 @@ plant), added to a plant made by ``AddMultibodyPlantSceneGraph``, with:
   ``point_contact_stiffness`` = K_E, the plane :data:`PLANE_STIFFNESS` (Drake combines the
   two in series, k1 k2 / (k1 + k2)), Hunt-Crossley dissipation 0 on both (the paper's linear
   spring; a plane damping c_E has no Hunt-Crossley equivalent and is refused), friction 0.
-  The plane body is the prescribed motion: a body of mass :data:`PLANE_MASS` on a prismatic
-  joint along the normal, in a model instance without gravity, its joint set to (s(t) + r,
-  s'(t)) before each step and driven by M s''(t) inside it (the contact force moves it by
-  about f dt^2 / M within a step, 3.3e-11 m measured for rp-stiffness's 32 N impact at dt
-  1e-4 s); Drake's continuous plant has no kinematic body, so this is the prescribed motion
-  both plants support.  The sensed force is the plant's contact-results
-  output (the point pair's ``contact_force``, signed onto the end-effector).
+  The plane body is the prescribed motion: a body of mass :data:`PLANE_MASS` (continuous
+  plant; :data:`PLANE_MASS_DISCRETE` on the discrete plant) on a prismatic joint along the
+  normal, in a model instance without gravity, its joint set to (s(t) + r, s'(t)) before each
+  step and driven by M s''(t) inside it (the contact force moves it by f h^2 / 2M over a hold
+  h, f dt^2 / M within a discrete step); Drake's continuous plant has no kinematic body, so
+  this is the prescribed motion both plants support.  The sensed force is the plant's
+  contact-results output (the point pair's ``contact_force``, signed onto the end-effector).
 
 A step Drake refuses (an integrator failing to reach its accuracy, a solver not converging)
 ends the run as ``diverged`` with Drake's own message.
@@ -70,14 +70,17 @@ SPHERE_RADIUS = 1e-3
 #: the plane body's point-contact stiffness (N/m): in series with the sphere's K_E, K_E to
 #: 1e-12 relative
 PLANE_STIFFNESS = 1e18
-#: the plane body's mass (kg): heavy enough that the contact force moves it by f dt^2 / M
-#: within a step (3.3e-11 m for 32 N at dt 1e-4 s, 3e-5 N of a 9e5 N/m spring), light enough
-#: that SAP's stopping criterion sees the robot: SAP stops when its momentum residual is below
-#: 1e-6 of the norm of the generalized momentum scaled by diag(A)^-1/2, where the plane body
-#: contributes sqrt(M) |s'|; at 1e6 kg that accepts the previous step's robot velocity
-#: unchanged on 89% of rp-stiffness's contact steps and leaves its force 0.086 N low
+#: the plane body's mass (kg) on the continuous plant: the contact force moves it by
+#: f h^2 / 2M over a hold h (1.6e-13 m for 32 N at 1e-4 s), below the integrator's accuracy
+PLANE_MASS = 1e6
+#: and on the discrete plant: heavy enough that the force moves it by f dt^2 / M within a step
+#: (3.3e-11 m for 32 N at dt 1e-4 s: 3e-5 N of a 9e5 N/m spring), light enough that SAP's
+#: stopping criterion sees the robot.  SAP stops when its momentum residual is below 1e-6 of
+#: the norm of the generalized momentum scaled by diag(A)^-1/2, to which the plane body
+#: contributes sqrt(M) |s'|: at 1e6 kg it accepts its warm start, the robot's velocity of the
+#: step before, on 89% of rp-stiffness's steps in contact and leaves the force 0.086 N low
 #: (docs/native.md, "Drake's discrete plant")
-PLANE_MASS = 1e4
+PLANE_MASS_DISCRETE = 1e4
 #: Drake's discrete contact solvers by their ``[native.drake] discrete_solver`` name
 DISCRETE_SOLVERS = {
     "sap": DiscreteContactApproximation.kLagged,  # drake 1.51's default, solved by SAP
@@ -144,6 +147,7 @@ class DrakeSim(Observed):
         self.engine_contact = settings.contact == "engine"
         self.discrete = settings.integrator == "discrete"
         self._dt = settings.dt
+        self.plane_mass = PLANE_MASS_DISCRETE if self.discrete else PLANE_MASS
         if self.engine_contact and self.plane.damping != 0.0:
             raise ValueError(
                 "drake-native engine contact: the plane's damping has no equivalent in Drake's "
@@ -221,7 +225,7 @@ class DrakeSim(Observed):
         )
         inst = plant.AddModelInstance("denoc.plane")
         body = plant.AddRigidBody(
-            "denoc.plane", inst, SpatialInertia.SolidBoxWithMass(PLANE_MASS, 1.0, 1.0, 1.0)
+            "denoc.plane", inst, SpatialInertia.SolidBoxWithMass(self.plane_mass, 1.0, 1.0, 1.0)
         )
         n = self.plane.normal
         w = plant.world_frame()
@@ -276,7 +280,7 @@ class DrakeSim(Observed):
         m = self.plane.motion
         self.plane_joint.set_translation(self.ctx, m.position(t) + SPHERE_RADIUS)
         self.plane_joint.set_translation_rate(self.ctx, m.velocity(t))
-        self._plane_act.FixValue(self.ctx, np.array([PLANE_MASS * m.acceleration(t)]))
+        self._plane_act.FixValue(self.ctx, np.array([self.plane_mass * m.acceleration(t)]))
 
     def observe(self, t: float) -> None:
         if self.engine_contact:
