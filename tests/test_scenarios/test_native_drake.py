@@ -145,3 +145,205 @@ def test_the_profile_passes_the_right_drake_run_and_fails_a_halved_spring(monkey
     assert _gate_failures("drake-native", ref) == []
     monkeypatch.setattr(ds, "PLANE_STIFFNESS", load_scenario("rp-stiffness").plane.stiffness)
     assert _gate_failures("drake-native", ref)
+
+
+# ---------------------------------------------- the KUKA on the discrete plant (docs/native.md)
+# dev_ee_max (m) of each KUKA library scenario on drake-native at its defaults (the discrete
+# plant, SAP, dt 1e-4 s), measured with the law's velocity feedback D+ in the run: its
+# diagonal in the joint damping (implicit in SAP), its off-diagonal rest held explicitly
+KUKA_DEV_EE = {
+    "kuka-stiffness": 1.13e-5,
+    "kuka-impedance": 9.75e-6,
+    "kuka-admittance": 1.29e-4,
+    "kuka-hybrid": 2.75e-6,
+}
+
+
+@pytest.mark.parametrize("name", sorted(KUKA_DEV_EE))
+def test_the_kuka_runs_on_the_discrete_plant_close_to_the_reference(name):
+    from reports.verdict.summary import deviations
+
+    sc = load_scenario(name)
+    ref, r = run_scenario(sc, "denoc"), run_scenario(sc, "drake-native")
+    assert ref.status == "ok", ref.reason
+    assert r.status == "ok", r.reason
+    assert "drake discrete (sap)" in r.stats["method"]
+    dev = deviations(r.trajectory, ref.trajectory)["dev_ee_max"]
+    # issue 20's bound: 1 mm; and the measurement's regression: 2x what the run measured
+    assert dev <= 1e-3, dev
+    assert dev <= 2.0 * KUKA_DEV_EE[name], dev
+    f, f_ref = r.stats["final_force"], ref.stats["final_force"]
+    # issue 20's bound on the final force: 5 % + 0.5 N (measured: within 0.023 N)
+    assert abs(f - f_ref) <= 0.05 * abs(f_ref) + 0.5, (f, f_ref)
+
+
+def test_the_law_velocity_feedback_is_what_keeps_the_kuka_wrist_stable(monkeypatch):
+    # the same run with the law's damping left in the held torque (an engine without implicit
+    # velocity feedback): K_v on the 1e-5 kg m^2 wrist held over a 1e-4 s step has a spectral
+    # radius near 34 (docs/native.md), and the run diverges, as it did before (0.225 s)
+    import scenarios.loops.native.drake_sim as ds
+
+    monkeypatch.setattr(ds.DrakeSim, "supports_velocity_feedback", lambda self: False)
+    r = run_scenario(load_scenario("kuka-impedance"), "drake-native")
+    assert r.status == "diverged", r.reason
+
+
+# ------------------------------------------------- the discrete plant's plane body and SAP
+def _discrete_rp_with_probes(monkeypatch, **drake):
+    """rp-stiffness on the discrete plant (engine contact, dt 1e-4 s), with the plane body's
+    drift from its prescribed position before each reset (m), the contact force magnitude
+    the engine reports at each step (N) and the robot's joint rates at each step recorded."""
+    import scenarios.loops.native.drake_sim as ds
+
+    drift, forces, rates = [], [], []
+    move, observe = ds.DrakeSim.move_plane, ds.DrakeSim.observe
+
+    def move_plane(self, t):
+        if rates:  # after the first step: where the step left the plane body
+            x = self.plane_joint.get_translation(self.ctx)
+            drift.append(abs(x - (self.plane.motion.position(t) + ds.SPHERE_RADIUS)))
+        move(self, t)
+
+    def observing(self, t):
+        observe(self, t)
+        rates.append(self.state()[1])
+        forces.append(float(np.linalg.norm(self.contact_force()[0])))
+
+    monkeypatch.setattr(ds.DrakeSim, "move_plane", move_plane)
+    monkeypatch.setattr(ds.DrakeSim, "observe", observing)
+    sc = load_scenario("rp-stiffness", {"native": {"drake": {"integrator": "discrete", **drake}}})
+    r = run_scenario(sc, "drake-native")
+    assert r.status == "ok", r.reason
+    return r, np.array(drift), np.array(forces), np.array(rates)
+
+
+def test_the_discrete_plants_plane_body_leaves_saps_force_within_the_hold(monkeypatch):
+    from test_native import _force_rate
+
+    import scenarios.loops.native.drake_sim as ds
+
+    ref = run_scenario(load_scenario("rp-stiffness"), "denoc")
+    dt = 1e-4
+    r, drift, forces, rates = _discrete_rp_with_probes(monkeypatch)
+    err = r.stats["final_force"] - ref.stats["final_force"]
+    # issue 20's clause, and the hold's own bound (|df/dt| dt, test_native.py's bench-contact
+    # test): SAP's offset is below the hold's (measured -2.45e-4 N; the hold's bound 4.5e-4 N)
+    assert abs(err) <= 5e-3, err
+    assert abs(err) <= _force_rate(ref) * dt, err
+    # the plane still follows its prescribed motion: over one step the contact force moves a
+    # body of mass M by f dt^2 / M (semi-implicit Euler from the reset state), and no more
+    # (measured 3.3e-11 m at the 32.9 N impact)
+    bound = forces[1:].max() * dt**2 / ds.PLANE_MASS_DISCRETE
+    assert drift.max() <= 1.05 * bound + 1e-15, (drift.max(), bound)
+    # and SAP iterates on every step in contact: none leaves the robot's rates bitwise as the
+    # step before left them (the warm start SAP accepts when the plane body dominates its
+    # momentum norm)
+    in_contact = forces[1:] > 0.0
+    unchanged = np.all(rates[1:] == rates[:-1], axis=1)
+    assert not np.any(unchanged & in_contact)
+
+    # the 1e6 kg body of before: SAP accepts its warm start on most contact steps (measured
+    # 89 %) and the force ends 0.086 N low, 17x the clause
+    monkeypatch.setattr(ds, "PLANE_MASS_DISCRETE", 1e6)
+    r, drift, forces, rates = _discrete_rp_with_probes(monkeypatch)
+    heavy = r.stats["final_force"] - ref.stats["final_force"]
+    unchanged = np.all(rates[1:] == rates[:-1], axis=1)[forces[1:] > 0.0]
+    assert heavy < -5e-3, heavy
+    assert unchanged.mean() > 0.5, unchanged.mean()
+
+
+# ------------------------------------------------------ [native.drake] discrete_solver
+# the steady-force error on rp-stiffness (engine contact, dt 1e-4 s) of each discrete solver,
+# measured: SAP -2.45e-4 N, TAMSI -1.15e-3 N; the bounds are about twice that
+SOLVER_FORCE_BOUND = {"sap": 5e-4, "tamsi": 2.5e-3}
+
+
+@pytest.mark.parametrize("solver", sorted(SOLVER_FORCE_BOUND))
+def test_each_discrete_solver_runs_rp_stiffness_within_the_native_bounds(solver):
+    from reports.verdict.bounds import Reference, derive
+
+    sc = load_scenario(
+        "rp-stiffness",
+        {"native": {"drake": {"integrator": "discrete", "discrete_solver": solver}}},
+    )
+    ref, r = run_scenario(sc, "denoc"), run_scenario(sc, "drake-native")
+    assert r.status == "ok", r.reason
+    assert f"drake discrete ({solver})" in r.stats["method"]
+    # the bounds the gate derives for this run (reports/verdict/bounds.py) on q and the
+    # end-effector, sample by sample; its force bound is too coarse on this plant (SAP's
+    # contact term at omega dt 0.147, 7.5 N, passes a quarter of the peak force), so the
+    # force is held to the measured steady error and the onset instead
+    b = derive(Reference(ref.trajectory, sc), "native", "drake")
+    tr, rt = r.trajectory, ref.trajectory
+    assert len(tr) == len(rt)
+    qc = [f"q{i + 1}" for i in range(2)]
+    dq = np.abs(tr[qc].to_numpy() - rt[qc].to_numpy()).max(axis=1)
+    ee = ["ee_x", "ee_y", "ee_z"]
+    dee = np.linalg.norm(tr[ee].to_numpy() - rt[ee].to_numpy(), axis=1)
+    assert np.all(dq <= b.q), float(np.max(dq / b.q))
+    assert np.all(dee <= b.ee), float(np.max(dee / b.ee))
+    # the onset: the first grid step after the located event, and one more, since the discrete
+    # plant's contact results are those of its last update, found at the state that update
+    # started from (Drake's default use_sampled_output_ports; measured 1.086e-4 s with either
+    # solver at dt 1e-4 s)
+    assert 1e-4 < r.stats["contact_t"] - ref.stats["contact_t"] <= 2e-4 + 1e-12
+    err = abs(r.stats["final_force"] - ref.stats["final_force"])
+    assert err <= SOLVER_FORCE_BOUND[solver], err
+
+
+def test_a_bad_discrete_solver_is_refused_with_the_file_and_field(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from scenarios import ScenarioError
+    from scenarios.format.library import scenario_path
+
+    path = tmp_path / "s.toml"
+    path.write_text(
+        scenario_path("rp-stiffness").read_text()
+        + "\n[native.drake]\nintegrator = 'discrete'\ndiscrete_solver = 'pgs'\n"
+    )
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(path)
+    msg = str(exc.value)
+    assert str(path) in msg
+    assert "native.drake.discrete_solver: must be one of sap, tamsi" in msg
+    # through the CLI: exit 2, one line, nothing written
+    out = tmp_path / "out"
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "reports.cli",
+            "run",
+            str(path),
+            "--backend",
+            "drake-native",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=Path(__file__).parents[2],
+        timeout=120,
+    )
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "native.drake.discrete_solver" in lines[0], p.stderr
+    # no output file (the folder's lock file is the CLI's own, left for the next run)
+    assert sorted(f.name for f in out.glob("*")) in ([], [".denoc-bench.lock"])
+
+
+def test_the_continuous_integrators_ignore_the_discrete_solver():
+    # documented (docs/native.md): like accuracy on the discrete plant, the key has no meaning
+    # on the continuous plant; the run names what it used
+    from scenarios.loops.native._driver import joint_damping
+    from scenarios.loops.native.drake_sim import DrakeSim
+
+    sc = load_scenario("rp-stiffness", {"native": {"drake": {"discrete_solver": "tamsi"}}})
+    settings = sc.native.of("drake")
+    assert settings.integrator == "runge_kutta3" and settings.discrete_solver == "tamsi"
+    sim = DrakeSim(sc, settings, joint_damping(sc))
+    assert sim.integrator_name == "runge_kutta3"
+    assert sim.plant.time_step() == 0.0
