@@ -266,6 +266,15 @@ def test_each_discrete_solver_runs_rp_stiffness_within_the_native_bounds(solver)
         "rp-stiffness",
         {"native": {"drake": {"integrator": "discrete", "discrete_solver": solver}}},
     )
+    # the key reaches Drake: the plant the stepper builds runs that solver
+    from pydrake.multibody.plant import DiscreteContactSolver
+
+    from scenarios.loops.native._driver import joint_damping
+    from scenarios.loops.native.drake_sim import DrakeSim
+
+    sim = DrakeSim(sc, sc.native.of("drake"), joint_damping(sc))
+    want = {"sap": DiscreteContactSolver.kSap, "tamsi": DiscreteContactSolver.kTamsi}[solver]
+    assert sim.plant.get_discrete_contact_solver() == want
     ref, r = run_scenario(sc, "denoc"), run_scenario(sc, "drake-native")
     assert r.status == "ok", r.reason
     assert f"drake discrete ({solver})" in r.stats["method"]
