@@ -37,6 +37,10 @@ class DrakeStepper(Stepper):
         "accuracy": Setting(
             "number", 1e-6, doc="target accuracy of the error-controlled integrators"
         ),
+        # the continuous integrators ignore it, as "discrete" ignores accuracy
+        "discrete_solver": Setting(
+            "choice", "sap", ("sap", "tamsi"), doc="the discrete plant's contact solver"
+        ),
     }
     default_dt = 1e-4
     implementation = "backends.drake_native:DrakeSim"

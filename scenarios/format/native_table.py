@@ -12,6 +12,9 @@
     [native.pybullet]
     dt = 1e-4
     substeps = 1
+    [native.drake]
+    integrator = "discrete"     # runge_kutta3 | radau3 | implicit_euler | discrete
+    discrete_solver = "sap"     # or "tamsi": the discrete plant's contact solver
 
 A sampled controller (rate_hz > 0) is a digital one: at each sample instant k / rate_hz it reads
 the state and evaluates the law; the torque tau_law + g_hat(q_k) is held until the next sample

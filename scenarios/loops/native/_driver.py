@@ -262,8 +262,11 @@ def run_native(
         "plant_s": (engine_s + (loop.plant_s if loop is not None else 0.0))
         * (min(1.0, cpu_s / wall_s) if wall_s > 0 else 1.0),
     }
+    integrator = getattr(sim, "integrator_name", None) or (
+        settings.integrator if settings is not None else ""
+    )  # Drake's discrete plant: and its solver
     method = (
-        f"{engine} {settings.integrator}, dt {settings.dt:g} s, contact {settings.contact}"
+        f"{engine} {integrator}, dt {settings.dt:g} s, contact {settings.contact}"
         if settings is not None
         else engine
     )
