@@ -11,8 +11,11 @@ profile records for it (``ok``, or ``diverged`` where an engine is known not to 
 
 Exit 0 when every bound holds and every per-run bound equals its rule within a factor of 2
 (the profile is current); exit 1 listing what to re-measure otherwise; exit 2 for a folder
-without a summary.  It edits nothing: the profile's comments carry the measurements' context,
-so the new numbers are written into it by hand, from this table.
+without a summary.  It edits nothing.  ``--native-section`` prints instead the profile's native
+entries as the rule sets them from DIR (every ``ENGINE-native`` run: its six bounds, its
+``status = "diverged"`` or ``verdict = "disagrees"`` with the run's reason as the comment, and
+each backend's level as the worst of its runs), to replace the file's section from
+``[backend.mujoco-native]`` on after reading it through.
 """
 
 from __future__ import annotations
@@ -35,7 +38,49 @@ def rule(measured: float) -> float:
     return math.ceil(x / 10**e - 1e-9) * 10**e
 
 
+def _note(text: str, width: int = 90) -> str:
+    text = " ".join(str(text).split())
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def native_section(summary) -> str:
+    """The profile's native entries for the ``*-native`` runs of ``summary`` (module doc)."""
+    from reports.verdict.gate import gated_quantities
+
+    qs = gated_quantities()
+    rows = [r for r in summary.to_dict("records") if str(r["backend"]).endswith("-native")]
+    out = []
+    for be in dict.fromkeys(str(r["backend"]) for r in rows):
+        mine = [r for r in rows if r["backend"] == be]
+        ok = [r for r in mine if r["status"] == "ok"]
+        out.append(f"[backend.{be}]")
+        for q in qs:
+            worst = max((float(r[q]) for r in ok if math.isfinite(float(r[q]))), default=0.0)
+            if worst > 0:
+                out.append(f"{q} = {rule(worst):.1e}".ljust(28) + f"# worst measured {worst:.3g}")
+        out.append("")
+        for r in sorted(mine, key=lambda r: str(r["scenario"])):
+            out.append(f'[scenario."{r["scenario"]}".backend.{be}]')
+            if r["status"] != "ok":
+                out.append(f'status = "{r["status"]}"'.ljust(28) + f"# {_note(r['reason'])}")
+            else:
+                if str(r.get("verdict", "")) == "disagrees":
+                    out.append('verdict = "disagrees"'.ljust(28)
+                               + f"# {_note(r.get('verdict_reason', ''))}")  # fmt: skip
+                for q in qs:
+                    v = float(r[q])
+                    if math.isfinite(v) and v > 0:
+                        out.append(f"{q} = {rule(v):.1e}".ljust(28) + f"# measured {v:.3g}")
+            out.append("")
+    return "\n".join(out).rstrip() + "\n"
+
+
 def main(argv: list[str]) -> int:
+    if len(argv) == 2 and argv[1] == "--native-section":
+        import pandas as pd
+
+        print(native_section(pd.read_csv(Path(argv[0]) / "summary.csv")), end="")
+        return 0
     if len(argv) != 1:
         print("usage: python scripts/measure_profile.py DIR  (a matrix output folder)")
         return 2
