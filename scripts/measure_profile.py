@@ -64,9 +64,12 @@ def native_section(summary) -> str:
             if r["status"] != "ok":
                 out.append(f'status = "{r["status"]}"'.ljust(28) + f"# {_note(r['reason'])}")
             else:
-                if str(r.get("verdict", "")) == "disagrees":
-                    out.append('verdict = "disagrees"'.ljust(28)
-                               + f"# {_note(r.get('verdict_reason', ''))}")  # fmt: skip
+                # the derived bounds' own disagreement: the parts of the reason that are not
+                # the old profile's (a status it expected, a bound it recorded)
+                why = [w for w in str(r.get("verdict_reason", "")).split("; ")
+                       if "profile" not in w]  # fmt: skip
+                if str(r.get("verdict", "")) == "disagrees" and why:
+                    out.append('verdict = "disagrees"'.ljust(28) + f"# {_note('; '.join(why))}")
                 for q in qs:
                     v = float(r[q])
                     if math.isfinite(v) and v > 0:
