@@ -55,7 +55,9 @@ def test_a_sweep_of_misbehaving_laws_records_each_and_goes_on(tmp_path):
     res = _cli("sweep", str(sc), "--backend", "denoc", "--wall-limit", "2", "--out", str(out),
                "--grid", f"controller.law={laws}", timeout=240)  # fmt: skip
     took = time.monotonic() - t0
-    assert res.returncode == 0, res.stdout + res.stderr  # a sweep records failed rows, exit 0
+    # every row recorded and the sweep went on; the rows in error make its exit 1
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert "ended in error" in res.stdout, res.stdout
     assert "Traceback" not in res.stdout + res.stderr
     by = {json.loads(r["controller.law"]) if r["controller.law"].startswith('"')
           else r["controller.law"]: r for r in _rows(out)}  # fmt: skip
@@ -177,7 +179,7 @@ def test_a_narrower_rerun_keeps_every_finished_row_and_a_second_writer_is_refuse
         assert second.returncode == 2, second.stdout + second.stderr
         assert "is in use by another denoc-bench (pid " in second.stderr, second.stderr
     finally:
-        assert p.wait(timeout=180) == 0
+        assert p.wait(timeout=180) == 1  # its rows end at the wall limit: errors, exit 1
     assert len(_rows(busy)) == 2  # the first sweep's rows, none lost to the second
 
 

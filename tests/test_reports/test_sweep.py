@@ -174,7 +174,9 @@ def test_a_crashing_variant_is_isolated(tmp_path):
     out = tmp_path / "c"
     res = cli("sweep", str(tmp_path / "crash.toml"), "--out", str(out), "--backend", "denoc",
               "--grid", "controller.gains.K=100,1000,200", "--jobs", "2")  # fmt: skip
-    assert res.returncode == 0, res.stdout + res.stderr
+    # the crash is that row's error; the others ran; the error makes the sweep's exit 1
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert "1 run ended in error" in res.stdout, res.stdout
     df = pd.read_csv(out / "sweep.csv", keep_default_na=False)
     by = dict(zip(df["controller.gains.K"], zip(df["status"], df["reason"], strict=True),
                   strict=True))  # fmt: skip

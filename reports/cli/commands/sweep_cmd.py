@@ -192,4 +192,14 @@ def _run(args: argparse.Namespace) -> int:
     )
     con.print(f"table: {(out / 'sweep.csv').resolve()}", markup=False)
     con.print(f"report: denoc-bench report {out}", markup=False)
+    # a divergence is a result of the design (a gain past the stable region); an error is not:
+    # a law, an engine or a wall limit failed the run, and the sweep's exit says so
+    n_err = sum(1 for r in rows if str(r.get("status", "")) == "error")
+    if n_err:
+        con.print(
+            f"sweep: {plural(n_err, 'run')} ended in error (a law, an engine or the wall limit "
+            "failed it; the rows' reason column says which): exit 1",
+            markup=False,
+        )
+        return 1
     return 0
