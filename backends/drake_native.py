@@ -140,10 +140,7 @@ class DrakeSim(DrakeStepper):
 
     def __init__(self, sc, settings, damping: np.ndarray) -> None:
         model = sc.robot_model
-        self._model = model
-        self.dof = model.dof
-        self.plane = sc.plane
-        self.engine_contact = settings.contact == "engine"
+        self._take(sc, settings)
         self.discrete = settings.integrator == "discrete"
         self._dt = settings.dt
         self.plane_mass = PLANE_MASS_DISCRETE if self.discrete else PLANE_MASS

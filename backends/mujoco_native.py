@@ -83,10 +83,8 @@ class MujocoSim(MujocoStepper):
 
     def __init__(self, sc, settings, damping: np.ndarray) -> None:
         model = sc.robot_model
-        self._model = model
-        self.dof = model.dof
+        self._take(sc, settings)
         self.dt = settings.dt
-        self.engine_contact = settings.contact == "engine"
         spec = build_spec(model)
         opt = spec.option
         opt.timestep = settings.dt
@@ -94,7 +92,6 @@ class MujocoSim(MujocoStepper):
         opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_EULERDAMP)
         for j, c in zip(spec.joints, damping, strict=True):
             j.damping[0] = float(j.damping[0]) + float(c)  # the linear coefficient
-        self.plane = sc.plane
         if self.engine_contact:
             opt.disableflags &= ~int(
                 mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT

@@ -80,10 +80,7 @@ class PybulletSim(PybulletStepper):
 
     def __init__(self, sc, settings, damping: np.ndarray) -> None:
         model = sc.robot_model
-        self._model = model
-        self.dof = model.dof
-        self.plane = sc.plane
-        self.engine_contact = settings.contact == "engine"
+        self._take(sc, settings)
         self.robot = _Robot(model, self.engine_contact)
         self.engine_version = self.robot.engine_version
         c, b = self.robot.client, self.robot.body

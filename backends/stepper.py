@@ -87,6 +87,14 @@ class Stepper(ABC):
                 impl = cls
         return impl(sc, settings, damping)
 
+    def _take(self, sc, settings) -> None:
+        """What every implementation keeps of its scenario: the robot model (for
+        :meth:`engine_plant`), ``dof``, the plane and whether contact is the engine's."""
+        self._model = sc.robot_model
+        self.dof = sc.robot_model.dof
+        self.plane = sc.plane
+        self.engine_contact = settings.contact == "engine"
+
     # --------------------------------------------------------------------- the protocol
     @abstractmethod
     def set_state(self, q: np.ndarray, qd: np.ndarray) -> None:
