@@ -11,12 +11,13 @@ In the real browser (Debian's chromium, as tests/test_reports/test_report_html.p
   (both recomputed here with pandas);
 * every table of a report built from a real default-matrix summary (72 runs, 9 backends:
   tests/data/default_matrix_summary.csv, written by ``denoc-bench matrix --jobs 2 --gate`` on
-  this project's 2-core machine on 2026-12-20) fits the window: the CPU table was 1938 px
+  this project's 2-core machine on 2026-12-20, after issue 20; the verdict columns dropped, so
+  that it stands for a summary written before them) fits the window: the CPU table was 1938 px
   wide before its ratio columns went to a table of their own.
 
 Without the browser: the grid falls back to the status and the gate where the summary has no
-``verdict`` column (the default matrix: 8 reference runs, 8 native KUKA runs diverged as the
-tolerance profile expects, 56 agree: README.md) and shows the column where it has one; each
+``verdict`` column (the default matrix: 8 reference runs, 2 native KUKA runs diverged as the
+tolerance profile expects, 62 pass the gate: README.md) and shows the column where it has one; each
 integrator of the accuracy page gets its own colour and marker.
 """
 
@@ -193,8 +194,10 @@ def test_verdicts_fall_back_to_status_and_gate():
     assert "verdict" not in summary.columns  # written before that column
     v = verdicts(summary, load_profile())
     counts = pd.Series(list(v.values())).value_counts().to_dict()
-    # README.md: eight native KUKA runs end diverged, as the profile expects; the rest agree
-    assert counts == {"agrees": 56, "reference": 8, "diverged": 8}
+    # README.md: two native KUKA runs end diverged (PyBullet's kuka-impedance and kuka-hybrid),
+    # as the profile expects; the rest pass the gate (the fallback has no derived bounds, so
+    # the profile's recorded disagreements, which pass the gate, count as agreeing)
+    assert counts == {"agrees": 62, "reference": 8, "diverged": 2}
     assert all(b.endswith("-native") for (s, b), w in v.items() if w == "diverged")
     assert all(s.startswith("kuka") for (s, b), w in v.items() if w == "diverged")
 

@@ -410,17 +410,17 @@ def test_a_measured_status_passes_only_when_it_recurs():
     from reports.verdict.gate import ToleranceError, evaluate, load_profile, parse_profile
 
     prof = load_profile()
-    assert prof.expected_status("kuka-hybrid", "mujoco-native") == "diverged"
-    assert prof.expected_status("kuka-hybrid", "mujoco") == "ok"
+    assert prof.expected_status("kuka-hybrid", "pybullet-native") == "diverged"
+    assert prof.expected_status("kuka-hybrid", "pybullet") == "ok"
 
-    def status_check(status, backend="mujoco-native"):
+    def status_check(status, backend="pybullet-native"):
         row = {"scenario": "kuka-hybrid", "backend": backend, "status": status, "reason": "r"}
         return next(c for c in evaluate(pd.DataFrame([row]), prof) if c.quantity == "status")
 
     assert status_check("diverged").passed is True
     assert status_check("ok").passed is False  # outgrown: re-measure
     assert status_check("error").passed is False
-    assert status_check("diverged", "mujoco").passed is False  # only where measured
+    assert status_check("diverged", "pybullet").passed is False  # only where measured
     with pytest.raises(ToleranceError, match=r"backend\.x\.status: must be one of"):
         parse_profile({"backend": {"x": {"status": "fine"}}}, "p.toml")
 
