@@ -118,9 +118,26 @@ def cpu_table(summary, backends: list[str]) -> str:
             if refs
             else ""
         )
+        + _native_note(summary, backends)
         + "</p>"
     )
     return "\n".join(out)
+
+
+def _native_note(summary, backends: list[str]) -> str:
+    """The sentence that says what a native run's CPU time here is ('' without one)."""
+    from scenarios.loops import LOOPS
+
+    specs = {b: LOOPS.get(_loop_of(summary, b)) for b in backends}
+    native = [b for b, spec in specs.items() if spec is not None and spec.own_stepping]
+    if not native:
+        return ""
+    return (
+        f" For {esc(', '.join(native))} (the engine steps itself) this is the whole run's CPU, "
+        "the bench's own per-step work (the sampled controller, the driver) included; the "
+        "engine's own CPU per simulated second, the figure that compares engines, is in "
+        '"Each engine\'s own simulator".'
+    )
 
 
 def _loop_of(summary, backend: str) -> str:

@@ -4,7 +4,9 @@ Per scenario with a native run: the contact force and the end-effector position 
 native backend over the reference (denoc, shared loop, the same scenario and control rate), a
 deviation table (the summary's dev_* maxima, contact_t_err, max_penetration,
 force_err_final) and the CPU seconds per simulated second beside the shared loop's denoc, the
-same engines on the shared loop and denoc-compiled (docs/native.md).
+same engines on the shared loop and denoc-compiled (docs/native.md): the whole run's, and for a
+native run the engine's own (``engine_cpu_per_sim_s``: the CPU inside the engine's own calls,
+the figure that compares engines; the rest is the bench's own per-step work).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ COLUMNS = (
     ("max_penetration", "max penetration (m)"),
     ("force_err_final", "final f - ref (N)"),
     ("cpu_per_sim_s", "CPU s / sim s"),
+    ("engine_cpu_per_sim_s", "engine's own CPU s / sim s"),
 )
 
 
@@ -140,6 +143,12 @@ def native_section(
         "plane), the controller sampled and held, q, qd, pose, Jacobian and sensed force read "
         "from the engine. Reference: denoc on the shared loop, same scenario and control rate "
         "(black). A diverged run is listed with its time and reason. docs/native.md.</p>",
+        '<p class="note">CPU: <i>CPU s / sim s</i> is the whole run\'s CPU per simulated '
+        "second; <i>engine's own CPU s / sim s</i> is the CPU inside the engine's own calls "
+        "(its step, its state and contact reads; docs/reports.md), the figure that compares "
+        "engines. The difference is the bench's own per-step work (the sampled controller, "
+        "the driver, the outputs). Runs of the other loops have no engine time of their own "
+        "here (empty).</p>",
     ]
     for scen in dict.fromkeys(summary["scenario"].astype(str)):
         sub = summary[summary["scenario"].astype(str) == scen]

@@ -4,14 +4,19 @@
 Each loop has one knob and the integrators it turns (:data:`KNOBS`, a table keyed by loop
 name: a loop that joins, e.g. the native loops with ``dt``, is one entry).  Each run is a
 ``--set`` of the scenario (``integrator.method``, the knob) executed by the matrix's executors,
-and is compared with a reference computed once per scenario by the compiled loop with DOP853 at
-rtol 1e-12; the reference's own error is estimated by running it again at rtol 1e-13
+and is compared with a reference computed once per scenario by the compiled loop at a tight
+tolerance, chosen per scenario by trying (:data:`REFERENCES`, :func:`choose_reference`):
+DOP853 at rtol 1e-12 where it runs, else Radau (implicit) at rtol 1e-12, atol 1e-12 (a stiff
+scenario: the KUKA's 1e-8 s wrist time constant, on which DOP853 ends "non-finite state at t =
+0 s").  The reference's own error is estimated by running it again one notch tighter
 (*self-convergence*), and reported beside the errors it judges.
 
 Errors (on the uniform output samples both runs hold; :func:`reports.verdict.summary.deviations`):
 ``ee_err_max`` (m) the largest end-effector position error, ``force_err_rms`` (N) the RMS of
 the contact-force error, ``onset_err`` (s) the error of the first contact onset.  Cost:
-``cpu_per_sim_s``, CPU seconds per simulated second.
+``cpu_per_sim_s``, CPU seconds per simulated second; on the native loop also
+``engine_cpu_per_sim_s``, the CPU inside the engine's own calls per simulated second
+(:func:`reports.verdict.summary.engine_cpu_per_sim_s`; NaN on the other loops).
 """
 
 from __future__ import annotations
@@ -93,7 +98,7 @@ KNOBS: dict[str, Knob] = {
 }
 
 
-#: the reference and its self-convergence check: the compiled loop, DOP853
+#: the reference and its self-convergence check: the compiled loop
 def _compiled_label() -> str:
     from scenarios.loops import LOOPS
 
@@ -101,11 +106,55 @@ def _compiled_label() -> str:
 
 
 REFERENCE_BACKEND = _compiled_label()  # denoc on the compiled loop
-REFERENCE = (("integrator.method", '"DOP853"'), ("integrator.rtol", "1e-12"),
-             ("integrator.atol", "1e-14"))  # fmt: skip
-REFERENCE_CHECK = (("integrator.method", '"DOP853"'), ("integrator.rtol", "1e-13"),
-                   ("integrator.atol", "1e-15"))  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Reference:
+    """One way of computing a scenario's reference: the compiled loop with ``method`` at
+    (``rtol``, ``atol``), and its self-convergence check one notch tighter (``check_rtol``,
+    ``check_atol``)."""
+
+    method: str
+    rtol: float
+    atol: float
+    check_rtol: float
+    check_atol: float
+
+    def overrides(self, check: bool = False) -> tuple[tuple[str, str], ...]:
+        """The ``--set`` pairs of the reference run (``check``: of its check)."""
+        rtol, atol = (self.check_rtol, self.check_atol) if check else (self.rtol, self.atol)
+        return (("integrator.method", f'"{self.method}"'), ("integrator.rtol", f"{rtol:g}"),
+                ("integrator.atol", f"{atol:g}"))  # fmt: skip
+
+    def describe(self, check: bool = False) -> str:
+        rtol, atol = (self.check_rtol, self.check_atol) if check else (self.rtol, self.atol)
+        return f"{self.method} rtol {rtol:g}, atol {atol:g}"
+
+
+#: the references tried for each scenario, in order; the first whose run and check both end
+#: ok is the scenario's reference.  DOP853 (order 8, explicit): the most accurate per cost on
+#: a non-stiff scenario (every RP scenario).  Radau (order 5, implicit): a stiff one, where an
+#: explicit method cannot start (the KUKA's K_vq on its 1e-5 kg m^2 wrist, a 1e-8 s time
+#: constant: DOP853 ends "non-finite state at t = 0 s" within 3 ms of CPU, so the try costs
+#: nothing).  Radau's atol is 1e-12, not rtol / 100: at rest the KUKA's wrist accelerations are
+#: round-off amplified by the 1e-5 kg m^2 link, and a smaller atol makes Radau chase that noise
+#: (kuka-stiffness, compiled loop: atol 1e-12 44 k steps, 2.1 s CPU; 1e-13 0.5 M steps,
+#: 15 s; 1e-14 3.9 M steps, 142 s).  Measured on kuka-stiffness: the rtol/atol 1e-12 run is
+#: 1.1e-13 m (end effector) and 3.7e-10 N (force RMS) from the atol 1e-14 one (docs/sweeps.md)
+REFERENCES = (
+    Reference("DOP853", 1e-12, 1e-14, 1e-13, 1e-15),
+    Reference("Radau", 1e-12, 1e-12, 1e-13, 1e-13),
+)
+#: the wall-clock limit of a reference run and its check (s) at least: a point past
+#: ``--wall-limit`` is a failed point on the chart, but the reference must finish (DOP853 at
+#: rtol 1e-13 on kuka-impedance: 52 s wall at load 2.7 on 2 cores)
+REFERENCE_WALL_LIMIT_S = 300.0
+#: the first reference's --set pairs (the names the study had before its choice per scenario)
+REFERENCE = REFERENCES[0].overrides()
+REFERENCE_CHECK = REFERENCES[0].overrides(check=True)
 ERRORS = ("ee_err_max", "force_err_rms", "onset_err")
+#: columns added after the first study tables: a table written before lacks them (read as NaN)
+LATER_COLUMNS = ("engine_cpu_per_sim_s",)
 UNITS = {"ee_err_max": "m", "force_err_rms": "N", "onset_err": "s"}
 LEVELS = (1e-3, 1e-6, 1e-9)
 COLUMNS = [
@@ -122,6 +171,8 @@ COLUMNS = [
     "cpu_s",
     "sim_s",
     "steps",
+    # the engine's own CPU per simulated second (native loop; NaN elsewhere): after the rest
+    "engine_cpu_per_sim_s",
 ]
 
 
@@ -168,3 +219,40 @@ def cheapest(df, measure: str, level: float):
     if not len(ok):
         return None
     return ok.loc[ok["cpu_per_sim_s"].idxmin()]
+
+
+def choose_reference(name: str, run) -> tuple[Reference, dict, dict, list[dict]]:
+    """The reference of scenario ``name``: the first of :data:`REFERENCES` whose run and check
+    both end ok.  ``run(pairs_list)`` runs the scenario on :data:`REFERENCE_BACKEND` once for
+    each tuple of ``--set`` pairs in ``pairs_list`` (the reference and its check: they may run
+    side by side) and returns their outcomes (``{"record": RunRecord, "csv": ...}``) in order.
+
+    Returns (the reference, its outcome, its check's outcome, the references tried before it:
+    ``{"method", "rtol", "atol", "run", "status", "reason"}`` each, ``run`` "reference" or
+    "check").  Raises :class:`reports.errors.UserError` naming every try when none ends ok.
+    """
+    from reports.errors import UserError
+
+    tried: list[dict] = []
+    for ref in REFERENCES:
+        outcome, check = run([ref.overrides(), ref.overrides(check=True)])
+        if outcome["record"].ok and check["record"].ok:
+            return ref, outcome, check, tried
+        which = "reference" if not outcome["record"].ok else "check"
+        rec = outcome["record"] if which == "reference" else check["record"]
+        rtol, atol = (ref.check_rtol, ref.check_atol) if which == "check" else (ref.rtol, ref.atol)
+        tried.append({"method": ref.method, "rtol": rtol, "atol": atol, "run": which,
+                      "status": rec.status, "reason": rec.reason})  # fmt: skip
+    raise UserError(
+        f"{name}: no reference run ({REFERENCE_BACKEND}) ended ok: "
+        + "; ".join(tried_text(t) for t in tried)
+    )
+
+
+def tried_text(t: dict) -> str:
+    """One line of a reference tried and refused: its method, tolerances, and how it ended."""
+    what = "its check at " if t["run"] == "check" else ""
+    return (
+        f"{t['method']} ({what}rtol {t['rtol']:g}, atol {t['atol']:g}) ended {t['status']}: "
+        f"{t['reason']}"
+    )

@@ -11,6 +11,14 @@ the plane: over the output samples, over every engine step on the native loop),
 ``force_err_final`` (N, the final contact force less the reference's) and ``cpu_per_sim_s``
 (CPU seconds per simulated second).  The reference of a native run is the same denoc run: the
 scenario, and so its control rate, is the same.
+
+Last (issue 20): ``engine_cpu_per_sim_s`` (CPU seconds inside the engine's own calls per
+simulated second, ``plant_s / sim_s``) on a loop where the engine steps itself (the native
+loop, :attr:`scenarios.loops.LoopSpec.own_stepping`), whose driver measures ``plant_s`` as the
+engine's CPU; NaN on every other loop: the compiled loop has no engine time of its own
+(``plant_s`` NaN) and the shared loop's ``plant_s`` is the wall time inside its Plant calls
+(the Python adapters' checks included), not an engine's own CPU.  ``cpu_per_sim_s`` less it is
+the bench's own per-step work (the sampled controller, the driver, the outputs).
 """
 
 from __future__ import annotations
@@ -71,6 +79,8 @@ SUMMARY_COLUMNS = [
     "bound_f",
     "bound_q",
     "verdict_reason",
+    # the engine's own CPU per simulated second (issue 20): after every earlier column
+    "engine_cpu_per_sim_s",
 ]
 
 
@@ -138,7 +148,22 @@ def summary_row(record, trajectory, reference_trajectory, reference=None) -> dic
     row["force_err_final"] = _num(s.get("final_force")) - _num(rs.get("final_force"))
     sim_s = _num(s.get("sim_s"))
     row["cpu_per_sim_s"] = _num(s.get("cpu_s")) / sim_s if sim_s > 0 else math.nan
+    row["engine_cpu_per_sim_s"] = engine_cpu_per_sim_s(record.loop, s)
     return row
+
+
+def engine_cpu_per_sim_s(loop: str, stats: dict) -> float:
+    """CPU seconds inside the engine's own calls per simulated second (``plant_s / sim_s``) of
+    a run of ``loop`` with ``stats``; NaN where the loop does not step the engine itself (the
+    shared and compiled loops: module docstring), where ``plant_s`` is missing or the run
+    simulated no time."""
+    from scenarios.loops import LOOPS
+
+    spec = LOOPS.get(str(loop))
+    sim_s = _num(stats.get("sim_s"))
+    if spec is None or not spec.own_stepping or not sim_s > 0:
+        return math.nan
+    return _num(stats.get("plant_s")) / sim_s
 
 
 def _num(x) -> float:

@@ -347,13 +347,14 @@ def test_native_labels_run_through_the_cli_into_summary_and_report(tmp_path):
     # the new columns come after the existing ones, in the issues' order
     from reports.verdict.verdict import VERDICT_COLUMNS
 
-    assert list(df.columns[-9:-5]) == [
+    assert list(df.columns[-10:-6]) == [
         "contact_t_err",
         "max_penetration",
         "force_err_final",
         "cpu_per_sim_s",
     ]
-    assert tuple(df.columns[-5:]) == VERDICT_COLUMNS
+    assert tuple(df.columns[-6:-1]) == VERDICT_COLUMNS
+    assert df.columns[-1] == "engine_cpu_per_sim_s"  # issue 20: after every earlier column
     assert list(df.columns) == SUMMARY_COLUMNS
     nat = df[df["backend"].str.endswith("-native")].set_index("backend")
     assert set(nat.index) == set(NATIVE)
@@ -363,9 +364,14 @@ def test_native_labels_run_through_the_cli_into_summary_and_report(tmp_path):
         assert row["contact_t_err"] == pytest.approx(row["contact_t"] - ref["contact_t"])
         assert row["force_err_final"] == pytest.approx(row["final_force"] - ref["final_force"])
         assert row["cpu_per_sim_s"] == pytest.approx(row["cpu_s"] / row["sim_s"])
+        # the engine's own CPU: a part of the whole run's, none on the other loops
+        assert row["engine_cpu_per_sim_s"] == pytest.approx(row["plant_s"] / row["sim_s"])
+        assert 0.0 < row["engine_cpu_per_sim_s"] <= row["cpu_per_sim_s"]
         assert 0.0 < row["max_penetration"] < 1e-3  # m: 25 N on 9e5 N/m is 3e-5 m
+    assert df[~df["backend"].str.endswith("-native")]["engine_cpu_per_sim_s"].isna().all()
     html = (out / "report.html").read_text()
     assert "Each engine&#x27;s own simulator" in html or "Each engine's own simulator" in html
+    assert "the figure that compares engines" in html
 
 
 @pytest.mark.slow  # native engine runs of the RP (7 to 46 s a test under load 5 to 7)
