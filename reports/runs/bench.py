@@ -299,7 +299,96 @@ def ratio(records: list[dict], num: str, den: str, robot: str, n: int, quantity:
     return a / b if a and b else math.nan
 
 
+#: the scenarios of the native per-step split, and the simulated time of each of its runs (s):
+#: rp-stiffness to 0.45 s (contact from 0.36 s: free motion and contact), kuka-stiffness to
+#: 0.2 s (contact from 0.10 s); the per-step cost, not the whole run, is what is measured, and
+#: the shorter runs keep the split near 15 s of the bench's wall on 2 cores
+NATIVE_SPLIT = {"rp-stiffness": 0.45, "kuka-stiffness": 0.2}
+#: timed runs of each (engine, scenario); the split is their median
+NATIVE_REPEATS = 3
+
+
+def native_labels(engines: list[str]) -> list[str]:
+    """The labels of ``engines`` on every loop whose engine steps itself (the native loop:
+    :attr:`scenarios.loops.LoopSpec.own_stepping`), installed engines only, registry order."""
+    from scenarios.loops import available_labels, parse_label
+
+    out = []
+    for label in available_labels("run"):
+        b = parse_label(label)
+        if b is not None and b.loop_spec.own_stepping and b.engine in engines:
+            out.append(label)
+    return out
+
+
+def native_split(
+    label: str, repeats: int = NATIVE_REPEATS, split: dict | None = None
+) -> list[dict]:
+    """The native per-step split of backend ``label`` in this process: for each scenario of
+    ``split`` ({name: simulated s}, default :data:`NATIVE_SPLIT`), ``repeats`` timed runs
+    (interleaved across the scenarios, after an untimed warm-up run of each) and the medians
+    per engine step of the engine's own CPU (``plant_s / steps``), the bench's own
+    (``(cpu_s - plant_s) / steps``: the sampled controller, the driver, the outputs) and their
+    sum (``cpu_s / steps``), in us.  A run that does not end ok is reported as such: its
+    status and reason, and no split (its few steps would not be a per-step cost)."""
+    from scenarios import run_scenario
+    from scenarios.format.overrides import load_with_overrides
+    from scenarios.loops import warm_up
+
+    split = NATIVE_SPLIT if split is None else split
+    warm_up([label])  # a one-off compile (MuJoCo's driver), cached on disk: not timed
+    scs = {name: load_with_overrides(name, [f"duration={dur!r}"]) for name, dur in split.items()}
+    for name in split:  # the laws' kernels loaded, the engine's first model built: not timed
+        run_scenario(load_with_overrides(name, ["duration=0.01"]), label)
+    runs: dict[str, list] = {name: [] for name in split}
+    for _ in range(repeats):
+        for name, sc in scs.items():
+            runs[name].append(run_scenario(sc, label))
+    out = []
+    for name, results in runs.items():
+        sc = scs[name]
+        last = results[-1]
+        rec = {"kind": "native_step", "quantity": "native_step", "backend": label,
+               "robot": str(sc.robot), "n": int(sc.robot_model.dof), "scenario": name,
+               "sim_s": float(sc.duration), "repeats": len(results),
+               "engine_version": str(last.engine_version or ""), "status": last.status,
+               "reason": last.reason, "steps": int(last.stats.get("steps") or 0)}  # fmt: skip
+        bad = next((r for r in results if r.status != "ok"), None)
+        if bad is not None:
+            rec.update(status=bad.status, reason=bad.reason, steps=int(bad.stats.get("steps") or 0),
+                       engine_us_per_step=None, bench_us_per_step=None,
+                       total_us_per_step=None)  # fmt: skip
+        else:
+            per = [(r.stats["plant_s"], r.stats["cpu_s"], r.stats["steps"]) for r in results]
+            rec.update(
+                engine_us_per_step=float(np.median([p / n * 1e6 for p, _, n in per])),
+                bench_us_per_step=float(np.median([(c - p) / n * 1e6 for p, c, n in per])),
+                total_us_per_step=float(np.median([c / n * 1e6 for _, c, n in per])),
+            )
+        out.append(rec)
+    return out
+
+
+def native_in_worker(label: str, repeats: int = NATIVE_REPEATS, timeout_s: float = 300.0):
+    """:func:`native_split` in a fresh process; a crash or timeout becomes error records."""
+    cmd = [sys.executable, "-m", "reports.runs.bench", "--native", label, str(repeats)]
+    bases = [{"kind": "native_step", "quantity": "native_step", "backend": label,
+              "scenario": name, "status": "error"} for name in NATIVE_SPLIT]  # fmt: skip
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        return [dict(b, reason=f"timeout after {timeout_s:.0f} s") for b in bases]
+    if proc.returncode != 0:
+        lines = (proc.stderr or proc.stdout).strip().splitlines()
+        why = lines[-1] if lines else f"exit code {proc.returncode}"
+        return [dict(b, reason=why[:300]) for b in bases]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
 def _main(argv: list[str]) -> int:
+    if argv[0] == "--native":
+        print(json.dumps(native_split(argv[1], int(argv[2]))))
+        return 0
     if argv[0] == "--together":
         records = run_together(tuple(argv[2:]), argv[1])
         print(json.dumps(records))

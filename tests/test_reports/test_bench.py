@@ -161,3 +161,46 @@ def test_bench_leaves_the_cold_compile_out_unless_asked(capsys, monkeypatch):
     with pytest.raises(SystemExit) as exc:
         main(["bench", "--compile-time", "--no-compile-time"])
     assert exc.value.code == 2
+
+
+def test_native_split_engines_come_from_the_loop_registry():
+    # the native per-step split runs every engine the native loop runs (scenarios.loops), not a
+    # list of its own: an engine without a native loop has none, and the three installed
+    # native engines are all there (a missing one would be absent, and this test fail)
+    from reports.runs.bench import native_labels
+
+    assert native_labels(["denoc", "pinocchio"]) == []
+    assert native_labels(["denoc", "mujoco", "pybullet", "drake"]) == [
+        "mujoco-native",
+        "pybullet-native",
+        "drake-native",
+    ]
+
+
+@pytest.mark.slow  # the bench through the CLI: 3 chain cases and PyBullet's native split
+def test_bench_reports_the_native_split_and_a_diverged_run_as_such(tmp_path, capsys):
+    from reports.cli.main import main
+    from reports.runs.bench import NATIVE_SPLIT
+
+    out = tmp_path / "bench.json"
+    args = ["bench", "--sizes", "6", "--backend", "pybullet", "--native-repeats", "1"]
+    assert main([*args, "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "native loop, us per engine step" in text
+    recs = [r for r in json.loads(out.read_text()) if r.get("kind") == "native_step"]
+    assert [(r["backend"], r["scenario"]) for r in recs] == [
+        ("pybullet-native", name) for name in NATIVE_SPLIT
+    ]
+    by = {r["scenario"]: r for r in recs}
+    rp = by["rp-stiffness"]
+    assert rp["status"] == "ok" and rp["repeats"] == 1 and rp["steps"] == 4500  # 0.45 s / 1e-4
+    # one run: the split adds up (engine + bench = total, to rounding)
+    assert rp["engine_us_per_step"] > 0 and rp["bench_us_per_step"] > 0
+    assert rp["engine_us_per_step"] + rp["bench_us_per_step"] == pytest.approx(
+        rp["total_us_per_step"], rel=1e-9
+    )
+    # the KUKA on PyBullet diverges at 5e-4 s: said so, with no per-step figure
+    kuka = by["kuka-stiffness"]
+    assert kuka["status"] == "diverged" and "t = 0.0005 s" in kuka["reason"]
+    assert kuka["total_us_per_step"] is None
+    assert "pybullet-native kuka-stiffness: diverged: runaway" in text.replace("\n", " ")

@@ -29,6 +29,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="chain sizes (default 6,25,100,400,1000,10000,100000)",
     )
     p.add_argument("--json", metavar="FILE", help="write the records as JSON")
+    p.add_argument(
+        "--native-repeats",
+        type=int,
+        default=None,
+        metavar="N",
+        help="timed runs of each native engine per scenario in the native per-step split "
+        "(default 3; 0 skips the split)",
+    )
     compile_time = p.add_mutually_exclusive_group()
     compile_time.add_argument(
         "--compile-time",
@@ -79,10 +87,53 @@ def cold_compile_seconds() -> float:
     return cold - warm
 
 
+def _native_table(con, records: list[dict], repeats: int) -> None:
+    """The native per-step split: us per engine step inside the engine, in the bench, total;
+    a run that did not end ok by its status, and its reason below the table."""
+    from reports.cli.term import Col, print_table, say
+
+    if not records:
+        return
+    rows, notes = [], []
+    for r in records:
+        ok = r.get("status") == "ok" and r.get("total_us_per_step") is not None
+        cells = [
+            f"{r[k]:.3g}" if ok else "-"
+            for k in ("engine_us_per_step", "bench_us_per_step", "total_us_per_step")
+        ]
+        share = f"{r['engine_us_per_step'] / r['total_us_per_step']:.0%}" if ok else "-"
+        rows.append([r["backend"], r.get("scenario", ""), *cells, share, str(r.get("status"))])
+        if not ok:
+            notes.append(f"{r['backend']} {r.get('scenario', '')}: {r.get('status')}: "
+                         f"{r.get('reason', '')}")  # fmt: skip
+    print_table(
+        con,
+        [Col("backend"), Col("scenario")]
+        + [Col(c, "right") for c in ("engine us", "bench us", "total us", "engine share")]
+        + [Col("status")],
+        rows,
+        title=f"native loop, us per engine step (median of {repeats} runs): inside the "
+        "engine's own calls (plant_s / steps), the bench's own work ((cpu_s - plant_s) / "
+        "steps), total (cpu_s / steps)",
+        keys=2,
+    )
+    for note in notes:
+        say(con, note)
+
+
 def run(args: argparse.Namespace) -> int:
     from reports.errors import UserError
     from reports.io import write_json_atomic
-    from reports.runs.bench import cases, growth_exponents, ratio, run_in_worker
+    from reports.runs.bench import (
+        NATIVE_REPEATS,
+        QUANTITIES,
+        cases,
+        growth_exponents,
+        native_in_worker,
+        native_labels,
+        ratio,
+        run_in_worker,
+    )
     from scenarios.loops import BackendError, resolve_backends
 
     if args.json:  # before the work: an unwritable place fails now, not after it
@@ -94,6 +145,10 @@ def run(args: argparse.Namespace) -> int:
     except BackendError as exc:
         raise UserError(f"--backend: {exc}") from None
     sizes = _parse_sizes(args.sizes)
+    repeats = NATIVE_REPEATS if args.native_repeats is None else args.native_repeats
+    if repeats < 0:
+        raise UserError(f"--native-repeats: must be 0 or more, got {repeats}")
+    natives = native_labels(names) if repeats else []
     con = Console(highlight=False)
     todo = cases(names, sizes)
     records: list[dict] = []
@@ -105,17 +160,23 @@ def run(args: argparse.Namespace) -> int:
         console=con,
         transient=True,
     ) as prog:
-        task = prog.add_task("bench", total=len(todo))
+        task = prog.add_task("bench", total=len(todo) + len(natives))
         for case in todo:
             who = ", ".join(case.together) if case.together else case.backend
             prog.update(task, description=f"{who} {case.robot} n={case.n}")
             records += run_in_worker(case)
+            prog.advance(task)
+        for label in natives:  # the native loop's per-step split, one process per engine
+            prog.update(task, description=f"{label} per-step split")
+            records += native_in_worker(label, repeats)
             prog.advance(task)
 
     from reports.cli.term import Col, print_table, say
 
     rows: dict = {}
     for r in records:
+        if r.get("quantity") not in QUANTITIES:  # the native split: a table of its own
+            continue
         rows.setdefault((r["backend"], r["robot"], r["n"]), {})[r["quantity"]] = r
     table = []
     for (b, robot, n), qs in rows.items():
@@ -165,6 +226,7 @@ def run(args: argparse.Namespace) -> int:
                 con,
                 f"kuka_kr5_arc forward dynamics: denoc / {peer} = {rr:.2f} (own APIs, this run)",
             )
+    _native_table(con, [r for r in records if r.get("kind") == "native_step"], repeats)
     if args.compile_time:
         say(
             con,
