@@ -1,4 +1,5 @@
-"""denoc-bench bench: per-call timings of every backend, scaling study and memory."""
+"""denoc-bench bench: per-call timings of every backend, scaling study and memory, and the
+native loop's per-step split (the engine's own calls against the bench's own work)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,10 @@ import time
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-HELP = "time forward dynamics, mass matrix, bias forces and Jacobian on every backend"
+HELP = (
+    "time forward dynamics, mass matrix, bias forces and Jacobian on every backend, and the "
+    "native loop's per-step split (engine, bench) on every native engine"
+)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -101,16 +105,16 @@ def _native_table(con, records: list[dict], repeats: int) -> None:
             f"{r[k]:.3g}" if ok else "-"
             for k in ("engine_us_per_step", "bench_us_per_step", "total_us_per_step")
         ]
-        share = f"{r['engine_us_per_step'] / r['total_us_per_step']:.0%}" if ok else "-"
-        rows.append([r["backend"], r.get("scenario", ""), *cells, share, str(r.get("status"))])
+        # a run not ok says so where its share would be (its reason below the table)
+        share = f"{r['engine_us_per_step'] / r['total_us_per_step']:.0%}" if ok else r["status"]
+        rows.append([r["backend"], r.get("scenario", ""), *cells, str(share)])
         if not ok:
             notes.append(f"{r['backend']} {r.get('scenario', '')}: {r.get('status')}: "
                          f"{r.get('reason', '')}")  # fmt: skip
     print_table(
         con,
         [Col("backend"), Col("scenario")]
-        + [Col(c, "right") for c in ("engine us", "bench us", "total us", "engine share")]
-        + [Col("status")],
+        + [Col(c, "right") for c in ("engine us", "bench us", "total us", "engine share")],
         rows,
         title=f"native loop, us per engine step (median of {repeats} runs): inside the "
         "engine's own calls (plant_s / steps), the bench's own work ((cpu_s - plant_s) / "
