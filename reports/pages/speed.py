@@ -119,4 +119,37 @@ def speed_section(
         '<p class="note">Least-squares slope of log(time) against log(n) over chains with '
         "n &ge; 100; medians of repeated blocks from Python (docs/performance.md).</p>"
     )
+    parts.append(native_split_table(records))
     return "\n".join(parts)
+
+
+def native_split_table(records: list) -> str:
+    """bench.json's native per-step split as a table ('' without one): us per engine step
+    inside the engine's own calls, in the bench's own work, and total; a run not ok by its
+    status and reason."""
+    from reports.pages.text import fmt
+
+    recs = [r for r in records if isinstance(r, dict) and r.get("kind") == "native_step"]
+    if not recs:
+        return ""
+    rows = []
+    for r in recs:
+        keys = ("engine_us_per_step", "bench_us_per_step", "total_us_per_step")
+        if r.get("status") == "ok" and all(isinstance(r.get(k), (int, float)) for k in keys):
+            cells = "".join(f"<td>{fmt(r[k], 3)}</td>" for k in keys)
+            share = r["engine_us_per_step"] / r["total_us_per_step"] if r[keys[2]] else None
+            cells += f"<td>{share:.0%}</td>" if share is not None else "<td></td>"
+        else:
+            cells = (f'<td class="fail" colspan="4">{_esc(r.get("status"))}: '
+                     f"{_esc(r.get('reason', ''))}</td>")  # fmt: skip
+        rows.append(f"<tr><td>{_esc(r.get('backend'))}</td><td>{_esc(r.get('scenario'))}</td>"
+                    f"{cells}</tr>")  # fmt: skip
+    return (
+        "<h3>The native loop's per-step split</h3><table><tr><th>backend</th><th>scenario</th>"
+        "<th>engine us / step</th><th>bench us / step</th><th>total us / step</th>"
+        f"<th>engine share</th></tr>{''.join(rows)}</table>"
+        '<p class="note">From bench.json: per engine step, the CPU inside the engine\'s own '
+        "calls (plant_s / steps), the figure that compares engines; the bench's own work "
+        "(the sampled controller, the driver; (cpu_s - plant_s) / steps); and their total; "
+        "medians of repeated runs (docs/performance.md).</p>"
+    )

@@ -65,3 +65,26 @@ def test_the_cpu_table_says_a_native_runs_time_is_the_whole_runs():
         summary, ["denoc", "mujoco-native"]
     )
     assert "the engine's own CPU" not in cpu_table(summary[summary["loop"] == "shared"], ["denoc"])
+
+
+def test_the_report_shows_the_benchs_native_split(tmp_path):
+    import json
+
+    from reports.pages.speed import speed_section
+
+    recs = [
+        {"kind": "native_step", "quantity": "native_step", "backend": "mujoco-native",
+         "scenario": "rp-stiffness", "status": "ok", "engine_us_per_step": 8.0,
+         "bench_us_per_step": 2.0, "total_us_per_step": 10.0},
+        {"kind": "native_step", "quantity": "native_step", "backend": "pybullet-native",
+         "scenario": "kuka-stiffness", "status": "diverged", "reason": "runaway <at> 5e-4 s",
+         "engine_us_per_step": None, "bench_us_per_step": None, "total_us_per_step": None},
+    ]  # fmt: skip
+    (tmp_path / "bench.json").write_text(json.dumps(recs))
+    summary = pd.DataFrame([{"scenario": "rp-stiffness", "backend": "denoc", "status": "ok",
+                             "cpu_s": 1.0}])  # fmt: skip
+    html = speed_section(tmp_path, summary, ["denoc"], {"denoc": "#000"})
+    assert "The native loop&#x27;s per-step split" in html or "native loop's per-step" in html
+    assert "<td>mujoco-native</td><td>rp-stiffness</td><td>8</td><td>2</td><td>10</td>" in html
+    assert "<td>80%</td>" in html
+    assert "diverged: runaway &lt;at&gt; 5e-4 s" in html  # said so, escaped
