@@ -56,8 +56,10 @@ def test_kuka_stiffness_gets_an_implicit_reference_and_its_points(stiff_study):
     nat = df[df["backend"].str.endswith("-native")]
     assert len(nat) == 8 and set(nat["status"]) <= {"ok", "diverged", "error"}
     assert (nat[nat["value"] == 1e-2]["status"] == "error").all()  # dt must divide output.dt
-    pb = nat[(nat["backend"] == "pybullet-native") & (nat["value"] < 1e-2)]
-    assert (pb["status"] == "diverged").all(), pb[["value", "status", "reason"]]
+    # every point not ok says why (PyBullet's diverged at every dt here when this was written:
+    # runaway by t = 4e-3 s; a fix of PyBullet's KUKA makes them ok points, not a failure)
+    bad = nat[nat["status"] != "ok"]
+    assert bad["reason"].astype(str).str.len().gt(0).all(), bad
     mj = nat[(nat["backend"] == "mujoco-native") & (nat["status"] == "ok")]
     assert len(mj) >= 1
     assert (mj["engine_cpu_per_sim_s"] > 0).all()

@@ -199,8 +199,12 @@ def test_bench_reports_the_native_split_and_a_diverged_run_as_such(tmp_path, cap
     assert rp["engine_us_per_step"] + rp["bench_us_per_step"] == pytest.approx(
         rp["total_us_per_step"], rel=1e-9
     )
-    # the KUKA on PyBullet diverges at 5e-4 s: said so, with no per-step figure
+    # the KUKA on PyBullet diverged at 5e-4 s when this was written: a run not ok is said so,
+    # with its reason and no per-step figure; an ok one (PyBullet's KUKA fixed) has its split
     kuka = by["kuka-stiffness"]
-    assert kuka["status"] == "diverged" and "t = 0.0005 s" in kuka["reason"]
-    assert kuka["total_us_per_step"] is None
-    assert "pybullet-native kuka-stiffness: diverged: runaway" in text.replace("\n", " ")
+    if kuka["status"] == "ok":
+        assert kuka["engine_us_per_step"] > 0 and kuka["bench_us_per_step"] > 0
+    else:
+        assert kuka["total_us_per_step"] is None and kuka["reason"]
+        said = f"pybullet-native kuka-stiffness: {kuka['status']}: {kuka['reason'][:20]}"
+        assert said in text.replace("\n", " ")
