@@ -68,3 +68,34 @@ def positive_part(D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def realised(lam: np.ndarray, V: np.ndarray) -> np.ndarray:
     """D+ (n, n) = V diag(lam) V^T."""
     return (V * lam) @ V.T
+
+
+def explicit_damping(sc, sim, engine: str, loop, e_first) -> str:
+    """What a diverged run applied explicitly over each step, for its reason ("" if nothing):
+    the law's own velocity feedback where it stayed in the hold (its largest |D| at the first
+    sample ``e_first``, None where the engine took it), and what the engine's stepper names
+    (``divergence_hint``, e.g. PyBullet's joint-damping motors)."""
+    why = []
+    d_hold = 0.0
+    if e_first is not None:
+        try:
+            D = law_damping(loop.ctrl, e_first["u"], e_first["g"], e_first["tau"])
+        except Exception:  # a diagnostic only: a law that fails here leaves it out
+            D = np.zeros((1, 1))
+        # above the forward differences' rounding, eps |tau| / FD_STEP ~ 2e-10 |tau|
+        if np.max(np.abs(D)) > 1e-6 * max(1.0, float(np.max(np.abs(e_first["tau"])))):
+            d_hold = float(np.max(np.abs(D)))
+    if d_hold > 0.0:
+        where = (
+            "a sampled controller holds it"
+            if sc.control.sampled
+            else f"{engine} does not integrate it implicitly with these settings"
+        )
+        why.append(
+            f"the law's velocity feedback (|D| up to {d_hold:.3g} N m s/rad) is held "
+            f"explicitly over each step ({where})"
+        )
+    hint = getattr(sim, "divergence_hint", None)
+    if hint is not None and hint():
+        why.append(hint())
+    return "".join(f"; {w}" for w in why)

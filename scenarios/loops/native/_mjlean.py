@@ -30,48 +30,14 @@ import math
 
 from numba import njit
 
-from ...compiled._lawcall import call_law
-from ...compiled._layout import (
-    F_PLANE,
-    F_SIGMA,
-    FL_DAMPED,
-    FL_RPY,
-    I_CCT,
-    I_CEE,
-    I_CF,
-    I_CPL,
-    I_CQ,
-    I_CQD,
-    I_CRPY,
-    I_CTAU,
-    I_CZ,
-    I_IDX,
-    I_IW,
-    I_LAWC,
-    I_LAWJ,
-    I_LAWK,
-    I_M,
-    I_N,
-    I_NZ,
-    I_REC,
-    R_FC,
-    R_FL,
-    R_FULL,
-    R_G,
-    R_HOLD,
-    R_HOLDZ,
-    R_J,
-    R_JA,
-    R_LW,
-    R_SMP,
-    R_T,
-    R_TAU,
-    R_VEL,
-    R_X,
-    R_ZD,
+from ...compiled import (
+    call_law,
+    contact_stage,
+    layout,
+    task_stage,
+    torque_stage,
+    view,
 )
-from ...compiled._loop import _contact_stage, _task_stage, _torque_stage
-from ...compiled._views import view
 from ...kernels import plane as kplane
 from ...kernels import task as ktask
 from ...kernels.control import common_torque, held_torque, hold_torque
@@ -79,9 +45,48 @@ from ...kernels.law import IW_LEN, NX, W_ROWS
 from ...kernels.linalg import eig_sym_jacobi
 from ._ccall import call_ip, call_pp, call_ppip, call_ppppi
 
+# the packed arrays' offsets (scenarios/compiled/_layout.py), as compile-time constants
+F_PLANE = layout.F_PLANE
+F_SIGMA = layout.F_SIGMA
+FL_DAMPED = layout.FL_DAMPED
+FL_RPY = layout.FL_RPY
+I_CCT = layout.I_CCT
+I_CEE = layout.I_CEE
+I_CF = layout.I_CF
+I_CPL = layout.I_CPL
+I_CQ = layout.I_CQ
+I_CQD = layout.I_CQD
+I_CRPY = layout.I_CRPY
+I_CTAU = layout.I_CTAU
+I_CZ = layout.I_CZ
+I_IDX = layout.I_IDX
+I_IW = layout.I_IW
+I_LAWC = layout.I_LAWC
+I_LAWJ = layout.I_LAWJ
+I_LAWK = layout.I_LAWK
+I_M = layout.I_M
+I_N = layout.I_N
+I_NZ = layout.I_NZ
+I_REC = layout.I_REC
+R_FC = layout.R_FC
+R_FL = layout.R_FL
+R_FULL = layout.R_FULL
+R_G = layout.R_G
+R_HOLD = layout.R_HOLD
+R_HOLDZ = layout.R_HOLDZ
+R_J = layout.R_J
+R_JA = layout.R_JA
+R_LW = layout.R_LW
+R_SMP = layout.R_SMP
+R_T = layout.R_T
+R_TAU = layout.R_TAU
+R_VEL = layout.R_VEL
+R_X = layout.R_X
+R_ZD = layout.R_ZD
+
 P_NAMES = (
     "nsteps", "per_sample", "n_out", "engine_contact", "feedback", "site", "mocap", "sensor_adr",
-    "max_events", "nwarn", "fatal0", "fatal1", "fatal2", "fatal3",
+    "max_events", "rk4_midpoint", "nwarn", "fatal0", "fatal1", "fatal2", "fatal3",
 )  # fmt: skip
 Q_NAMES = ("dt", "t_sample", "out_every", "max_rate", "sphere_r", "refresh_s", "fd_step",
            "eig_floor")  # fmt: skip
@@ -92,8 +97,8 @@ ST_NAMES = ("t_refresh", "max_pen", "engine_s", "f0", "f1", "f2", "fr0", "fr1", 
 CT_NAMES = ("i", "steps", "samples", "k_out", "n_events", "reason", "held", "warn", "warn_info")
 B_NAMES = ("Kd", "Kd_prev", "D", "held_prev", "tau0", "qdp", "tau2", "tau_rec", "xd0", "zd0", "z",
            "lam", "V", "warn_seen", "y", "S")  # fmt: skip
-(P_NSTEPS, P_PER, P_NOUT, P_ENGINE, P_FB, P_SITE, P_MOCAP, P_SENS, P_MAXEV, P_NWARN,
- P_FATAL) = range(11)  # fmt: skip
+(P_NSTEPS, P_PER, P_NOUT, P_ENGINE, P_FB, P_SITE, P_MOCAP, P_SENS, P_MAXEV, P_RK4, P_NWARN,
+ P_FATAL) = range(12)  # fmt: skip
 Q_DT, Q_TS, Q_OUT, Q_MAXRATE, Q_R, Q_REFRESH, Q_FD, Q_EIG = range(8)
 A_M, A_D, A_S, A_FWD, A_KIN, A_COMPOS, A_COMVEL, A_RNE, A_JAC, A_STEP, A_CLOCK = range(11)
 S_TREF, S_PEN, S_ENG, S_F, S_FR, S_MODE, S_T, S_RATE = 0, 1, 2, 3, 6, 9, 10, 11
@@ -309,21 +314,21 @@ def mj_run(I, F, R, G, SEG, P, Q, A, qpos, qvel, qfrc, site_xpos, site_xmat, moc
             y[2 * n + k] = z[k]
         if sampling or recording:
             I[I_REC] = 1 if recording else 0
-            rpy_sing = _task_stage(I, R)
+            rpy_sing = task_stage(I, R)
             I[I_REC] = 0
             if engine:
                 X = view(R, R_X * w, (NX, m))
                 ktask.sensed(fc, view(I, I_IDX, m), X[2], X[3])
                 ktask.rates(view(R, R_JA * w, (m, n)), view(y, n, n), X[1])
             else:
-                _contact_stage(I, F, R, SEG, t, y, mode)
+                contact_stage(I, F, R, SEG, t, y, mode)
             if rpy_sing and math.isnan(R[R_FL, FL_RPY]):
                 R[R_FL, FL_RPY] = t
         if sampling:
             for j in range(n):
                 R[R_G, j] = gout[j]
             R[R_SMP, 1] = 0.0
-            flags = _torque_stage(I, F, R, G, t, y, mode)
+            flags = torque_stage(I, F, R, G, t, y, mode)
             if (flags & 1) != 0 and math.isnan(R[R_FL, FL_DAMPED]):
                 R[R_FL, FL_DAMPED] = t
             CT[C_SMP] += 1
@@ -394,6 +399,10 @@ def mj_run(I, F, R, G, SEG, P, Q, A, qpos, qvel, qfrc, site_xpos, site_xmat, moc
         else:
             for j in range(n):
                 qfrc[j] = held[j]
+            if P[P_RK4] == 1:  # RK4's stages see the plane at mid-step (MujocoSim.step)
+                s_mid = kplane.motion(SEG, t + 0.5 * dt)[0]
+                for k in range(3):
+                    mocap_pos[P[P_MOCAP], k] = (s_mid + Q[Q_R]) * F[F_PLANE + k]
         t2 = _now(A, ts)
         call_pp(A[A_STEP], A[A_M], A[A_D])
         t0 = _now(A, ts)

@@ -5,10 +5,11 @@ Python per engine step around ~5 to 10 us of MuJoCo (docs/performance.md, "The n
 per-step split"), so its CPU figures measure the bench.  This driver runs the same steps in the
 same order (:mod:`._mjlean`), with MuJoCo's C functions called from the compiled loop through
 their addresses and the law kernel and the task-space and plane kernels of the compiled loop
-inlined: the same model (:class:`.mujoco_sim.MujocoSim` builds it), the same MuJoCo calls, the
-same held torque and velocity feedback (scenarios/loops/native/_damping.py).  It serves every
-scenario whose law has a numba kernel (the library laws, a plug-in law with a kernel); any other
-runs on the Python driver, which stays the reference the tests compare this one with.
+inlined: the same model (:class:`backends.mujoco_native.MujocoSim` builds it), the same MuJoCo
+calls, the same held torque and velocity feedback (scenarios/loops/native/_damping.py).  It
+serves every scenario whose law has a numba kernel (the library laws, a plug-in law with a
+kernel); any other runs on the Python driver, which stays the reference the tests compare this
+one with.
 
 ``plant_s`` is the time inside MuJoCo's calls (observe: the plane moved and ``mj_forward``, or
 ``mj_kinematics`` and ``mj_comPos`` for bench contact, and ``mj_jacSite``; the gravity torque:
@@ -28,11 +29,12 @@ import time
 import mujoco
 import numpy as np
 
+from backends.mujoco_native import FATAL_WARNINGS, SPHERE_RADIUS, MujocoSim
+
 from ...events import Stop
 from ...result import RunResult, build_result, columns, flag_warnings
 from ._ccall import address
 from ._damping import EIG_FLOOR, FD_STEP, REFRESH_S
-from .mujoco_sim import _FATAL, SPHERE_RADIUS, MujocoSim
 
 
 def _import_kernel():
@@ -85,7 +87,7 @@ def _addresses() -> dict[str, int]:
     return _LIB
 
 
-def lean_unsupported(sc) -> str:
+def unsupported(sc) -> str:
     """Why ``sc`` cannot run on the lean driver ("" when it can): a law without a numba
     kernel, or a robot without joints."""
     from ...controllers import kernel_of
@@ -102,13 +104,35 @@ def _one(a: np.ndarray, shape, dtype=float) -> np.ndarray:
     return a if a.size else np.zeros(shape, dtype=dtype)
 
 
+def _divergence_note(sc, sim, engine: str, P: np.ndarray, t_sample: float) -> str:
+    """The Python driver's note on a diverged run (_damping.explicit_damping), from its first
+    sample rebuilt at the start state: the law's damping held explicitly, if it was."""
+    from ..shared import ClosedLoop
+    from ._damping import explicit_damping
+
+    if P[k.P_FB] == 1:  # the engine took the law's damping: nothing held explicitly
+        return explicit_damping(sc, sim, engine, None, None)
+    sim.set_state(np.array(sc.q0, dtype=float), np.array(sc.qd0, dtype=float))
+    sim.observe(0.0)
+    loop = ClosedLoop(sc, sim, math.inf)
+    q, qd = sim.state()
+    fc = None
+    mode = False
+    if P[k.P_ENGINE] == 1:
+        f, mode = sim.contact_force()
+        fc = np.concatenate([f, f / t_sample])
+    else:
+        mode = sc.plane.penetration(0.0, sim.ee_pose()[:3, 3]) > 0.0
+    e = loop.sample(0.0, np.concatenate([q, qd, loop.ctrl.initial_state()]), mode, fc)
+    return explicit_damping(sc, sim, engine, loop, e)
+
+
 def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunResult:
     """Simulate ``sc`` on MuJoCo stepping itself with the compiled per-step body (module
     docstring); the same RunResult, stats and reasons as the Python driver's ``run_native``."""
     import pandas as pd
 
-    from ...compiled._robot import scratch, views
-    from ...compiled._run import pack_scenario
+    from ...compiled import pack_scenario, scratch, views
     from ._plan import joint_damping, step_plan
 
     cpu0, wall0 = time.process_time(), time.perf_counter()
@@ -130,7 +154,7 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
         R = scratch(prob)
         G, SEG = views(prob)
         m_, d_ = sim.m, sim.d
-        fatal = [int(getattr(mujoco.mjtWarning, w)) for w in _FATAL]
+        fatal = [int(getattr(mujoco.mjtWarning, w)) for w in FATAL_WARNINGS]
         engine_contact = settings.contact == "engine"
         P = np.array(
             [
@@ -143,6 +167,7 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
                 int(sim._mocap) if engine_contact else 0,
                 sim.sensor_adr if engine_contact else 0,
                 sc.integrator.max_events,
+                1 if sim._rk4_midpoint else 0,
                 len(fatal),
                 *fatal,
             ],
@@ -228,12 +253,16 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
                     f"more than {sc.integrator.max_events} contact events (chattering) "
                     f"by t = {t:.6g} s",
                 )
-            name = next(w for w in _FATAL if int(getattr(mujoco.mjtWarning, w)) == CT[k.C_WARN])
+            name = next(
+                w for w in FATAL_WARNINGS if int(getattr(mujoco.mjtWarning, w)) == CT[k.C_WARN]
+            )
             text = sim.warning_text[-1].strip() if sim.warning_text else ""
             warn = f"MuJoCo {name}, index {int(CT[k.C_WINFO])}" + (f": {text}" if text else "")
             raise Stop("diverged", f"{warn}; the step from t = {t:.6g} s failed")
     except Stop as stop:
         status, reason = stop.status, stop.reason
+        if status == "diverged" and sim is not None:
+            reason += _divergence_note(sc, sim, engine, P, t_sample)
     except Exception as exc:  # an engine error must not escape: it is recorded
         import traceback
 
@@ -258,11 +287,9 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
     ]
     flags = {}
     if R is not None:
-        from ...compiled._layout import FL_DAMPED, FL_RPY, R_FL
-
-        for name, j in (("damped_inverse", FL_DAMPED), ("rpy_singular", FL_RPY)):
-            if not math.isnan(R[R_FL, j]):
-                flags[name] = float(R[R_FL, j])
+        for name, j in (("damped_inverse", k.FL_DAMPED), ("rpy_singular", k.FL_RPY)):
+            if not math.isnan(R[k.R_FL, j]):
+                flags[name] = float(R[k.R_FL, j])
     timing = {
         "cpu_s": cpu_s,
         "wall_s": wall_s,

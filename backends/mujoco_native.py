@@ -5,6 +5,11 @@ inertias and joints as the ``mujoco`` plant) with:
 
 * ``opt.timestep`` and ``opt.integrator`` from ``[native.mujoco]`` (Euler, implicitfast, RK4);
   Euler's implicit joint damping (``eulerdamp``) is left on, as MuJoCo ships it.
+* the law's velocity feedback D+ (scenarios/loops/native/_damping.py), under implicitfast only:
+  one fixed tendon per eigenvector of D+ (``wrap_prm`` its joint coefficients, as
+  engine_core_smooth.c reads them: L = sum coef q), its eigenvalue the tendon's damping, which
+  implicitfast's qDeriv holds (engine_derivative.c, mjd_passive_vel); Euler's implicit
+  damping is the joint damping alone (mj_EulerSkip), RK4 has none: they keep the hold.
 * joint damping = the robot file's + the diagonal of K_vq: the controller's continuous joint
   damping realised as MuJoCo's own, integrated implicitly by implicitfast and Euler (the
   KUKA wrist's 1e-8 s time constant survives no explicit step).  A non-diagonal K_vq is
@@ -12,7 +17,8 @@ inertias and joints as the ``mujoco`` plant) with:
 * contact ``engine``: a sphere of radius :data:`SPHERE_RADIUS` at the end-effector site and a
   plane geom on a mocap body, its surface at s(t) + r along the scenario's normal (so the
   sphere touches it when the end-effector point reaches the bench plane), moved before each
-  step; frictionless (condim 1).  K_E maps into solref's direct mode (see :func:`solref_of`).
+  step (under RK4 to s(t + dt/2): its stages see the plane where it is on average);
+  frictionless (condim 1).  K_E maps into solref's direct mode (see :func:`solref_of`).
   The sensed force is ``mj_contactForce`` of the sphere's contacts.
 * contact ``bench``: contacts and constraints disabled as in the plant; the bench's force of
   eq 18 enters as ``qfrc_applied += J_p^T f`` (MuJoCo's own site Jacobian), once per step.
@@ -23,9 +29,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from backends.mjcf import EE_SITE, build_spec
-
-from ._observed import Observed
+from .mjcf import EE_SITE, build_spec
+from .steppers import MujocoStepper
 
 #: the radius (m) of the contact sphere at the end-effector (engine contact)
 SPHERE_RADIUS = 1e-3
@@ -44,7 +49,7 @@ CONTACT_DATA = (
     | (1 << int(mujoco.mjtConDataField.mjCONDATA_NORMAL))
 )
 #: MuJoCo's warnings that mean the step failed (it resets the state on a bad qacc)
-_FATAL = ("mjWARN_BADQACC", "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_CNSTRFULL")
+FATAL_WARNINGS = ("mjWARN_BADQACC", "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_CNSTRFULL")
 
 
 def solref_of(K_E: float, c_E: float, a_hat: float, d: float = IMPEDANCE) -> tuple[float, float]:
@@ -67,7 +72,7 @@ def solref_of(K_E: float, c_E: float, a_hat: float, d: float = IMPEDANCE) -> tup
     return -K_E * s, -c_E * s
 
 
-class MujocoSim(Observed):
+class MujocoSim(MujocoStepper):
     """The robot in MuJoCo for the native loop; reads and writes its own MjData.
 
     ``ee_pose``, ``jacobian``, ``gravity_torques`` (the plant methods the closed loop calls)
@@ -78,9 +83,8 @@ class MujocoSim(Observed):
 
     def __init__(self, sc, settings, damping: np.ndarray) -> None:
         model = sc.robot_model
-        self.dof = model.dof
+        self._take(sc, settings)
         self.dt = settings.dt
-        self.engine_contact = settings.contact == "engine"
         spec = build_spec(model)
         opt = spec.option
         opt.timestep = settings.dt
@@ -88,7 +92,6 @@ class MujocoSim(Observed):
         opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_EULERDAMP)
         for j, c in zip(spec.joints, damping, strict=True):
             j.damping[0] = float(j.damping[0]) + float(c)  # the linear coefficient
-        self.plane = sc.plane
         if self.engine_contact:
             opt.disableflags &= ~int(
                 mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
@@ -133,6 +136,10 @@ class MujocoSim(Observed):
                 refname="plane",
                 intprm=[CONTACT_DATA, 0, 1],  # data fields, no reduction, one contact
             )
+        # RK4 evaluates the step's contact at t, t + h/2 (twice) and t + h, and a mocap body
+        # stays where it was put: the plane goes to s(t + h/2) for the step, where the
+        # stages' lags cancel (weights 1/6, 1/3, 1/3, 1/6 on -h/2, 0, 0, h/2; docs/native.md)
+        self._rk4_midpoint = self.engine_contact and settings.integrator == "RK4"
         # one fixed tendon per joint-space direction of the law's velocity feedback
         # (_damping): coefficients and damping are set by set_velocity_feedback
         self._fb = settings.integrator == "implicitfast" and self.dof > 0
@@ -154,8 +161,8 @@ class MujocoSim(Observed):
         self._f6 = np.zeros(6)
         self._T = np.eye(4)
         self._J = np.zeros((6, self.dof))
-        self._warn_ids = [(w, int(getattr(mujoco.mjtWarning, w))) for w in _FATAL]
-        self._warn = {w: 0 for w in _FATAL}
+        self._warn_ids = [(w, int(getattr(mujoco.mjtWarning, w))) for w in FATAL_WARNINGS]
+        self._warn = {w: 0 for w in FATAL_WARNINGS}
         # MuJoCo's warning text goes to the run's reason, not to the terminal (only reports/
         # prints); the handler is process-wide, so it is put back by close()
         self.warning_text: list[str] = []
@@ -209,6 +216,8 @@ class MujocoSim(Observed):
             mujoco.mj_kinematics(self.m, self.d)
             mujoco.mj_comPos(self.m, self.d)
         mujoco.mj_jacSite(self.m, self.d, self._jacp, self._jacr, self.site)
+        self._q = self.d.qpos.copy()  # the state the readings are of (ee_pose(q) compares)
+        self._qd = self.d.qvel.copy()
         # read once per step: the closed loop and the driver share these (not to be mutated)
         self._T[:3, :3] = self.d.site_xmat[self.site].reshape(3, 3)
         self._T[:3, 3] = self.d.site_xpos[self.site]
@@ -219,9 +228,9 @@ class MujocoSim(Observed):
         return self.d.qpos.copy(), self.d.qvel.copy()
 
     def gravity_torques(self, q=None) -> np.ndarray:
-        """g (n,): ``mj_rne`` at qd = 0 on a scratch MjData at the current q."""
+        """g (n,): ``mj_rne`` at qd = 0 on a scratch MjData at q (None: the current q)."""
         s = self._scratch
-        s.qpos[:] = self.d.qpos
+        s.qpos[:] = self.d.qpos if q is None else q
         s.qvel[:] = 0.0
         mujoco.mj_kinematics(self.m, s)
         mujoco.mj_comPos(self.m, s)
@@ -251,6 +260,8 @@ class MujocoSim(Observed):
         for bench contact, the force ``f_ext`` (3,) N at the end-effector point through
         MuJoCo's site Jacobian; returns MuJoCo's warning ("" when none)."""
         d = self.d
+        if self._rk4_midpoint:
+            self.move_plane(t + 0.5 * self.dt)
         d.qfrc_applied[:] = tau if f_ext is None else tau + self._jacp.T @ f_ext
         mujoco.mj_step(self.m, d)
         return self._new_warning()
