@@ -199,8 +199,8 @@ def test_bench_reports_the_native_split_and_a_diverged_run_as_such(tmp_path, cap
     assert rp["engine_us_per_step"] + rp["bench_us_per_step"] == pytest.approx(
         rp["total_us_per_step"], rel=1e-9
     )
-    # the KUKA on PyBullet diverged at 5e-4 s when this was written: a run not ok is said so,
-    # with its reason and no per-step figure; an ok one (PyBullet's KUKA fixed) has its split
+    # the KUKA on PyBullet diverged at 5e-4 s before issue 20's PyBullet work (ok since): a run
+    # not ok is said so, with its reason and no per-step figure; an ok one has its split
     kuka = by["kuka-stiffness"]
     if kuka["status"] == "ok":
         assert kuka["engine_us_per_step"] > 0 and kuka["bench_us_per_step"] > 0
