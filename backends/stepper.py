@@ -129,7 +129,12 @@ class Stepper(ABC):
         return self._q.copy(), self._qd.copy()
 
     def _observed(self, q) -> bool:
-        return q is None or q is self._q or np.array_equal(q, self._q)
+        """Whether q is the observed state: bit for bit (a byte comparison, ~0.3 us against
+        numpy's array_equal's ~10 us: the closed loop asks three times a step)."""
+        if q is None or q is self._q:
+            return True
+        q = np.asarray(q, dtype=float)
+        return q.shape == self._q.shape and q.tobytes() == self._q.tobytes()
 
     def ee_pose(self, q: np.ndarray | None = None) -> np.ndarray:
         """(4, 4) the end-effector pose at q (None or the observed q: the engine's reading of
