@@ -304,6 +304,9 @@ def ratio(records: list[dict], num: str, den: str, robot: str, n: int, quantity:
 #: 0.2 s (contact from 0.10 s); the per-step cost, not the whole run, is what is measured, and
 #: the shorter runs keep the split near 15 s of the bench's wall on 2 cores
 NATIVE_SPLIT = {"rp-stiffness": 0.45, "kuka-stiffness": 0.2}
+#: the short run beside each timed one (s of simulated time): its cost is the set-up's plus
+#: SHORT_S / dt steps, subtracted (:func:`native_split`)
+SHORT_S = 0.01
 #: timed runs of each (engine, scenario); the split is their median
 NATIVE_REPEATS = 3
 
@@ -329,8 +332,9 @@ def native_split(
     (interleaved across the scenarios, after an untimed warm-up run of each) and the medians
     per engine step of the engine's own CPU (``plant_s / steps``), the bench's own
     (``(cpu_s - plant_s) / steps``: the sampled controller, the driver, the outputs) and their
-    sum (``cpu_s / steps``), in us.  A run that does not end ok is reported as such: its
-    status and reason, and no split (its few steps would not be a per-step cost)."""
+    sum (``cpu_s / steps``), in us, each from the difference of the run and a SHORT_S run of
+    the same scenario beside it (the set-up cancels).  A run that does not end ok is reported as
+    such: its status and reason, and no split (its few steps would not be a per-step cost)."""
     from scenarios import run_scenario
     from scenarios.format.overrides import load_with_overrides
     from scenarios.loops import warm_up
@@ -340,17 +344,22 @@ def native_split(
     scs = {name: load_with_overrides(name, [f"duration={dur!r}"]) for name, dur in split.items()}
     for name in split:  # the laws' kernels loaded, the engine's first model built: not timed
         run_scenario(load_with_overrides(name, ["duration=0.01"]), label)
+    # each timed run beside a short one of the same scenario (SHORT_S): the per-step figures
+    # are their differences over the difference of their steps, so that the set-up (the
+    # model's build, the packing) is in neither the engine's share nor the bench's
+    shorts = {name: load_with_overrides(name, [f"duration={SHORT_S!r}"]) for name in split}
     runs: dict[str, list] = {name: [] for name in split}
     for _ in range(repeats):
         for name, sc in scs.items():
-            runs[name].append(run_scenario(sc, label))
+            runs[name].append((run_scenario(shorts[name], label), run_scenario(sc, label)))
     out = []
-    for name, results in runs.items():
+    for name, pairs in runs.items():
         sc = scs[name]
+        results = [r for pair in pairs for r in pair]
         last = results[-1]
         rec = {"kind": "native_step", "quantity": "native_step", "backend": label,
                "robot": str(sc.robot), "n": int(sc.robot_model.dof), "scenario": name,
-               "sim_s": float(sc.duration), "repeats": len(results),
+               "sim_s": float(sc.duration), "repeats": len(pairs),
                "engine_version": str(last.engine_version or ""), "status": last.status,
                "reason": last.reason, "steps": int(last.stats.get("steps") or 0)}  # fmt: skip
         bad = next((r for r in results if r.status != "ok"), None)
@@ -359,7 +368,11 @@ def native_split(
                        engine_us_per_step=None, bench_us_per_step=None,
                        total_us_per_step=None)  # fmt: skip
         else:
-            per = [(r.stats["plant_s"], r.stats["cpu_s"], r.stats["steps"]) for r in results]
+            per = [
+                (b.stats["plant_s"] - a.stats["plant_s"], b.stats["cpu_s"] - a.stats["cpu_s"],
+                 b.stats["steps"] - a.stats["steps"])
+                for a, b in pairs
+            ]  # fmt: skip
             rec.update(
                 engine_us_per_step=float(np.median([p / n * 1e6 for p, _, n in per])),
                 bench_us_per_step=float(np.median([(c - p) / n * 1e6 for p, c, n in per])),
