@@ -271,9 +271,16 @@ class MujocoSim(MujocoStepper):
             w = self.d.warning[i]
             if int(w.number) > self._warn[name]:
                 self._warn[name] = int(w.number)
-                text = self.warning_text[-1].strip() if self.warning_text else ""
-                return f"MuJoCo {name}, index {int(w.lastinfo)}" + (f": {text}" if text else "")
+                return self.warning_message(i)
         return ""
+
+    def warning_message(self, warning: int) -> str:
+        """MuJoCo's warning ``warning`` (an mjtWarning of :data:`FATAL_WARNINGS`) as a run's
+        reason: its name, the index MuJoCo gave, and the text its handler received last."""
+        name = next(w for w, i in self._warn_ids if i == warning)
+        text = self.warning_text[-1].strip() if self.warning_text else ""
+        index = int(self.d.warning[warning].lastinfo)
+        return f"MuJoCo {name}, index {index}" + (f": {text}" if text else "")
 
     def close(self) -> None:
         """Put MuJoCo's previous warning handler back."""

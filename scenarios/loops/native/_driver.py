@@ -37,7 +37,17 @@ from ...kernels.control import held_torque, hold_torque
 from ...result import RunResult, build_result, columns, flag_warnings
 from ..shared import ClosedLoop
 from ._damping import REFRESH_S, explicit_damping, law_damping, positive_part, realised
-from ._plan import joint_damping, step_plan
+from ._plan import (
+    chattering,
+    engine_time,
+    joint_damping,
+    method_text,
+    nonfinite,
+    runaway,
+    step_failed,
+    step_plan,
+    wall_exceeded,
+)
 
 #: the native loop's drivers (run_native's ``driver``, ``DENOC_NATIVE_DRIVER``)
 DRIVERS = ("auto", "python", "compiled")
@@ -76,11 +86,8 @@ def run_native(
         f"the native driver (DENOC_NATIVE_DRIVER) must be auto, python or compiled, "
         f"got {driver!r}"
     )  # fmt: skip
-    compiled = ""
-    try:
-        compiled = stepper_class(engine).compiled_driver
-    except (KeyError, RuntimeError):  # no stepper: the run below records why
-        pass
+    # the settings came from the stepper's class data: where they exist, so does the stepper
+    compiled = stepper_class(engine).compiled_driver if settings is not None else ""
     bad_driver = setup_error or bad_driver
     if not bad_driver and driver != "python" and compiled:
         mod, _, fn = compiled.partition(":")
@@ -136,14 +143,10 @@ def run_native(
             T, J = sim.ee_pose(), sim.jacobian()
             engine_s += time.perf_counter() - t0
             if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-                raise Stop("diverged", f"non-finite state at t = {t:.6g} s")
+                raise nonfinite(t)
             rate = float(np.max(np.abs(qd))) if n else 0.0
             if rate > sc.integrator.max_joint_rate:
-                raise Stop(
-                    "diverged",
-                    f"runaway: joint rate {rate:.3g} > {sc.integrator.max_joint_rate:g} "
-                    f"at t = {t:.6g} s",
-                )
+                raise runaway(rate, sc.integrator.max_joint_rate, t)
             p, v = T[:3, 3], J[3:] @ qd
             pen = plane.penetration(t, p)
             max_pen = max(max_pen, pen)
@@ -154,11 +157,7 @@ def run_native(
             if now != mode:
                 events.append((t, "contact onset" if now else "contact loss"))
                 if len(events) > sc.integrator.max_events:
-                    raise Stop(
-                        "diverged",
-                        f"more than {sc.integrator.max_events} contact events (chattering) "
-                        f"by t = {t:.6g} s",
-                    )
+                    raise chattering(sc.integrator.max_events, t)
                 mode = now
             sampling = i % per_sample == 0
             recording = k_out < n_out and abs(i - k_out * out_every) < 0.5 + 1e-9
@@ -215,7 +214,7 @@ def run_native(
             if i == nsteps:
                 break
             if time.perf_counter() - wall0 > wall_limit:
-                raise Stop("error", f"wall-clock limit {wall_limit:g} s exceeded at t = {t:.6g} s")
+                raise wall_exceeded(wall_limit, t)
             held, zdot = loop.held
             t0 = time.perf_counter()
             f_ext = None
@@ -225,7 +224,7 @@ def run_native(
             engine_s += time.perf_counter() - t0
             steps += 1
             if warn:
-                raise Stop("diverged", f"{warn}; the step from t = {t:.6g} s failed")
+                raise step_failed(warn, t)
             z = z + dt * zdot
             held_prev, Kd_prev = held, Kd
     except Stop as stop:
@@ -257,19 +256,12 @@ def run_native(
         "jac_evals": 0,
         "lu_decompositions": 0,
         # the engine's own calls: observe, the state, the contact force and the step here,
-        # the gravity torque inside the closed loop's evaluate; perf_counter time scaled by
-        # the run's CPU over wall time (waiting for a core is not the engine's)
-        "plant_s": (engine_s + (loop.plant_s if loop is not None else 0.0))
-        * (min(1.0, cpu_s / wall_s) if wall_s > 0 else 1.0),
+        # the gravity torque inside the closed loop's evaluate
+        "plant_s": engine_time(
+            engine_s + (loop.plant_s if loop is not None else 0.0), cpu_s, wall_s
+        ),
     }
-    integrator = getattr(sim, "integrator_name", None) or (
-        settings.integrator if settings is not None else ""
-    )  # Drake's discrete plant: and its solver
-    method = (
-        f"{engine} {integrator}, dt {settings.dt:g} s, contact {settings.contact}"
-        if settings is not None
-        else engine
-    )
+    method = method_text(engine, settings, getattr(sim, "integrator_name", None))
     res = build_result(
         sc, label, engine_version, status, reason, traj, events, warnings, timing, method
     )

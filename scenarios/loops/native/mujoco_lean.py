@@ -133,7 +133,17 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
     import pandas as pd
 
     from ...compiled import pack_scenario, scratch, views
-    from ._plan import joint_damping, step_plan
+    from ._plan import (
+        chattering,
+        engine_time,
+        joint_damping,
+        method_text,
+        nonfinite,
+        runaway,
+        step_failed,
+        step_plan,
+        wall_exceeded,
+    )
 
     cpu0, wall0 = time.process_time(), time.perf_counter()
     status, reason, tb = "ok", "", ""
@@ -149,7 +159,7 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
     try:
         dt, nsteps, per_sample, t_sample, out_every, n_out = step_plan(sc, settings, engine)
         sim = MujocoSim(sc, settings, joint_damping(sc))
-        prob, _y0, states, _method, _warns = pack_scenario(sc)
+        prob, y0, states, _method, _warns = pack_scenario(sc)
         I, F = prob[0], prob[1]
         R = scratch(prob)
         G, SEG = views(prob)
@@ -190,10 +200,9 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
             [m_._address, d_._address, sim._scratch._address] + [lib[x] for x in k.A_NAMES[3:]],
             dtype=np.int64,
         )
-        ctrl = sc.make_controller()
         nz = len(states)
         mdim = sc.task.dim
-        Kd = np.ascontiguousarray(ctrl.Kvq[:n, :n], dtype=float).copy()
+        Kd = G[0, :n, :n].copy()  # K_vq, the packing's first gain (a copy: the loop writes it)
         B = (
             Kd,
             Kd.copy(),
@@ -205,7 +214,7 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
             np.zeros(n),
             np.zeros(mdim),
             np.zeros(nz),
-            np.asarray(ctrl.initial_state(), dtype=float).copy(),
+            y0[2 * n :].copy(),  # the law's initial states, as packed
             np.zeros(n),
             np.zeros((n, n)),
             np.zeros(len(fatal), dtype=np.int64),
@@ -216,7 +225,7 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
         ncol = len(columns(n, states))
         rows = np.zeros((n_out, ncol))
         ev = np.zeros((sc.integrator.max_events + 2, 2))
-        sim.set_state(np.array(sc.q0, dtype=float), np.array(sc.qd0, dtype=float))
+        sim.set_state(y0[:n].copy(), y0[n : 2 * n].copy())
         ts = np.zeros(2, dtype=np.int64)
         mocap = _one(d_.mocap_pos, (1, 3))
         sensordata = _one(d_.sensordata, 1)
@@ -233,32 +242,17 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
             t = float(ST[k.S_T])
             if code == k.RUNNING:
                 if time.perf_counter() - wall0 > wall_limit:
-                    raise Stop(
-                        "error", f"wall-clock limit {wall_limit:g} s exceeded at t = {t:.6g} s"
-                    )
+                    raise wall_exceeded(wall_limit, t)
                 continue
             if code == k.DONE:
                 break
             if code == k.NONFINITE:
-                raise Stop("diverged", f"non-finite state at t = {t:.6g} s")
+                raise nonfinite(t)
             if code == k.RUNAWAY:
-                raise Stop(
-                    "diverged",
-                    f"runaway: joint rate {ST[k.S_RATE]:.3g} > "
-                    f"{sc.integrator.max_joint_rate:g} at t = {t:.6g} s",
-                )
+                raise runaway(float(ST[k.S_RATE]), sc.integrator.max_joint_rate, t)
             if code == k.CHATTER:
-                raise Stop(
-                    "diverged",
-                    f"more than {sc.integrator.max_events} contact events (chattering) "
-                    f"by t = {t:.6g} s",
-                )
-            name = next(
-                w for w in FATAL_WARNINGS if int(getattr(mujoco.mjtWarning, w)) == CT[k.C_WARN]
-            )
-            text = sim.warning_text[-1].strip() if sim.warning_text else ""
-            warn = f"MuJoCo {name}, index {int(CT[k.C_WINFO])}" + (f": {text}" if text else "")
-            raise Stop("diverged", f"{warn}; the step from t = {t:.6g} s failed")
+                raise chattering(sc.integrator.max_events, t)
+            raise step_failed(sim.warning_message(int(CT[k.C_WARN])), t)
     except Stop as stop:
         status, reason = stop.status, stop.reason
         if status == "diverged" and sim is not None:
@@ -273,9 +267,6 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
         if sim is not None:
             sim.close()
     cpu_s, wall_s = time.process_time() - cpu0, time.perf_counter() - wall0
-    # the clock inside the loop is monotonic (a CPU clock costs ~3 us a read here): scaled by
-    # the run's CPU over wall time, the time the thread waited for a core is not counted
-    plant_s = float(ST[k.S_ENG]) * (min(1.0, cpu_s / wall_s) if wall_s > 0 else 1.0)
     cols = columns(n, states)
     k_out = int(CT[k.C_KOUT])
     data = rows[:k_out] if rows.shape[1] == len(cols) else np.zeros((0, len(cols)))
@@ -297,9 +288,9 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
         "rhs_evals": int(CT[k.C_SMP]),
         "jac_evals": 0,
         "lu_decompositions": 0,
-        "plant_s": plant_s,
+        "plant_s": engine_time(float(ST[k.S_ENG]), cpu_s, wall_s),
     }
-    method = f"{engine} {settings.integrator}, dt {settings.dt:g} s, contact {settings.contact}"
+    method = method_text(engine, settings)
     res = build_result(
         sc,
         label,
