@@ -70,21 +70,17 @@ def realised(lam: np.ndarray, V: np.ndarray) -> np.ndarray:
     return (V * lam) @ V.T
 
 
-def explicit_damping(sc, sim, engine: str, loop, e_first) -> str:
+def explicit_damping(sc, sim, engine: str, D: np.ndarray | None, tau: np.ndarray | None) -> str:
     """What a diverged run applied explicitly over each step, for its reason ("" if nothing):
-    the law's own velocity feedback where it stayed in the hold (its largest |D| at the first
-    sample ``e_first``, None where the engine took it), and what the engine's stepper names
-    (``divergence_hint``, e.g. PyBullet's joint-damping motors)."""
+    the law's own velocity feedback where it stayed in the hold (``D`` (n, n), the law's
+    linearisation at the first sample, whose commanded torque was ``tau`` (n,); None where the
+    engine took it), and what the engine's stepper names (``divergence_hint``, e.g. PyBullet's
+    joint-damping motors)."""
     why = []
     d_hold = 0.0
-    if e_first is not None:
-        try:
-            D = law_damping(loop.ctrl, e_first["u"], e_first["g"], e_first["tau"])
-        except Exception:  # a diagnostic only: a law that fails here leaves it out
-            D = np.zeros((1, 1))
-        # above the forward differences' rounding, eps |tau| / FD_STEP ~ 2e-10 |tau|
-        if np.max(np.abs(D)) > 1e-6 * max(1.0, float(np.max(np.abs(e_first["tau"])))):
-            d_hold = float(np.max(np.abs(D)))
+    # above the forward differences' rounding, eps |tau| / FD_STEP ~ 2e-10 |tau|
+    if D is not None and np.max(np.abs(D)) > 1e-6 * max(1.0, float(np.max(np.abs(tau)))):
+        d_hold = float(np.max(np.abs(D)))
     if d_hold > 0.0:
         where = (
             "a sampled controller holds it"
@@ -99,3 +95,14 @@ def explicit_damping(sc, sim, engine: str, loop, e_first) -> str:
     if hint is not None and hint():
         why.append(hint())
     return "".join(f"; {w}" for w in why)
+
+
+def first_sample_damping(ctrl, e_first) -> np.ndarray | None:
+    """:func:`law_damping` at the first sample ``e_first`` (ClosedLoop.evaluate's dict), for a
+    diverged run's reason; None without one, or where the law fails there (a diagnostic only)."""
+    if e_first is None:
+        return None
+    try:
+        return law_damping(ctrl, e_first["u"], e_first["g"], e_first["tau"])
+    except Exception:  # the reason leaves it out
+        return None

@@ -36,7 +36,14 @@ from ...events import Stop
 from ...kernels.control import held_torque, hold_torque
 from ...result import RunResult, build_result, columns, flag_warnings
 from ..shared import ClosedLoop
-from ._damping import REFRESH_S, explicit_damping, law_damping, positive_part, realised
+from ._damping import (
+    REFRESH_S,
+    explicit_damping,
+    first_sample_damping,
+    law_damping,
+    positive_part,
+    realised,
+)
 from ._plan import (
     chattering,
     engine_time,
@@ -230,7 +237,9 @@ def run_native(
     except Stop as stop:
         status, reason = stop.status, stop.reason
         if status == "diverged":
-            reason += explicit_damping(sc, sim, engine, loop, e_first)
+            D = first_sample_damping(loop.ctrl, e_first) if loop is not None else None
+            tau = e_first["tau"] if e_first is not None else None
+            reason += explicit_damping(sc, sim, engine, D, tau)
     except Exception as exc:  # an engine error must not escape: it is recorded
         import traceback
 

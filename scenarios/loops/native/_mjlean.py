@@ -331,6 +331,10 @@ def mj_run(I, F, R, G, SEG, P, Q, A, qpos, qvel, qfrc, site_xpos, site_xmat, moc
             flags = torque_stage(I, F, R, G, t, y, mode)
             if (flags & 1) != 0 and math.isnan(R[R_FL, FL_DAMPED]):
                 R[R_FL, FL_DAMPED] = t
+            if CT[C_SMP] == 0 and P[P_FB] == 0:
+                # the law's damping at the first sample, held explicitly: a divergence's
+                # reason names it (B's D, and its torque in tau0; nothing writes them again)
+                _law_damping(I, F, R, G, Q, t, mode, B)
             CT[C_SMP] += 1
             if P[P_FB] == 1 and t - ST[S_TREF] >= Q[Q_REFRESH] * (1.0 - 1e-9):
                 _law_damping(I, F, R, G, Q, t, mode, B)

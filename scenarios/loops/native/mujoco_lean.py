@@ -34,7 +34,7 @@ from backends.mujoco_native import FATAL_WARNINGS, SPHERE_RADIUS, MujocoSim
 from ...events import Stop
 from ...result import RunResult, build_result, columns, flag_warnings
 from ._ccall import address
-from ._damping import EIG_FLOOR, FD_STEP, REFRESH_S
+from ._damping import EIG_FLOOR, FD_STEP, REFRESH_S, explicit_damping
 
 
 def _import_kernel():
@@ -102,29 +102,6 @@ def unsupported(sc) -> str:
 def _one(a: np.ndarray, shape, dtype=float) -> np.ndarray:
     """``a`` itself (a view of MuJoCo's memory), or a dummy where MuJoCo's array is empty."""
     return a if a.size else np.zeros(shape, dtype=dtype)
-
-
-def _divergence_note(sc, sim, engine: str, P: np.ndarray, t_sample: float) -> str:
-    """The Python driver's note on a diverged run (_damping.explicit_damping), from its first
-    sample rebuilt at the start state: the law's damping held explicitly, if it was."""
-    from ..shared import ClosedLoop
-    from ._damping import explicit_damping
-
-    if P[k.P_FB] == 1:  # the engine took the law's damping: nothing held explicitly
-        return explicit_damping(sc, sim, engine, None, None)
-    sim.set_state(np.array(sc.q0, dtype=float), np.array(sc.qd0, dtype=float))
-    sim.observe(0.0)
-    loop = ClosedLoop(sc, sim, math.inf)
-    q, qd = sim.state()
-    fc = None
-    mode = False
-    if P[k.P_ENGINE] == 1:
-        f, mode = sim.contact_force()
-        fc = np.concatenate([f, f / t_sample])
-    else:
-        mode = sc.plane.penetration(0.0, sim.ee_pose()[:3, 3]) > 0.0
-    e = loop.sample(0.0, np.concatenate([q, qd, loop.ctrl.initial_state()]), mode, fc)
-    return explicit_damping(sc, sim, engine, loop, e)
 
 
 def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunResult:
@@ -256,7 +233,10 @@ def run_lean(sc, engine: str, label: str, settings, wall_limit: float) -> RunRes
     except Stop as stop:
         status, reason = stop.status, stop.reason
         if status == "diverged" and sim is not None:
-            reason += _divergence_note(sc, sim, engine, P, t_sample)
+            # the law's damping at the first sample where it stayed in the hold (the loop
+            # linearised it there, _mjlean.mj_run), as the Python driver words it
+            held = P[k.P_FB] == 0 and CT[k.C_SMP] > 0
+            reason += explicit_damping(sc, sim, engine, B[2] if held else None, B[4])
     except Exception as exc:  # an engine error must not escape: it is recorded
         import traceback
 
