@@ -32,8 +32,6 @@ from dataclasses import dataclass, field
 from scenarios.format._parse import Table
 
 CONTACT_MODES = ("engine", "bench")
-#: the default target accuracy of Drake's error-controlled integrators
-DEFAULT_ACCURACY = 1e-6
 
 
 def native_steppers() -> dict:
@@ -88,16 +86,6 @@ class NativeEngine:
         if key in opts:
             return opts[key]
         raise AttributeError(f"{type(self).__name__} has no setting {key!r}")
-
-    @property
-    def accuracy(self) -> float:
-        """Drake's target accuracy (the default where the engine has no such key)."""
-        return float(self.options.get("accuracy", DEFAULT_ACCURACY))
-
-    @property
-    def substeps(self) -> int:
-        """PyBullet's sub-steps per step (1 where the engine has no such key)."""
-        return int(self.options.get("substeps", 1))
 
 
 def _defaults(cls) -> dict:
