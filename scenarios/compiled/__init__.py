@@ -55,8 +55,8 @@ from ._driver import (
     events,
     plan,
 )
-from ._lawcall import call_law, law_code
-from ._loop import contact_stage, task_stage, torque_stage
+from ._lawcall import law_code
+from ._loop import contact_stage, packed_law, task_stage, torque_stage
 from ._radau import RADAU
 from ._rk import tableau
 from ._robot import drive_robot, scratch, views
@@ -78,8 +78,8 @@ __all__ = [
     "warm_up",
     # the closed loop's stages, the law call and the scratch of a run, for another compiled
     # loop on the same packing (MuJoCo's native driver, scenarios/loops/native/_mjlean.py)
-    "call_law",
     "contact_stage",
+    "packed_law",
     "scratch",
     "task_stage",
     "torque_stage",

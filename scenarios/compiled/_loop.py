@@ -147,7 +147,6 @@ def torque_stage(I, F, R, G, t, y, mode):
     """The commanded torque R_TAU and the law's state rates R_ZD: the law kernel and the
     common part (scenarios.kernels.control), or a sampled controller's hold.  The law's flags."""
     n = I[I_N]
-    m = I[I_M]
     nz = I[I_NZ]
     w = R.shape[1]
     d = G.shape[1]
@@ -160,7 +159,23 @@ def torque_stage(I, F, R, G, t, y, mode):
         for k in range(nz):
             R[R_ZD, k] = R[R_HOLDZ, k]
         return 0
-    flags = call_law(
+    flags = packed_law(I, F, R, G, t, mode, y, qd, tau, view(R, R_ZD * w, nz))
+    common_torque(tau, view(R, R_G * w, n), Kvq, qd, tau)
+    return flags
+
+
+@njit(**JIT, inline="always")
+def packed_law(I, F, R, G, t, mode, y, qd, tau, zd):
+    """The law kernel (``_lawcall.call_law``) on the packed scenario: at the state y = [q, qd,
+    z] with the joint rates ``qd`` (n,) (y's own, or moved ones: MuJoCo's native driver
+    linearises the law in them), the task vectors X and Ja of R; out ``tau`` (n,) the law's
+    torque, ``zd`` (nz,) its state rates.  Returns the law's flags."""
+    n = I[I_N]
+    m = I[I_M]
+    nz = I[I_NZ]
+    w = R.shape[1]
+    d = G.shape[1]
+    return call_law(
         I[I_LAWK],
         I[I_LAWC],
         I[I_LAWJ],
@@ -177,10 +192,8 @@ def torque_stage(I, F, R, G, t, y, mode):
         view(R, R_LW * w, (W_ROWS, w)),
         view(I, I_IW, IW_LEN),
         tau,
-        view(R, R_ZD * w, nz),
+        zd,
     )
-    common_torque(tau, view(R, R_G * w, n), Kvq, qd, tau)
-    return flags
 
 
 @njit(**JIT)

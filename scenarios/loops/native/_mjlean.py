@@ -31,9 +31,9 @@ import math
 from numba import njit
 
 from ...compiled import (
-    call_law,
     contact_stage,
     layout,
+    packed_law,
     task_stage,
     torque_stage,
     view,
@@ -41,13 +41,12 @@ from ...compiled import (
 from ...kernels import plane as kplane
 from ...kernels import task as ktask
 from ...kernels.control import common_torque, held_torque, hold_torque
-from ...kernels.law import IW_LEN, NX, W_ROWS
+from ...kernels.law import NX
 from ...kernels.linalg import eig_sym_jacobi
 from ._ccall import call_ip, call_pp, call_ppip, call_ppppi
 
 # the packed arrays' offsets (scenarios/compiled/_layout.py), as compile-time constants
 F_PLANE = layout.F_PLANE
-F_SIGMA = layout.F_SIGMA
 FL_DAMPED = layout.FL_DAMPED
 FL_RPY = layout.FL_RPY
 I_CCT = layout.I_CCT
@@ -60,10 +59,6 @@ I_CRPY = layout.I_CRPY
 I_CTAU = layout.I_CTAU
 I_CZ = layout.I_CZ
 I_IDX = layout.I_IDX
-I_IW = layout.I_IW
-I_LAWC = layout.I_LAWC
-I_LAWJ = layout.I_LAWJ
-I_LAWK = layout.I_LAWK
 I_M = layout.I_M
 I_N = layout.I_N
 I_NZ = layout.I_NZ
@@ -76,7 +71,6 @@ R_HOLD = layout.R_HOLD
 R_HOLDZ = layout.R_HOLDZ
 R_J = layout.R_J
 R_JA = layout.R_JA
-R_LW = layout.R_LW
 R_SMP = layout.R_SMP
 R_T = layout.R_T
 R_TAU = layout.R_TAU
@@ -168,25 +162,7 @@ def _law_damping(I, F, R, G, Q, t, mode, B):
         h = Q[Q_FD] * max(1.0, abs(y[n + j]))
         qdp[j] = qdp[j] + h
         ktask.rates(Ja, qdp, X[1])
-        call_law(
-            I[I_LAWK],
-            I[I_LAWC],
-            I[I_LAWJ],
-            t,
-            mode,
-            view(y, 0, n),
-            qdp,
-            view(y, 2 * n, nz),
-            X,
-            Ja,
-            view(G, d * d, (G.shape[0] - 1, d, d)),
-            view(I, I_IDX, m),
-            F[F_SIGMA],
-            view(R, R_LW * w, (W_ROWS, w)),
-            view(I, I_IW, IW_LEN),
-            tau2,
-            zd,
-        )
+        packed_law(I, F, R, G, t, mode, y, qdp, tau2, zd)
         common_torque(tau2, g, Kvq, qdp, tau2)
         for k in range(n):
             D[k, j] = -(tau2[k] - tau0[k]) / h - Kvq[k, j]
