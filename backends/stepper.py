@@ -164,5 +164,7 @@ class Stepper(ABC):
 
     def set_velocity_feedback(self, lam: np.ndarray, V: np.ndarray) -> None:
         """Apply -V diag(lam) V^T qd (N m, N; lam (k,) >= 0 N m s/rad, V (n, k) orthonormal
-        columns) inside every following step, integrated implicitly, until the next call."""
+        columns) inside every following step, integrated implicitly, until the next call.
+        The native loop calls it only where :meth:`supports_velocity_feedback` is true; a
+        stepper that says false and is called anyway is a bug, hence the error."""
         raise NotImplementedError(f"{type(self).__name__} has no implicit velocity feedback")

@@ -106,7 +106,7 @@ _CLOCK_MONOTONIC = 1
 
 @njit(cache=True, _nrt=False)
 def _now(A, ts):
-    """Monotonic seconds (clock_gettime, vDSO: ~20 ns)."""
+    """Monotonic seconds (clock_gettime: ~90 ns a read measured here; a CPU-time clock ~3 us)."""
     call_ip(A[A_CLOCK], _CLOCK_MONOTONIC, ts.ctypes.data)
     return ts[0] + 1e-9 * ts[1]
 
