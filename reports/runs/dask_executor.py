@@ -14,6 +14,9 @@ from reports.runs.executors import Executor
 from reports.runs.task import Outcome, RunTask, Worker, failure_outcome
 from reports.runs.worker import execute_task
 
+#: the fewest tasks kept submitted to the cluster at once (DaskExecutor._window)
+MIN_WINDOW = 64
+
 #: schemes of a Dask scheduler address (distributed.comm's registry)
 DASK_SCHEMES = ("tcp", "tls", "ws", "wss", "inproc", "ucx")
 _HOST_PORT = re.compile(r"^(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(?::(?P<port>\d{1,5}))?/?$")
@@ -149,28 +152,45 @@ class DaskExecutor(Executor):
             ) from None
         self.description = f"Dask cluster at {address}"
 
-    def run(self, tasks: Iterable[RunTask]) -> Iterator[tuple[RunTask, Outcome]]:
-        tasks = list(tasks)
-        futs = {}
-        for t in tasks:
-            key = f"denoc-run-{t.slug}-{t.backend}-{os.urandom(4).hex()}"
-            futs[self.client.submit(self.worker, t, key=key, pure=False)] = t
-        started: dict[str, float] = {}
-        remaining = set(futs)
+    def _window(self) -> int:
+        """Tasks kept submitted at once: four per worker thread (none idle between two polls),
+        at least :data:`MIN_WINDOW`; the rest of the iterable is drawn as tasks finish."""
         try:
-            while remaining:
-                done = [f for f in remaining if f.done()]
+            threads = sum(self.client.nthreads().values())
+        except Exception:  # the scheduler being busy is no reason to stop
+            threads = 0
+        return max(MIN_WINDOW, 4 * threads)
+
+    def run(self, tasks: Iterable[RunTask]) -> Iterator[tuple[RunTask, Outcome]]:
+        rest = iter(tasks)
+        window = self._window()
+        futs: dict = {}  # the futures submitted and not yet reported
+
+        def top_up() -> None:
+            while len(futs) < window:
+                t = next(rest, None)
+                if t is None:
+                    return
+                key = f"denoc-run-{t.slug}-{t.backend}-{os.urandom(4).hex()}"
+                futs[self.client.submit(self.worker, t, key=key, pure=False)] = t
+
+        started: dict[str, float] = {}
+        top_up()
+        try:
+            while futs:
+                done = [f for f in futs if f.done()]
                 if not done:
                     time.sleep(self.poll_s)
                 for fut in done:
-                    remaining.discard(fut)
-                    task = futs[fut]
+                    task = futs.pop(fut)
+                    started.pop(str(fut.key), None)
                     try:
                         outcome = fut.result()
                     except Exception as exc:  # KilledWorker, a lost connection, ...
                         outcome = failure_outcome(task, f"dask: {type(exc).__name__}: {exc}")
+                    top_up()  # before the caller's work on the result, as LocalExecutor does
                     yield task, outcome
-                if not remaining:
+                if not futs:
                     break
                 now = time.monotonic()
                 try:
@@ -180,12 +200,13 @@ class DaskExecutor(Executor):
                 for keys in processing.values():
                     for k in keys:
                         started.setdefault(str(k), now)
-                for fut in list(remaining):
+                for fut in list(futs):
                     task = futs[fut]
                     s = started.get(str(fut.key))
                     if s is not None and now - s > task.hard_limit_s:
-                        remaining.discard(fut)
+                        del futs[fut]
                         fut.cancel()
+                        top_up()
                         yield (
                             task,
                             failure_outcome(
@@ -195,7 +216,7 @@ class DaskExecutor(Executor):
                             ),
                         )
         finally:
-            for fut in remaining:
+            for fut in futs:
                 fut.cancel()
 
     def close(self) -> None:

@@ -2,7 +2,8 @@
 (:class:`InProcessExecutor`) and a pool of local worker processes (:class:`LocalExecutor`, the
 default); a Dask cluster is :mod:`reports.runs.dask_executor`.
 
-An executor takes a list of :class:`~reports.runs.task.RunTask` and yields ``(task, outcome)``
+An executor takes an iterable of :class:`~reports.runs.task.RunTask` (drawn from as workers
+free up, so it may be a generator) and yields ``(task, outcome)``
 pairs in completion order (outcomes: :mod:`reports.runs.task`).  Only picklable, top-level
 things cross the process boundary: the task going out, the outcome (the record, a dataclass of
 JSON-able values, and the trajectory as CSV text) coming back.  The parent writes the files, so
@@ -123,7 +124,7 @@ class LocalExecutor(Executor):
             p.join(timeout=5)
 
     def run(self, tasks: Iterable[RunTask]) -> Iterator[tuple[RunTask, Outcome]]:
-        pending: deque[RunTask] = deque(tasks)
+        pending = Pending(tasks)
         solo: deque[RunTask] = deque()  # suspects of a crash: run alone to find the culprit
         inflight: dict[cf.Future, tuple[RunTask, float, bool]] = {}
         try:
@@ -205,6 +206,35 @@ class LocalExecutor(Executor):
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+
+class Pending:
+    """The tasks not yet submitted: those put back (a crash's innocents, a late task's
+    neighbours) first, then the caller's iterable, drawn only as a worker frees up, so a
+    sweep's chunks are made as they are needed, never all at once."""
+
+    def __init__(self, tasks: Iterable[RunTask]) -> None:
+        self._back: deque[RunTask] = deque()
+        self._rest = iter(tasks)
+        self._next: list[RunTask] = []  # one task drawn ahead by a truth test
+
+    def __bool__(self) -> bool:
+        if self._back or self._next:
+            return True
+        for t in self._rest:
+            self._next.append(t)
+            return True
+        return False
+
+    def popleft(self) -> RunTask:
+        if self._back:
+            return self._back.popleft()
+        if self._next:
+            return self._next.pop()
+        return next(self._rest)
+
+    def appendleft(self, task: RunTask) -> None:
+        self._back.appendleft(task)
 
 
 def _exit_codes(pool, wait_s: float = 5.0) -> list[int | None]:

@@ -10,7 +10,10 @@ per-task overhead of a process pool or a Dask cluster is shared; what a worker d
 crash-isolated, :mod:`reports.runs.executors`; or Dask, :mod:`reports.runs.dask_executor`).  A
 chunk whose worker crashed is split and its variants run one by one, so only the culprit is
 recorded as an error.  Each finished chunk's rows are appended to ``DIR/sweep.csv`` at once; at
-the end the file is rewritten in design order (atomically).  ``DIR/sweep.json`` holds what the
+the end the file is rewritten in design order (atomically, from an offset index of its rows:
+:mod:`reports.runs.sweep_table`).  Neither the design (:class:`~reports.runs.sweep_design.Design`
+makes each variant when asked) nor the rows are ever held whole; what a sweep keeps is one id
+and position per variant.  ``DIR/sweep.json`` holds what the
 rows depend on besides their parameters (the scenario file's content, the ``--set`` overrides,
 the swept keys); a re-run into the same DIR with another base is refused rather than mixed.
 """
@@ -23,12 +26,14 @@ import io
 import json
 import math
 import re
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from reports.runs.sweep_design import SweepError, design, variant_id  # noqa: F401  (re-exported)
+from reports.runs.sweep_table import Counts, Scan, scan, start_table, write_in_order
 from reports.runs.sweep_worker import RUN_STATS, SweepChunk
 from reports.runs.task import HARD_LIMIT_GRACE_S
 
@@ -42,48 +47,6 @@ def columns(keys: list[str]) -> list[str]:
     from scenarios.metrics import METRICS
 
     return ["variant", *keys, "backend", "status", "reason", *RUN_STATS, *METRICS]
-
-
-def read_rows(path: Path, cols: list[str]) -> list[dict]:
-    """The complete rows of an existing sweep.csv with these columns (a last line cut short by
-    an interrupted write is dropped); SweepError naming the file when it is damaged (not
-    UTF-8, NUL bytes, a row of the wrong length before the last) or its columns are others: a
-    resume refuses it rather than rewrite it without the rows it cannot read."""
-    if not path.is_file():
-        return []
-    data = path.read_bytes()
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise SweepError(
-            f"{path}: not UTF-8 (byte {data[exc.start]:#04x} at offset {exc.start}): a damaged "
-            "sweep table; repair or move it, or use another --out"
-        ) from None
-    if "\x00" in text:
-        raise SweepError(
-            f"{path}: holds NUL bytes: a damaged sweep table; repair or move it, or use "
-            "another --out"
-        )
-    if not text.endswith("\n"):
-        text = text[: text.rfind("\n") + 1]  # an interrupted append
-    rd = csv.reader(io.StringIO(text))
-    header = next(rd, None)
-    if header is None:
-        return []
-    if header != cols:
-        raise SweepError(
-            f"{path}: its columns are {header[:4]}...; this sweep writes {cols[:4]}...: "
-            "use another --out"
-        )
-    rows = []
-    for r in rd:
-        if len(r) != len(cols):
-            raise SweepError(
-                f"{path}: line {rd.line_num} has {len(r)} fields, the header {len(cols)}: a "
-                "damaged sweep table; repair or move it, or use another --out"
-            )
-        rows.append(dict(zip(cols, r, strict=True)))
-    return rows
 
 
 def row_text(rows: list[dict], cols: list[str], header: bool = False) -> str:
@@ -110,14 +73,39 @@ def _cell(v):
 
 @dataclass
 class SweepPlan:
-    """The chunks to run and the rows found finished in DIR."""
+    """What is to run: the design (made on demand), each variant's id and design position
+    (``order``, the one index a design keeps, about 150 bytes a variant), the runs finished in
+    DIR (:class:`~reports.runs.sweep_table.Scan`), and how the chunks are cut (:meth:`chunks`
+    makes them one at a time)."""
 
     keys: list[str]
-    variants: list[dict]
-    ids: list[str]
-    chunks: list[SweepChunk] = field(default_factory=list)
-    done: list[dict] = field(default_factory=list)
-    n_todo: int = 0
+    variants: Sequence[dict]
+    order: dict[str, int]
+    found: Scan
+    backends: list[str]
+    n_todo: int
+    make_chunk: Callable[[str, tuple], SweepChunk]
+    chunk: int = CHUNK
+
+    @property
+    def n_done(self) -> int:
+        """Rows of DIR/sweep.csv found finished (kept)."""
+        return self.found.rows
+
+    def chunks(self) -> Iterator[SweepChunk]:
+        """The chunks for every (variant, backend) not yet finished, in design order for each
+        backend in turn, made as they are asked for."""
+        for b in self.backends:
+            part = []
+            for vid, v in zip(self.order, self.variants, strict=True):
+                if b in self.found.finished.get(vid, ()):
+                    continue
+                part.append((vid, tuple(v.items())))
+                if len(part) == self.chunk:
+                    yield self.make_chunk(b, tuple(part))
+                    part = []
+            if part:
+                yield self.make_chunk(b, tuple(part))
 
 
 def spec_of(sc, sets: list, keys: list[str]) -> dict:
@@ -139,17 +127,16 @@ def plan_sweep(
     sets: list,
     backends: list[str],
     keys: list[str],
-    variants: list[dict],
+    variants: Sequence[dict],
     *,
     wall_limit_s: float | None = None,
     keep_trajectories: bool = False,
     chunk: int = CHUNK,
 ) -> SweepPlan:
-    """Chunks for every (variant, backend) not yet in DIR/sweep.csv."""
+    """The plan of every (variant, backend) not yet in DIR/sweep.csv: one pass over the
+    design for the ids, one over the file for the finished runs; no chunk is made yet."""
     from scenarios.loops import parse_label
 
-    ids = [variant_id(v) for v in variants]
-    plan = SweepPlan(keys, variants, ids)
     cols = columns(keys)
     spec = spec_of(sc, sets, keys)
     jpath = Path(out) / "sweep.json"
@@ -165,38 +152,32 @@ def plan_sweep(
             )
     # every finished row is kept, those outside this design too (a rerun with a narrower grid
     # never deletes a row it did not redo); run_sweep writes them after the design's
-    plan.done = read_rows(Path(out) / "sweep.csv", cols)
-    finished = {(r["variant"], r["backend"]) for r in plan.done}
+    found = scan(Path(out) / "sweep.csv", cols)
+    order = {variant_id(v): k for k, v in enumerate(variants)}
+    n_todo = sum(1 for b in backends for vid in order if b not in found.finished.get(vid, ()))
     own = getattr(sc.integrator, "wall_limit_s", 120.0)
     wall = min(own, wall_limit_s) if wall_limit_s else own
-    for b in backends:
-        todo = [
-            (vid, tuple(v.items()))
-            for vid, v in zip(ids, variants, strict=True)
-            if (vid, b) not in finished
-        ]
-        parsed = parse_label(b)
-        for k in range(0, len(todo), chunk):
-            part = tuple(todo[k : k + chunk])
-            plan.chunks.append(
-                SweepChunk(
-                    scenario=str(sc.name),
-                    source=source,
-                    backend=b,
-                    slug=re.sub(r"[^A-Za-z0-9_-]", "_", f"{sc.name}-{part[0][0]}"),
-                    wall_limit_s=wall,
-                    hard_limit_s=wall * len(part) + HARD_LIMIT_GRACE_S,
-                    variants=part,
-                    overrides=tuple(o.pair() for o in sets),
-                    keep_trajectories=keep_trajectories,
-                    robot=str(sc.robot),
-                    controller=str(sc.controller),
-                    engine=parsed.engine if parsed else "",
-                    loop=parsed.loop if parsed else "",
-                )
-            )
-            plan.n_todo += len(part)
-    return plan
+    engines = {b: parse_label(b) for b in backends}
+
+    def make_chunk(b: str, part: tuple) -> SweepChunk:
+        parsed = engines[b]
+        return SweepChunk(
+            scenario=str(sc.name),
+            source=source,
+            backend=b,
+            slug=re.sub(r"[^A-Za-z0-9_-]", "_", f"{sc.name}-{part[0][0]}"),
+            wall_limit_s=wall,
+            hard_limit_s=wall * len(part) + HARD_LIMIT_GRACE_S,
+            variants=part,
+            overrides=tuple(o.pair() for o in sets),
+            keep_trajectories=keep_trajectories,
+            robot=str(sc.robot),
+            controller=str(sc.controller),
+            engine=parsed.engine if parsed else "",
+            loop=parsed.loop if parsed else "",
+        )
+
+    return SweepPlan(keys, variants, order, found, list(backends), n_todo, make_chunk, chunk)
 
 
 def split(chunk: SweepChunk) -> list[SweepChunk]:
@@ -228,23 +209,24 @@ def failure_rows(chunk: SweepChunk, reason: str) -> list[dict]:
     return rows
 
 
-def run_sweep(out: Path, plan: SweepPlan, executor, spec: dict, on_rows=None) -> list[dict]:
-    """Run the plan's chunks on ``executor``, appending each chunk's rows to DIR/sweep.csv as
-    it finishes; a crashed chunk of several variants is split and run again one by one.  At the
-    end sweep.csv is rewritten in design order; returns every row."""
-    from reports.io import write_json_atomic, write_text_atomic
+def run_sweep(out: Path, plan: SweepPlan, executor, spec: dict, on_rows=None) -> Counts:
+    """Run the plan's chunks on ``executor`` (made as workers free up), appending each chunk's
+    rows to DIR/sweep.csv as it finishes; a crashed chunk of several variants is split and run
+    again one by one.  At the end sweep.csv is rewritten in design order from an offset index
+    of its rows (:func:`~reports.runs.sweep_table.write_in_order`); returns its counts.  No
+    step holds the design or the rows whole."""
+    from reports.io import write_json_atomic
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cols = columns(plan.keys)
     path = out / "sweep.csv"
     write_json_atomic(out / "sweep.json", spec)
-    # the finished rows (an interrupted last line dropped), then new ones appended
-    write_text_atomic(path, row_text(plan.done, cols, header=True))
-    rows = list(plan.done)
-    todo = list(plan.chunks)
+    # the finished rows (an interrupted last line cut off), then new ones appended
+    start_table(path, row_text([], cols, header=True), plan.found)
+    todo: Iterable[SweepChunk] = plan.chunks() if plan.n_todo else ()
     try:
-        with path.open("a", encoding="utf-8") as fh:
+        with path.open("a", encoding="utf-8", newline="") as fh:
             while todo:
                 retry = []
                 for chunk, outcome in executor.run(todo):
@@ -258,16 +240,13 @@ def run_sweep(out: Path, plan: SweepPlan, executor, spec: dict, on_rows=None) ->
                         new = failure_rows(chunk, outcome["record"].reason)
                     fh.write(row_text(new, cols))
                     fh.flush()
-                    rows += new
                     if on_rows is not None:
                         on_rows(chunk, new)
                 todo = retry
     finally:
         executor.close()
-    order = {vid: k for k, vid in enumerate(plan.ids)}
-    rows.sort(key=lambda r: (order.get(r["variant"], len(order)), str(r["backend"])))
-    write_text_atomic(path, row_text(rows, cols, header=True))
-    return rows
+    n = len(plan.order)
+    return write_in_order(path, cols, lambda vid: plan.order.get(vid, n))
 
 
 def _store_trajectories(out: Path, chunk: SweepChunk, trajs: dict) -> None:

@@ -7,7 +7,7 @@ import hashlib
 import itertools
 import json
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator, Sequence
 
 import numpy as np
 
@@ -119,26 +119,79 @@ def parse_random(text: str) -> tuple[str, float, float, bool]:
     return key, lo, hi, log
 
 
-def random_points(
-    specs: list[tuple[str, float, float, bool]], samples: int, seed: int, design: str = "lhs"
-) -> list[dict]:
-    """``samples`` points of a scipy.stats.qmc design (Latin hypercube or scrambled Sobol,
-    seeded) over the ``specs`` ranges (log ranges sampled uniformly in log)."""
+def _scale(spec: tuple[str, float, float, bool], x: float) -> float:
+    """A unit-interval coordinate ``x`` onto the range of ``spec`` (uniform in log for a log
+    range)."""
+    _, lo, hi, log = spec
+    if log:
+        return float(math.exp(math.log(lo) + x * (math.log(hi) - math.log(lo))))
+    return float(lo + x * (hi - lo))
+
+
+def unit_points(d: int, samples: int, seed: int, design: str = "lhs") -> np.ndarray:
+    """(samples, d) float64 points in the unit cube of a scipy.stats.qmc design: a Latin
+    hypercube or a scrambled Sobol sequence, seeded.  A Latin hypercube stratifies all
+    ``samples`` points together, so it is drawn at once: 8 d bytes a point, the only part of a
+    design that is held whole (0.8 MB per key at the 1e5-variant cap)."""
     from scipy.stats import qmc
 
-    d = len(specs)
     if design == "sobol":
-        u = qmc.Sobol(d, scramble=True, seed=seed).random(samples)
-    else:
-        u = qmc.LatinHypercube(d, seed=seed).random(samples)
-    pts = []
-    for row in u:
-        p = {}
-        for (key, lo, hi, log), x in zip(specs, row, strict=True):
-            p[key] = float(math.exp(math.log(lo) + x * (math.log(hi) - math.log(lo))) if log
-                           else lo + x * (hi - lo))  # fmt: skip
-        pts.append(p)
-    return pts
+        return qmc.Sobol(d, scramble=True, seed=seed).random(samples)
+    return qmc.LatinHypercube(d, seed=seed).random(samples)
+
+
+class Design(Sequence):
+    """The variants of a sweep, made one at a time when asked for, never held whole: the
+    Cartesian product of the grid axes (in the order given, the last varying fastest), each
+    grid point times every point of the random design when there is one.  ``len``, indexing
+    (mixed radix over the axes) and iteration in design order; each variant is a fresh
+    ``{KEY: value}`` dict over the swept keys."""
+
+    def __init__(
+        self,
+        axes: list[tuple[str, list]],
+        randoms: list[tuple[str, float, float, bool]] = (),
+        unit: np.ndarray | None = None,
+    ) -> None:
+        self.axes = [(k, list(v)) for k, v in axes]
+        self.randoms = list(randoms)
+        self.unit = unit
+        self.n_random = len(unit) if self.randoms else 1
+        self._n = math.prod(len(v) for _, v in self.axes) * self.n_random
+
+    @property
+    def keys(self) -> list[str]:
+        return [k for k, _ in self.axes] + [k for k, *_ in self.randoms]
+
+    def __len__(self) -> int:
+        return self._n
+
+    def _random(self, j: int) -> dict:
+        if not self.randoms:
+            return {}
+        return {s[0]: _scale(s, x) for s, x in zip(self.randoms, self.unit[j], strict=True)}
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(self._n))]
+        i = int(i)
+        if i < 0:
+            i += self._n
+        if not 0 <= i < self._n:
+            raise IndexError(f"variant {i} of a design of {self._n}")
+        rest, j = divmod(i, self.n_random)
+        base = {}
+        for key, vals in reversed(self.axes):
+            rest, k = divmod(rest, len(vals))
+            base[key] = vals[k]
+        return {**{k: base[k] for k, _ in self.axes}, **self._random(j)}
+
+    def __iter__(self) -> Iterator[dict]:
+        names = [k for k, _ in self.axes]
+        for combo in itertools.product(*[v for _, v in self.axes]):
+            base = dict(zip(names, combo, strict=True))
+            for j in range(self.n_random):
+                yield {**base, **self._random(j)}
 
 
 def design(
@@ -148,9 +201,11 @@ def design(
     samples: int | None = None,
     seed: int = 0,
     method: str = "lhs",
-) -> tuple[list[str], list[dict]]:
+) -> tuple[list[str], Design]:
     """(swept keys, variants): the Cartesian product of the grids and ranges (in the order
-    given, the last varying fastest), times the random design's points when there is one."""
+    given, the last varying fastest), times the random design's points when there is one.  The
+    variants are a :class:`Design`, made on demand: its size is counted and capped
+    (``DENOC_MAX_VARIANTS``) before anything is drawn."""
     if samples:
         _check_size(samples, "variants in --samples")
     axes = [parse_grid(g) for g in grids] + [parse_range(r) for r in ranges]
@@ -169,13 +224,8 @@ def design(
         math.prod(len(v) for _, v in axes) * (samples if rnd else 1),
         "variants in the design (the grid axes' lengths times --samples)",
     )
-    rpts = random_points(rnd, samples, seed, method) if rnd else [{}]
-    variants = []
-    for combo in itertools.product(*[v for _, v in axes]):
-        base = dict(zip([k for k, _ in axes], combo, strict=True))
-        for r in rpts:
-            variants.append({**base, **r})
-    return keys, variants
+    unit = unit_points(len(rnd), samples, seed, method) if rnd else None
+    return keys, Design(axes, rnd, unit)
 
 
 def variant_id(params: dict) -> str:

@@ -27,7 +27,7 @@ STOP = [
 def test_design_grid_range_and_random():
     keys, vs = design(["a.b=1,2"], ["c.d=1:100:3:log"])
     assert keys == ["a.b", "c.d"]
-    assert vs == [{"a.b": a, "c.d": c} for a in (1, 2) for c in (1.0, 10.0, 100.0)]
+    assert list(vs) == [{"a.b": a, "c.d": c} for a in (1, 2) for c in (1.0, 10.0, 100.0)]
     keys, vs = design(['integrator.method="RK45","Radau"', "x.y=[1.0, 2.0],[3.0, 4.0]"])
     assert [v["integrator.method"] for v in vs] == ["RK45", "RK45", "Radau", "Radau"]
     assert vs[1]["x.y"] == [3.0, 4.0]

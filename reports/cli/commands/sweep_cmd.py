@@ -150,7 +150,7 @@ def _run(args: argparse.Namespace) -> int:
     con.print(
         f"sweep: {base.name}, {plural(len(keys), 'key')} ({', '.join(keys)}), "
         f"{plural(len(variants), 'variant')} x {plural(len(backends), 'backend')} = "
-        f"{plural(n_all, 'run')}; {len(plan.done)} finished before (kept), "
+        f"{plural(n_all, 'run')}; {plan.n_done} finished before (kept), "
         f"{plan.n_todo} to run",
         markup=False,
     )
@@ -166,7 +166,7 @@ def _run(args: argparse.Namespace) -> int:
     warm_up_loops(con, backends)
     t0 = time.perf_counter()
     tally = Tally()  # a divergence is a result of a sweep, but not an ok run
-    if plan.chunks:
+    if plan.n_todo:
         con.print(f"running on {executor.description}", markup=False)
         with progress_bar(con, "sweep") as progress:
             bar = progress.add_task("sweep", total=plan.n_todo)
@@ -178,23 +178,22 @@ def _run(args: argparse.Namespace) -> int:
                     )
                 progress.advance(bar, len(rows))
 
-            rows = run_sweep(out, plan, executor, spec_of(base, sets, keys), on_rows)
+            counts = run_sweep(out, plan, executor, spec_of(base, sets, keys), on_rows)
     else:
         executor.close()
-        rows = run_sweep(out, plan, executor, spec_of(base, sets, keys))
+        counts = run_sweep(out, plan, executor, spec_of(base, sets, keys))
     wall = time.perf_counter() - t0
-    n_stable = sum(1 for r in rows if str(r.get("stable")).lower() == "true")
     failed = ", ".join(f"{n} {s}" for s, n in sorted(tally.failures.items()))
     con.print(
         f"sweep: {tally.closing_line(wall)}{f' ({failed})' if failed else ''}; "
-        f"{n_stable} of {plural(len(rows), 'row')} stable",
+        f"{counts.stable} of {plural(counts.rows, 'row')} stable",
         markup=False,
     )
     con.print(f"table: {(out / 'sweep.csv').resolve()}", markup=False)
     con.print(f"report: denoc-bench report {out}", markup=False)
     # a divergence is a result of the design (a gain past the stable region); an error is not:
     # a law, an engine or a wall limit failed the run, and the sweep's exit says so
-    n_err = sum(1 for r in rows if str(r.get("status", "")) == "error")
+    n_err = counts.error
     if n_err:
         con.print(
             f"sweep: {plural(n_err, 'run')} ended in error (a law, an engine or the wall limit "
