@@ -244,6 +244,17 @@ def choose_reference(name: str, run) -> tuple[Reference, dict, dict, list[dict]]
         rtol, atol = (ref.check_rtol, ref.check_atol) if which == "check" else (ref.rtol, ref.atol)
         tried.append({"method": ref.method, "rtol": rtol, "atol": atol, "run": which,
                       "status": rec.status, "reason": rec.reason})  # fmt: skip
+    why = {(t["status"], t["reason"]) for t in tried}
+    if len(why) == 1:  # the same end each time (a law the compiled loop cannot run): said once
+        ((status, reason),) = why
+        what = " and ".join(
+            f"{t['method']} ({'its check at ' if t['run'] == 'check' else ''}rtol {t['rtol']:g})"
+            for t in tried
+        )
+        raise UserError(
+            f"{name}: no reference run ({REFERENCE_BACKEND}) ended ok: {what} each ended "
+            f"{status}: {reason}"
+        )
     raise UserError(
         f"{name}: no reference run ({REFERENCE_BACKEND}) ended ok: "
         + "; ".join(tried_text(t) for t in tried)
