@@ -22,6 +22,10 @@ import numpy as np
 
 from reports.runs.sweep_design import SweepError
 
+#: the longest line of sweep.csv read (bytes): a row is under 2 kB (its reason is one line), so a
+#: longer one is a damaged or foreign file, refused before it is held
+LINE_BYTES = 1 << 20
+
 
 def _damaged(path: Path, what: str) -> SweepError:
     return SweepError(
@@ -35,7 +39,9 @@ def _lines(path: Path, span: list[int]) -> Iterator[str]:
     checked, then dropped.  SweepError naming the file on bytes that are not UTF-8 or NUL."""
     offset = 0
     with path.open("rb") as fh:
-        for raw in fh:
+        while raw := fh.readline(LINE_BYTES + 1):
+            if len(raw) > LINE_BYTES:
+                raise _damaged(path, f"a line longer than {LINE_BYTES} bytes at offset {offset}")
             try:
                 text = raw.decode("utf-8")
             except UnicodeDecodeError as exc:

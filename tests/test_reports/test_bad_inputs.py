@@ -149,6 +149,8 @@ GENERATORS = {
     ).encode("latin-1"),
     # a row of 3 fields before the last line: damage, not an interrupted append
     "ragged_sweep_csv": lambda: _sweep_header() + "v1,10000.0,denoc\n" + _sweep_row("v2"),
+    # a 2 MB line (a foreign file under the name): refused before it is held, not parsed
+    "long_line_sweep_csv": lambda: _sweep_header() + _sweep_row("v1", "x" * 2_000_000),
     "long_vector_scenario": lambda: RP_STIFFNESS.replace(
         "qd = [0.0, 0.0]", "qd = [" + "0.0, " * 5000 + "0.0]"
     ),
