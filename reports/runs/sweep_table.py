@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import os
+import re
 from array import array
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -25,6 +26,9 @@ from reports.runs.sweep_design import SweepError
 #: the longest line of sweep.csv read (bytes): a row is under 2 kB (its reason is one line), so a
 #: longer one is a damaged or foreign file, refused before it is held
 LINE_BYTES = 1 << 20
+
+#: how a row's line begins: its variant id (reports.runs.sweep_design.variant_id) and a comma
+_ROW_START = re.compile(rb"v[0-9a-f]{12},")
 
 
 def _damaged(path: Path, what: str) -> SweepError:
@@ -85,9 +89,28 @@ def records(path: Path, cols: list[str]) -> Iterator[tuple[list[str], int, int]]
             yield r, start, span[0]
             start = span[0]
     except csv.Error as exc:
-        if "unexpected end of data" in str(exc):
-            return  # the last row's append was cut inside a quoted field: dropped
-        raise _damaged(path, f"line {rd.line_num}: {exc}") from None
+        if "unexpected end of data" not in str(exc):
+            raise _damaged(path, f"line {rd.line_num}: {exc}") from None
+        if not _cut_in_a_quote(path, start):
+            raise _damaged(
+                path,
+                f"a quote opened in the row at offset {start} is never closed (it swallows the "
+                "rows after it)",
+            ) from None
+        return  # the last row's append was cut inside a quoted field: dropped
+
+
+def _cut_in_a_quote(path: Path, start: int) -> bool:
+    """Whether the quote left open from byte ``start`` to the end is an append cut short (one
+    row's prefix, whose later lines are the quoted field's own text) rather than a stray quote
+    that swallowed the rows after it: no later line may begin as a row does (a variant id and
+    a comma).  Cutting those rows off would lose finished work, so they are damage."""
+    with path.open("rb") as fh:
+        fh.seek(start)
+        tail = fh.read(LINE_BYTES + 1)
+    if len(tail) > LINE_BYTES:
+        return False
+    return not any(_ROW_START.match(line) for line in tail.split(b"\n")[1:])
 
 
 @dataclass

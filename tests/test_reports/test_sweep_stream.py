@@ -22,6 +22,7 @@ from test_matrix import fake_worker
 from reports.runs.executors import LocalExecutor
 from reports.runs.sweep import columns, row_text
 from reports.runs.sweep_design import (
+    SweepError,
     design,
     parse_grid,
     parse_random,
@@ -119,6 +120,20 @@ def test_a_scan_finds_the_finished_runs_and_the_cut_line_is_cut_off(tmp_path):
     assert found.end == 0 and found.rows == 0
     start_table(path, row_text([], cols, header=True), found)
     assert path.read_text(encoding="utf-8") == row_text([], cols, header=True)
+
+
+def test_a_stray_quote_that_swallows_later_rows_is_damage_not_a_cut_append(tmp_path):
+    cols = columns(["k.p"])
+    path = tmp_path / "sweep.csv"
+    ids = [f"v{k:012x}" for k in range(4)]
+    rows = row_text([_row(v, "denoc", float(k)) for k, v in enumerate(ids)], cols, header=True)
+    lines = rows.splitlines(keepends=True)
+    lines[2] = lines[2].replace(",ok,", ',"ok,', 1)  # a quote opened in row 2, never closed
+    path.write_text("".join(lines), encoding="utf-8")
+    # truncating at row 1 would lose rows 2 and 3, finished: refused, the file left as it is
+    with pytest.raises(SweepError, match="a quote opened in the row at offset .* is never closed"):
+        scan(path, cols)
+    assert path.read_text(encoding="utf-8") == "".join(lines)
 
 
 def test_the_local_executor_draws_its_tasks_as_workers_free_up():
