@@ -74,7 +74,7 @@ def _cell(v):
 @dataclass
 class SweepPlan:
     """What is to run: the design (made on demand), each variant's id and design position
-    (``order``, the one index a design keeps, about 150 bytes a variant), the runs finished in
+    (``order``, the one index a design keeps, about 140 bytes a variant), the runs finished in
     DIR (:class:`~reports.runs.sweep_table.Scan`), and how the chunks are cut (:meth:`chunks`
     makes them one at a time)."""
 
@@ -154,6 +154,8 @@ def plan_sweep(
     # never deletes a row it did not redo); run_sweep writes them after the design's
     found = scan(Path(out) / "sweep.csv", cols)
     order = {variant_id(v): k for k, v in enumerate(variants)}
+    if len(order) != len(variants):  # the axes' values are distinct, so this cannot be a user's
+        raise SweepError(f"the design has {len(variants) - len(order)} repeated variants")
     n_todo = sum(1 for b in backends for vid in order if b not in found.finished.get(vid, ()))
     own = getattr(sc.integrator, "wall_limit_s", 120.0)
     wall = min(own, wall_limit_s) if wall_limit_s else own
