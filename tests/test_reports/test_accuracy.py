@@ -125,3 +125,32 @@ def test_each_loop_has_its_knob():
             pairs = kn.overrides(meth, kn.values[-1])
             load_with_overrides("rp-stiffness", [f"{a}={b}" for a, b in pairs])
     assert Knob("x.y", "dt", (1.0,), ("a",)).for_engine("e").key == "x.y"
+
+
+def test_a_reference_that_fails_the_same_way_each_try_is_said_once():
+    """choose_reference's refusal: one reason shared by every try is written once (a line a
+    user can read), different reasons each with its try; a check that fails names the check."""
+    from types import SimpleNamespace
+
+    from reports.errors import UserError
+    from reports.runs.accuracy import REFERENCES, choose_reference
+
+    def runner(status_of):
+        def run(pairs_list):
+            return [{"record": SimpleNamespace(ok=False, status=s, reason=r)}
+                    for s, r in status_of(pairs_list)]  # fmt: skip
+
+        return run
+
+    same = runner(lambda pl: [("skipped", "no kernel")] * len(pl))
+    with pytest.raises(UserError) as exc:
+        choose_reference("sc", same)
+    text = str(exc.value)
+    assert text.count("no kernel") == 1 and "each ended skipped: no kernel" in text, text
+    assert all(f"{r.method} (rtol {r.rtol:g})" in text for r in REFERENCES), text
+    calls = iter(range(100))
+    differ = runner(lambda pl: [("error", f"reason {next(calls)}")] * len(pl))
+    with pytest.raises(UserError) as exc:
+        choose_reference("sc", differ)
+    text = str(exc.value)
+    assert "reason 0" in text and "reason 1" in text and "each ended" not in text, text

@@ -116,6 +116,17 @@ def _run(args: argparse.Namespace) -> int:
             raise UserError(f"--method: none of {args.methods} is a method of {b} ({k.methods})")
         knobs[b] = (k, methods)
     pairs = tuple(o.pair() for o in sets)
+    # the reference runs on the compiled loop, which runs a law through its numba kernel: a law
+    # without one is refused now, not after the loop's compile (up to 2 min on a cold cache)
+    from scenarios.controllers import kernel_of
+
+    for sc in scenarios:
+        if kernel_of(sc.controller_cls) is None:
+            raise UserError(
+                f"{sc.name}: law '{sc.controller}' has no numba kernel, and the study's "
+                f"reference runs on {REFERENCE_BACKEND}, which needs one (docs/controllers.md, "
+                "'Writing a law kernel'; docs/sweeps.md, the speed-accuracy study)"
+            )
     warm_up_loops(con, [*backends, REFERENCE_BACKEND])
 
     def task(sc, backend, extra, wall_limit_s=args.wall_limit):
