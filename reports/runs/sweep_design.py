@@ -159,10 +159,6 @@ class Design(Sequence):
         self.n_random = len(unit) if self.randoms else 1
         self._n = math.prod(len(v) for _, v in self.axes) * self.n_random
 
-    @property
-    def keys(self) -> list[str]:
-        return [k for k, _ in self.axes] + [k for k, *_ in self.randoms]
-
     def __len__(self) -> int:
         return self._n
 
