@@ -226,10 +226,11 @@ def run_sweep(out: Path, plan: SweepPlan, executor, spec: dict, on_rows=None) ->
     write_json_atomic(out / "sweep.json", spec)
     # the finished rows (an interrupted last line cut off), then new ones appended
     start_table(path, row_text([], cols, header=True), plan.found)
-    todo: Iterable[SweepChunk] = plan.chunks() if plan.n_todo else ()
+    # the plan's chunks (a generator: made as workers free up), then the split crashed ones
+    todo: Iterable[SweepChunk] | None = plan.chunks() if plan.n_todo else None
     try:
         with path.open("a", encoding="utf-8", newline="") as fh:
-            while todo:
+            while todo is not None:
                 retry = []
                 for chunk, outcome in executor.run(todo):
                     if "rows" in outcome:
@@ -244,7 +245,7 @@ def run_sweep(out: Path, plan: SweepPlan, executor, spec: dict, on_rows=None) ->
                     fh.flush()
                     if on_rows is not None:
                         on_rows(chunk, new)
-                todo = retry
+                todo = retry or None
     finally:
         executor.close()
     n = len(plan.order)

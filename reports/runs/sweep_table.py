@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from reports.runs.sweep_design import SweepError
+from reports.runs.tables import text_problem
 
 #: the longest line of sweep.csv read (bytes): a row is under 2 kB (its reason is one line), so a
 #: longer one is a damaged or foreign file, refused before it is held
@@ -46,14 +47,9 @@ def _lines(path: Path, span: list[int]) -> Iterator[str]:
         while raw := fh.readline(LINE_BYTES + 1):
             if len(raw) > LINE_BYTES:
                 raise _damaged(path, f"a line longer than {LINE_BYTES} bytes at offset {offset}")
-            try:
-                text = raw.decode("utf-8")
-            except UnicodeDecodeError as exc:
-                raise _damaged(
-                    path, f"not UTF-8 (byte {raw[exc.start]:#04x} at offset {offset + exc.start})"
-                ) from None
-            if "\x00" in text:
-                raise _damaged(path, "holds NUL bytes")
+            text, problem = text_problem(raw, offset)
+            if problem:
+                raise _damaged(path, problem)
             if not raw.endswith(b"\n"):
                 return  # an interrupted append
             offset += len(raw)

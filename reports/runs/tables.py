@@ -18,6 +18,20 @@ from reports.errors import UserError
 TABLE_BYTES = ("DENOC_MAX_TABLE_BYTES", 1 << 30)
 
 
+def text_problem(data: bytes, offset: int = 0) -> tuple[str, str]:
+    """(``data`` decoded, "") when it is UTF-8 text without NUL bytes, else ("", the problem:
+    ``not UTF-8 (byte 0x.. at offset N)`` or ``holds NUL bytes``), ``offset`` being where
+    ``data`` starts in its file.  The one check of a table's bytes: :func:`read_table` and the
+    sweep's resume (:mod:`reports.runs.sweep_table`, a line at a time)."""
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        return "", f"not UTF-8 (byte {data[exc.start]:#04x} at offset {offset + exc.start})"
+    if "\x00" in text:
+        return "", "holds NUL bytes"
+    return text, ""
+
+
 def read_table(path: str | Path, required: list[str] | tuple[str, ...]):
     """``path`` as a pandas DataFrame holding at least the ``required`` columns; UserError
     naming the file and the problem when it cannot be one."""
@@ -40,15 +54,9 @@ def read_table(path: str | Path, required: list[str] | tuple[str, ...]):
         data = p.read_bytes()
     except OSError as exc:
         raise UserError(f"{p}: cannot read: {exc.strerror or exc}") from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise UserError(
-            f"{p}: not UTF-8 (byte {data[exc.start]:#04x} at offset {exc.start}): not a table "
-            "denoc-bench wrote, or a damaged one"
-        ) from None
-    if "\x00" in text:
-        raise UserError(f"{p}: holds NUL bytes: not a table denoc-bench wrote, or a damaged one")
+    text, problem = text_problem(data)
+    if problem:
+        raise UserError(f"{p}: {problem}: not a table denoc-bench wrote, or a damaged one")
     if not text.strip():
         raise UserError(f"{p}: is empty: no header, no rows (an interrupted write?)")
     try:
